@@ -1,0 +1,17 @@
+"""fe: meshes -> elements -> sparse components."""
+
+from .component import (
+    DOF_NAMES,
+    Component,
+    ComponentBuilder,
+    Connection,
+    ModelError,
+    dof_digits,
+    dof_index,
+)
+from .elements.lumped import add_mass, add_spring, rigid_component
+
+__all__ = [
+    "DOF_NAMES", "Component", "ComponentBuilder", "Connection", "ModelError", "dof_digits",
+    "dof_index", "add_mass", "add_spring", "rigid_component",
+]

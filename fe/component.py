@@ -1,0 +1,353 @@
+"""Sparse FE components: the builder that collects element arrays, and the built component.
+
+Every node owns six DOF slots ``(ux, uy, uz, rx, ry, rz)``; the raw index of slot ``d`` of node
+``i`` is ``6 i + d``. A slot no element touches (the rotations of a node used only by solids) is
+inactive and dropped. Rigid spiders (RBE2) and supports are applied by elimination through one
+sparse transformation ``T`` from the independent DOFs ``x`` to all raw slots, ``u = T x``, so that
+
+    K = T^T K_raw T,    M = T^T M_raw T
+
+stay sparse and symmetric, and any raw DOF (a slave of a spider included) can still be observed as
+a row of ``T``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from .assemble import assemble_coo
+
+DOF_NAMES = ("ux", "uy", "uz", "rx", "ry", "rz")
+
+
+class ModelError(ValueError):
+    """A model that cannot be built as given: the message names the file, the item and why."""
+
+
+def dof_index(name: str | int) -> int:
+    """Return the slot (0..5) of a DOF given as a name (``"rz"``) or a Nastran digit (``6``/``"6"``)."""
+    if isinstance(name, (int, np.integer)):
+        if 1 <= int(name) <= 6:
+            return int(name) - 1
+        raise ModelError(f"DOF number {name} is not one of 1..6")
+    key = str(name).strip().lower()
+    if key in DOF_NAMES:
+        return DOF_NAMES.index(key)
+    if key in {"1", "2", "3", "4", "5", "6"}:
+        return int(key) - 1
+    raise ModelError(f"unknown DOF {name!r}: expected one of {', '.join(DOF_NAMES)} or 1..6")
+
+
+def dof_digits(spec: str | list | tuple) -> list[int]:
+    """Slots of a Nastran-style DOF string (``"123456"``) or a list of names/digits."""
+    if isinstance(spec, str) and spec.isdigit():
+        return sorted({dof_index(c) for c in spec})
+    if isinstance(spec, str):
+        return [dof_index(spec)]
+    return sorted({dof_index(s) for s in spec})
+
+
+@dataclass
+class Connection:
+    """A 6-DOF connection point of a component: the node joints attach to."""
+
+    name: str
+    node: int
+    point: np.ndarray
+
+
+@dataclass
+class Component:
+    """A built component: sparse ``K``, ``M`` over its independent DOFs and the maps around them.
+
+    Attributes
+    ----------
+    K, M : scipy.sparse.csr_matrix, (n, n)
+        Symmetric stiffness and mass over the independent DOFs.
+    nodes : ndarray, (N, 3)
+        Node coordinates in the common frame (articulation angle zero).
+    dofs : ndarray of int, (N, 6)
+        Independent-DOF index of each slot, ``-1`` where the slot is inactive, fixed or dependent.
+    T : scipy.sparse.csr_matrix, (6N, n)
+        Recovery ``u_raw = T x``: rows of dependent slots carry the spider coefficients.
+    node_sets : dict of str -> ndarray of int
+    connections : dict of str -> Connection
+    bodies : int
+        Number of separate bodies the model is meant to be (6 rigid-body modes each when free).
+    """
+
+    name: str
+    K: sp.csr_matrix
+    M: sp.csr_matrix
+    nodes: np.ndarray
+    dofs: np.ndarray
+    T: sp.csr_matrix
+    node_sets: dict = field(default_factory=dict)
+    connections: dict = field(default_factory=dict)
+    source: str = "<code>"
+    bodies: int = 1
+    supported: bool = False
+    rigid: bool = False
+
+    @property
+    def n(self) -> int:
+        """Number of independent DOFs."""
+        return self.K.shape[0]
+
+    def dof(self, node: int, d: str | int) -> int:
+        """Independent index of slot ``d`` of ``node``; an error if it is not independent."""
+        k = dof_index(d)
+        if not 0 <= node < len(self.nodes):
+            raise ModelError(f"{self.name}: node {node} does not exist (0..{len(self.nodes) - 1})")
+        i = int(self.dofs[node, k])
+        if i < 0:
+            raise ModelError(f"{self.name}: DOF {DOF_NAMES[k]} of node {node} is not an "
+                             "independent DOF (inactive, fixed or tied)")
+        return i
+
+    def dof_rows(self, node: int, slots=range(6)) -> sp.csr_matrix:
+        """Rows of ``T`` for the given slots of ``node``: ``u_node = rows @ x`` (dependent DOFs too)."""
+        if not 0 <= node < len(self.nodes):
+            raise ModelError(f"{self.name}: node {node} does not exist (0..{len(self.nodes) - 1})")
+        idx = [6 * node + dof_index(s) if not isinstance(s, (int, np.integer)) else 6 * node + int(s)
+               for s in slots]
+        return self.T[idx]
+
+    def connection(self, name: str) -> Connection:
+        """The connection point ``name``; an error listing the valid names otherwise."""
+        try:
+            return self.connections[name]
+        except KeyError:
+            valid = ", ".join(sorted(self.connections)) or "none"
+            raise ModelError(f"{self.source}: component {self.name!r} has no connection "
+                             f"{name!r} (has: {valid})") from None
+
+    def rigid_body_vectors(self, origin=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """The six geometric rigid-body motions about ``origin`` on the independent DOFs, (n, 6).
+
+        Translation ``u = t + theta x (X - origin)``, rotation ``theta``. Independent DOFs are raw
+        slots, so the rows of the raw rigid motion at independent slots give ``x`` exactly.
+        """
+        R = rigid_motion(self.nodes, origin)
+        mask = self.dofs.ravel() >= 0
+        out = np.zeros((self.n, 6))
+        out[self.dofs.ravel()[mask]] = R[mask]
+        return out
+
+    def mass_properties(self) -> dict:
+        """Total mass, centre of mass and inertia tensor about the centre of mass, from ``M``.
+
+        With the rigid-body vectors ``R`` about the origin, ``M_rr = R^T M R`` is the 6x6 rigid
+        mass matrix ``[[m I, -m [c]x], [m [c]x, J_O]]``; ``J_c = J_O - m ([c]^T [c])`` (parallel axes).
+        """
+        R = self.rigid_body_vectors()
+        Mrr = R.T @ (self.M @ R)
+        m = Mrr[0, 0]
+        S = Mrr[3:, :3]  # m [c]x
+        c = np.array([S[2, 1], S[0, 2], S[1, 0]]) / m if m > 0 else np.zeros(3)
+        cx = skew(c)
+        J = Mrr[3:, 3:] + m * cx @ cx
+        return {"mass": float(m), "center": c, "inertia": 0.5 * (J + J.T), "Mrr": Mrr}
+
+
+def skew(v) -> np.ndarray:
+    """Cross-product matrix ``[v]x`` with ``[v]x w = v x w``."""
+    x, y, z = v
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def rigid_motion(nodes: np.ndarray, origin=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """Raw-slot rigid-body motions, (6N, 6): columns are tx, ty, tz, rx, ry, rz about ``origin``."""
+    X = np.asarray(nodes, float) - np.asarray(origin, float)
+    N = len(X)
+    R = np.zeros((N, 6, 6))
+    R[:, 0, 0] = R[:, 1, 1] = R[:, 2, 2] = 1.0
+    R[:, 3, 3] = R[:, 4, 4] = R[:, 5, 5] = 1.0
+    # u = theta x X  ->  d u / d theta = -[X]x
+    R[:, 0, 4], R[:, 0, 5] = X[:, 2], -X[:, 1]
+    R[:, 1, 3], R[:, 1, 5] = -X[:, 2], X[:, 0]
+    R[:, 2, 3], R[:, 2, 4] = X[:, 1], -X[:, 0]
+    return R.reshape(6 * N, 6)
+
+
+class ComponentBuilder:
+    """Collects nodes, element arrays and constraints; :meth:`build` returns a :class:`Component`.
+
+    Element modules call :meth:`add_elements` once per element group with arrays of shape
+    ``(E, k)`` (raw DOF indices) and ``(E, k, k)`` (element matrices): no Python loop over elements.
+    """
+
+    def __init__(self, name: str, nodes=None, source: str = "<code>"):
+        self.name = name
+        self.source = source
+        self.nodes = np.zeros((0, 3)) if nodes is None else np.array(nodes, float).reshape(-1, 3)
+        self._groups: list[tuple[np.ndarray, np.ndarray | None, np.ndarray | None]] = []
+        self._spiders: list[tuple[int, np.ndarray, str]] = []
+        self._fixed: list[np.ndarray] = []
+        self._force_active: list[np.ndarray] = []
+        self.node_sets: dict[str, np.ndarray] = {}
+        self.connections: dict[str, Connection] = {}
+        self.bodies = 1
+
+    # -- nodes -----------------------------------------------------------------------------
+    def add_nodes(self, xyz) -> np.ndarray:
+        """Append nodes; returns their indices."""
+        xyz = np.asarray(xyz, float).reshape(-1, 3)
+        if not np.all(np.isfinite(xyz)):
+            raise ModelError(f"{self.source}: component {self.name!r}: node coordinates contain NaN/inf")
+        start = len(self.nodes)
+        self.nodes = np.vstack([self.nodes, xyz])
+        return np.arange(start, start + len(xyz))
+
+    def find_node(self, point, tol: float | None = None, what: str = "point") -> int:
+        """The node nearest ``point``; an error if none lies within ``tol`` (default: 1e-6 x size)."""
+        p = np.asarray(point, float)
+        if len(self.nodes) == 0:
+            raise ModelError(f"{self.source}: component {self.name!r} has no nodes for {what} {p.tolist()}")
+        d = np.linalg.norm(self.nodes - p, axis=1)
+        i = int(np.argmin(d))
+        if tol is None:
+            tol = 1e-6 * max(float(np.ptp(self.nodes, axis=0).max()), 1.0)
+        if d[i] > tol:
+            raise ModelError(f"{self.source}: component {self.name!r}: no node within {tol:.3g} of "
+                             f"{what} {p.tolist()} (nearest is node {i} at distance {d[i]:.4g})")
+        return i
+
+    # -- elements --------------------------------------------------------------------------
+    def add_elements(self, dofs, Ke=None, Me=None) -> None:
+        """Add element matrices. ``dofs`` (E, k) raw indices; ``Ke``, ``Me`` (E, k, k) or None."""
+        dofs = np.asarray(dofs, dtype=np.int64)
+        if dofs.ndim == 1:
+            dofs = dofs[None]
+        for name, A in (("stiffness", Ke), ("mass", Me)):
+            if A is not None and not np.all(np.isfinite(A)):
+                raise ModelError(f"{self.source}: component {self.name!r}: non-finite element {name}")
+        self._groups.append((dofs, None if Ke is None else np.asarray(Ke, float),
+                             None if Me is None else np.asarray(Me, float)))
+
+    def add_matrix(self, dofs, K=None, M=None) -> None:
+        """Add global sparse blocks (e.g. from scikit-fem) over raw DOFs ``dofs`` (m,): K, M (m, m)."""
+        dofs = np.asarray(dofs, dtype=np.int64)
+        blocks = []
+        for A in (K, M):
+            if A is None:
+                blocks.append(None)
+                continue
+            A = sp.coo_matrix(A)
+            if not np.all(np.isfinite(A.data)):
+                raise ModelError(f"{self.source}: component {self.name!r}: non-finite matrix entries")
+            blocks.append((dofs[A.row], dofs[A.col], A.data))
+        self._groups.append(("coo", dofs, blocks[0], blocks[1]))
+
+    # -- constraints -----------------------------------------------------------------------
+    def tie(self, master: int, slaves, what: str = "spider", all_slots: bool = False) -> None:
+        """Rigid spider (RBE2): every active slot of every slave follows the 6-DOF ``master``.
+
+        ``u_s = u_m + theta_m x (X_s - X_m)``, ``theta_s = theta_m``. With ``all_slots`` the
+        slaves' six slots are made active (a node no element touches, e.g. on a rigid body).
+        """
+        slaves = np.unique(np.asarray(slaves, dtype=np.int64))
+        slaves = slaves[slaves != master]
+        if len(slaves) == 0:
+            raise ModelError(f"{self.source}: component {self.name!r}: {what} ties no nodes")
+        self._spiders.append((int(master), slaves, what))
+        self._force_active.append(6 * int(master) + np.arange(6))
+        if all_slots:
+            self._force_active.append((6 * slaves[:, None] + np.arange(6)).ravel())
+
+    def fix(self, nodes, slots) -> None:
+        """Support: the given slots of the given nodes are held at zero."""
+        nodes = np.asarray(nodes, dtype=np.int64).ravel()
+        slots = np.asarray(slots, dtype=np.int64).ravel()
+        self._fixed.append((6 * nodes[:, None] + slots[None, :]).ravel())
+
+    def add_connection(self, name: str, point, nodes=None, tol: float | None = None) -> Connection:
+        """A 6-DOF connection point at ``point``: a new node tied to ``nodes``, or the mesh node there."""
+        if name in self.connections:
+            raise ModelError(f"{self.source}: component {self.name!r}: connection {name!r} defined twice")
+        p = np.asarray(point, float)
+        if nodes is None:
+            node = self.find_node(p, tol, what=f"connection {name!r} at")
+            self._force_active.append(6 * node + np.arange(6))
+        else:
+            nodes = np.asarray(nodes, dtype=np.int64)
+            node = int(self.add_nodes(p)[0])
+            self.tie(node, nodes, what=f"connection {name!r}")
+        c = Connection(name, node, self.nodes[node].copy())
+        self.connections[name] = c
+        return c
+
+    # -- build -----------------------------------------------------------------------------
+    def build(self) -> Component:
+        """Assemble one COO -> CSR, drop inactive slots, eliminate spiders and supports."""
+        N = len(self.nodes)
+        nraw = 6 * N
+        K_raw, M_raw, touched = assemble_coo(self._groups, nraw)
+        active = np.zeros(nraw, bool)
+        active[touched] = True
+        for a in self._force_active:
+            active[a] = True
+        dependent = np.zeros(nraw, bool)
+        fixed = np.zeros(nraw, bool)
+        for f in self._fixed:
+            if np.any(f >= nraw):
+                raise ModelError(f"{self.source}: component {self.name!r}: support on a node that "
+                                 "does not exist")
+            fixed[f] = True
+        # spider rows: slave slot s = sum_j c_j * master slot j
+        rows, cols, vals = [], [], []
+        masters = set()
+        for master, slaves, what in self._spiders:
+            if np.any(slaves >= N) or master >= N:
+                raise ModelError(f"{self.source}: component {self.name!r}: {what} names a node "
+                                 "that does not exist")
+            masters.add(master)
+            d = self.nodes[slaves] - self.nodes[master]  # (S, 3)
+            R = rigid_motion(d).reshape(len(slaves), 6, 6)  # slave slot <- master slot
+            sl = (6 * slaves[:, None] + np.arange(6)[None, :])  # (S, 6)
+            act = active[sl]
+            if np.any(dependent[sl[act]]):
+                raise ModelError(f"{self.source}: component {self.name!r}: {what} ties a node that "
+                                 "another spider already ties")
+            dependent[sl[act]] = True
+            r_idx = np.repeat(sl[:, :, None], 6, axis=2)
+            c_idx = np.broadcast_to(6 * master + np.arange(6), r_idx.shape)
+            keep = act[:, :, None] & (R != 0.0)
+            rows.append(r_idx[keep])
+            cols.append(c_idx[keep])
+            vals.append(R[keep])
+        for master, _, what in self._spiders:
+            if dependent[6 * master]:
+                raise ModelError(f"{self.source}: component {self.name!r}: the master of {what} is "
+                                 "itself tied by another spider (chains are not supported)")
+        indep = active & ~dependent & ~fixed
+        index = -np.ones(nraw, dtype=np.int64)
+        index[indep] = np.arange(int(indep.sum()))
+        # T: identity on independent slots, spider rows on dependent slots (fixed masters drop out)
+        r = [np.flatnonzero(indep)]
+        c = [index[indep]]
+        v = [np.ones(int(indep.sum()))]
+        if rows:
+            rr, cc, vv = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+            ok = index[cc] >= 0
+            r.append(rr[ok])
+            c.append(index[cc[ok]])
+            v.append(vv[ok])
+        T = sp.csr_matrix((np.concatenate(v), (np.concatenate(r), np.concatenate(c))),
+                          shape=(nraw, int(indep.sum())))
+        K = (T.T @ K_raw @ T).tocsr()
+        M = (T.T @ M_raw @ T).tocsr()
+        K = 0.5 * (K + K.T)
+        M = 0.5 * (M + M.T)
+        K.sum_duplicates()
+        M.sum_duplicates()
+        comp = Component(
+            name=self.name, K=K.tocsr(), M=M.tocsr(), nodes=self.nodes.copy(),
+            dofs=index.reshape(N, 6), T=T, node_sets=dict(self.node_sets),
+            connections=dict(self.connections), source=self.source, bodies=self.bodies,
+            supported=bool(fixed.any()),
+        )
+        return comp

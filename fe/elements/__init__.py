@@ -1,0 +1,1 @@
+"""Element libraries: each adds vectorised element arrays to a :class:`fe.ComponentBuilder`."""

@@ -1,0 +1,1 @@
+"""reduction: articulated assembly -> eigensolves -> selection -> P&A / EP&A -> reassembly."""
