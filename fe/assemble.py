@@ -21,7 +21,7 @@ def assemble_coo(groups, n: int):
     parts = {"K": ([], [], []), "M": ([], [], [])}
     touched = []
     for group in groups:
-        if group[0] == "coo":  # global sparse blocks already in raw numbering
+        if isinstance(group[0], str):  # global sparse blocks already in raw numbering
             _, dofs, Kb, Mb = group
             touched.append(dofs)
             for key, blk in (("K", Kb), ("M", Mb)):
