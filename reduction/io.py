@@ -1,0 +1,180 @@
+"""System files (TOML): components, joints, inputs, outputs, configurations, settings.
+
+    name = "galileo"
+    components = { rotor = "rotor.toml", stator = "stator.toml", platform = "platform.toml" }
+    [[joint]]
+    name = "spin_bearing"
+    a = "rotor.sba"                 # component.connection
+    b = "stator.sba"
+    axis = [0, 0, 1]                # in a's frame, through a's connection point
+    articulation = "clock"          # this joint turns by the configuration parameter 'clock'
+    release = ["rz"]                # DOFs left free about the axis (joint frame, z = axis)
+    [[joint]]
+    a = "stator.scan_mount"
+    b = "platform.mount"
+    [[input]]
+    name = "bearing_torque"
+    loads = [{ at = "rotor.sba", dof = "rz", value = 1.0 },
+             { at = "stator.sba", dof = "rz", value = -1.0 }]
+    [[output]]
+    name = "gyro_z"
+    at = "platform.mount"           # or sensors = [{ at, dof, value }, ...] for a combination
+    dof = "rz"
+    [configurations]
+    clock = [0, 60, 120, 180, 240, 300]  # degrees
+    evaluate = [30, 90, 150]             # extra angles to check a reduced model at (optional)
+    [response]
+    band_hz = [0.0, 10.0]
+    damping = 0.0025
+    [reduction]
+    count = 6                            # flexible modes kept per design configuration (by MIC)
+    methods = ["pa", "epa-system", "epa-component"]
+    projection = "own"                   # or "clock=300": the paper's variant
+    svd_rtol = 1e-8
+
+``at`` may also name a node, ``"rotor.node:17"``. With several articulation parameters,
+``evaluate`` is a table ``{ clock = [...], scan = [...] }``; with one, a plain list.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from fe import Component, ModelError, dof_index
+
+from .system import Joint, Signal, System, signal_terms
+
+_TOP_KEYS = {"name", "components", "joint", "input", "output", "configurations", "response",
+             "reduction"}
+
+
+def read_system(path) -> System:
+    """Read a system TOML file and the component files it names."""
+    path = Path(path)
+    src = str(path)
+    if not path.is_file():
+        raise ModelError(f"{src}: system file not found")
+    try:
+        spec = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ModelError(f"{src}: TOML syntax error: {e}") from None
+    comps = spec.get("components")
+    if not isinstance(comps, dict) or not comps:
+        raise ModelError(f"{src}: 'components' must be a table of name = \"file.toml\"")
+    from fe.io import read_component
+
+    built = {}
+    for name, file in comps.items():
+        if not isinstance(file, str):
+            raise ModelError(f"{src}: components.{name} must be a file name, got {file!r}")
+        c = read_component(path.parent / file)
+        c.name = name
+        built[name] = c
+    return build_system(spec, built, src)
+
+
+def _float_list(v, src, item):
+    if not isinstance(v, (list, tuple)):
+        v = [v]
+    out = []
+    for x in v:
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not np.isfinite(x):
+            raise ModelError(f"{src}: {item}: configuration value {x!r} is not a number")
+        out.append(float(x))
+    return out
+
+
+def _conn(ref, comps, src, item):
+    if not isinstance(ref, str) or "." not in ref:
+        raise ModelError(f"{src}: {item}: expected 'component.connection', got {ref!r}")
+    comp, conn = ref.split(".", 1)
+    if comp not in comps:
+        raise ModelError(f"{src}: {item}: component {comp!r} does not exist (have: "
+                         f"{', '.join(comps)})")
+    try:
+        comps[comp].connection(conn)
+    except ModelError as e:
+        raise ModelError(f"{src}: {item}: {e}") from None
+    return comp, conn
+
+
+def build_system(spec: dict, components: dict[str, Component], source: str = "<code>") -> System:
+    """Build a :class:`System` from a parsed system spec and already built components."""
+    src = source
+    unknown = set(spec) - _TOP_KEYS
+    if unknown:
+        raise ModelError(f"{src}: unknown key(s) {sorted(unknown)} (valid: {sorted(_TOP_KEYS)})")
+    joints = []
+    for i, js in enumerate(spec.get("joint", [])):
+        name = js.get("name", f"joint{i + 1}")
+        item = f"[[joint]] {name!r}"
+        bad = set(js) - {"name", "a", "b", "axis", "articulation", "release", "angle0"}
+        if bad:
+            raise ModelError(f"{src}: {item}: unknown key(s) {sorted(bad)}")
+        a = _conn(js.get("a"), components, src, item)
+        b = _conn(js.get("b"), components, src, item)
+        axis = np.asarray(js.get("axis", [0.0, 0.0, 1.0]), float)
+        if axis.shape != (3,) or not np.all(np.isfinite(axis)) or np.linalg.norm(axis) == 0:
+            raise ModelError(f"{src}: {item}: axis must be 3 numbers of nonzero length, got "
+                             f"{js.get('axis')!r}")
+        try:
+            release = tuple(sorted({dof_index(d) for d in js.get("release", [])}))
+        except ModelError as e:
+            raise ModelError(f"{src}: {item}: release: {e}") from None
+        art = js.get("articulation")
+        if art is not None and not isinstance(art, str):
+            raise ModelError(f"{src}: {item}: articulation must be a parameter name, got {art!r}")
+        joints.append(Joint(name, a, b, axis, art, release, float(js.get("angle0", 0.0))))
+    inputs = []
+    for i, s in enumerate(spec.get("input", [])):
+        name = s.get("name", f"input{i + 1}")
+        item = f"[[input]] {name!r}"
+        loads = s.get("loads")
+        if loads is None and "at" in s:
+            loads = [{"at": s["at"], "dof": s.get("dof"), "value": s.get("value", 1.0)}]
+        if not loads:
+            raise ModelError(f"{src}: {item}: needs 'loads' (or 'at' and 'dof')")
+        inputs.append(Signal(name, [signal_terms(components, ld.get("at"), ld.get("dof"),
+                                                 ld.get("value", 1.0), src, item) for ld in loads]))
+    outputs = []
+    for i, s in enumerate(spec.get("output", [])):
+        name = s.get("name", f"output{i + 1}")
+        item = f"[[output]] {name!r}"
+        sensors = s.get("sensors")
+        if sensors is None and "at" in s:
+            sensors = [{"at": s["at"], "dof": s.get("dof"), "value": s.get("value", 1.0)}]
+        if not sensors:
+            raise ModelError(f"{src}: {item}: needs 'at' and 'dof' (or 'sensors')")
+        outputs.append(Signal(name, [signal_terms(components, t.get("at"), t.get("dof"),
+                                                  t.get("value", 1.0), src, item)
+                                     for t in sensors]))
+    params = sorted({j.articulation for j in joints if j.articulation})
+    conf = dict(spec.get("configurations", {}))
+    evaluate = conf.pop("evaluate", {})
+    configurations = {}
+    for k, v in conf.items():
+        if k not in params:
+            raise ModelError(f"{src}: [configurations] {k!r} is not the articulation of any joint "
+                             f"(have: {', '.join(params) or 'none'})")
+        configurations[k] = _float_list(v, src, f"[configurations] {k}")
+    if isinstance(evaluate, list):
+        if len(params) != 1:
+            raise ModelError(f"{src}: [configurations] evaluate as a list needs exactly one "
+                             f"articulation parameter (have {params})")
+        evaluate = {params[0]: evaluate}
+    evaluate = {k: _float_list(v, src, f"[configurations] evaluate.{k}") for k, v in evaluate.items()}
+    response = dict(spec.get("response", {}))
+    if "band_hz" in response:
+        band = _float_list(response["band_hz"], src, "[response] band_hz")
+        if len(band) != 2 or band[1] <= band[0] or band[0] < 0:
+            raise ModelError(f"{src}: [response] band_hz must be [low, high] with 0 <= low < high, "
+                             f"got {response['band_hz']!r}")
+    if "damping" in response:
+        d = response["damping"]
+        if not isinstance(d, (int, float)) or not 0 <= d < 1:
+            raise ModelError(f"{src}: [response] damping must be a ratio in [0, 1), got {d!r}")
+    return System(spec.get("name", Path(src).stem), components, joints, inputs, outputs,
+                  configurations, evaluate, response, dict(spec.get("reduction", {})), src)

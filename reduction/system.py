@@ -1,0 +1,449 @@
+"""Articulated systems: components, joints, inputs and outputs, and the sparse assembly at an angle.
+
+Convention. Every component keeps its own frame: the common frame of its mesh at articulation
+angle zero. A joint ties connection point ``i`` of component ``a`` to ``j`` of component ``b``. At
+angle ``alpha`` of the joint's articulation parameter, ``b`` is turned by ``+alpha`` (right-hand
+rule) about the joint axis (given in ``a``'s frame, through ``a``'s connection point) before it joins
+``a``; so, for every DOF the joint does not release, ``a``'s connection DOFs equal ``R(alpha)`` times
+``b``'s:
+
+    S Q6^T (u_a - R6(alpha) u_b) = 0,    R6 = blkdiag(R, R),  Q6 = blkdiag(Q, Q)
+
+with ``Q = [e1 e2 axis]`` the joint frame and ``S`` selecting the locked joint-frame DOFs (a free
+bearing releases ``rz``: the rotation about the axis). Loads and sensors act on DOFs in the frame
+of the component that carries them.
+
+The constraints are enforced by elimination, never by a dense null-space: for each joint, as many
+DOFs of one side's connection node as there are locked rows become slaves, chosen by a pivoted QR
+of the small ``l x 6`` block. This gives the sparse ``P(alpha)`` of ``x_c = P_c(alpha) x_n``:
+
+    M_nn = sum_c P_c^T M_c P_c,   K_nn = sum_c P_c^T K_c P_c,
+    G_na = sum_c P_c^T G_c,       H_mn = [H_c P_c]_c
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from fe import Component, ModelError, dof_index
+
+
+@dataclass
+class Joint:
+    """A joint between connection ``a = (component, connection)`` and ``b``; see the module text."""
+
+    name: str
+    a: tuple[str, str]
+    b: tuple[str, str]
+    axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    articulation: str | None = None
+    release: tuple[int, ...] = ()
+    angle0: float = 0.0  # degrees added to the articulation parameter
+
+
+@dataclass
+class Term:
+    """One DOF of one component with a coefficient: a load of an input or a sensor of an output."""
+
+    component: str
+    node: int
+    slot: int
+    value: float = 1.0
+
+
+@dataclass
+class Signal:
+    """An input (loads) or an output (sensor), a weighted sum of component DOFs."""
+
+    name: str
+    terms: list[Term]
+
+
+@dataclass
+class System:
+    """An articulated system: ordered components, joints, inputs, outputs, configurations."""
+
+    name: str
+    components: dict[str, Component]
+    joints: list[Joint]
+    inputs: list[Signal]
+    outputs: list[Signal]
+    configurations: dict[str, list[float]] = field(default_factory=dict)
+    evaluate: dict[str, list[float]] = field(default_factory=dict)
+    response: dict = field(default_factory=dict)
+    reduction: dict = field(default_factory=dict)
+    source: str = "<code>"
+
+    def __post_init__(self):
+        check_system(self)
+
+    # -- bookkeeping -----------------------------------------------------------------------
+    @property
+    def offsets(self) -> dict[str, int]:
+        """Start of each component's DOFs in the stacked vector ``[x_A; x_B; ...]``."""
+        out, k = {}, 0
+        for name, c in self.components.items():
+            out[name] = k
+            k += c.n
+        return out
+
+    @property
+    def p(self) -> int:
+        return sum(c.n for c in self.components.values())
+
+    @property
+    def parameters(self) -> list[str]:
+        return sorted({j.articulation for j in self.joints if j.articulation})
+
+    def design_configurations(self) -> list[dict[str, float]]:
+        """Design configurations: the listed values of each parameter, zipped (one list = one sweep)."""
+        return _zip_configs(self.configurations, self.parameters)
+
+    def evaluate_configurations(self) -> list[dict[str, float]]:
+        return _zip_configs(self.evaluate, self.parameters)
+
+    def expected_rigid(self) -> int | None:
+        """``6 * bodies - sum over joints of locked DOFs``; None when a component is supported."""
+        if any(c.supported for c in self.components.values()):
+            return None
+        bodies = sum(c.bodies for c in self.components.values())
+        return 6 * bodies - sum(6 - len(j.release) for j in self.joints)
+
+    def angles(self, config: dict | None) -> dict[str, float]:
+        """Joint angles (deg) for a configuration; unknown parameter names are errors."""
+        config = dict(config or {})
+        params = self.parameters
+        for k, v in config.items():
+            if k not in params:
+                raise ModelError(f"{self.source}: configuration parameter {k!r} is not an "
+                                 f"articulation of any joint (have: {', '.join(params) or 'none'})")
+            if not isinstance(v, (int, float, np.floating, np.integer)) or not np.isfinite(v):
+                raise ModelError(f"{self.source}: configuration {k} = {v!r} is not a number")
+        return {j.name: float(config.get(j.articulation, 0.0)) + j.angle0 if j.articulation
+                else j.angle0 for j in self.joints}
+
+    # -- signals ---------------------------------------------------------------------------
+    def signal_matrix(self, signals: list[Signal]) -> sp.csr_matrix:
+        """Rows ``sum value * T_row`` over the stacked component DOFs, (len(signals), p)."""
+        off = self.offsets
+        rows = []
+        for s in signals:
+            row = sp.csr_matrix((1, self.p))
+            for t in s.terms:
+                c = self.components[t.component]
+                r = c.dof_rows(t.node, [t.slot])
+                r = sp.csr_matrix((r.data * t.value, r.indices + off[t.component], r.indptr),
+                                  shape=(1, self.p))
+                row = row + r
+            rows.append(row)
+        return sp.vstack(rows).tocsr() if rows else sp.csr_matrix((0, self.p))
+
+    def G(self) -> sp.csr_matrix:
+        """Stacked input distribution ``G`` (p x a)."""
+        return self.signal_matrix(self.inputs).T.tocsr()
+
+    def H(self) -> sp.csr_matrix:
+        """Stacked output distribution ``H`` (m x p)."""
+        return self.signal_matrix(self.outputs)
+
+
+def _zip_configs(values: dict, params: list[str]) -> list[dict[str, float]]:
+    if not values:
+        return []
+    lengths = {len(v) for v in values.values()}
+    if len(lengths) != 1:
+        raise ModelError(f"configuration lists differ in length: {values}")
+    (n,) = lengths
+    return [{k: float(v[i]) for k, v in values.items()} for i in range(n)]
+
+
+def rotation(axis, angle_deg: float) -> np.ndarray:
+    """Rodrigues rotation by ``angle_deg`` about unit ``axis`` (right-hand rule)."""
+    k = np.asarray(axis, float)
+    k = k / np.linalg.norm(k)
+    t = np.deg2rad(angle_deg)
+    Kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(t) * Kx + (1 - np.cos(t)) * Kx @ Kx
+
+
+def joint_frame(axis) -> np.ndarray:
+    """``Q = [e1 e2 axis]``: an orthonormal frame with its third axis along the joint axis."""
+    z = np.asarray(axis, float)
+    z = z / np.linalg.norm(z)
+    ref = np.array([1.0, 0, 0]) if abs(z[0]) < 0.9 else np.array([0, 1.0, 0])
+    x = ref - z * (ref @ z)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def joint_blocks(joint: Joint, angle_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """The ``l x 6`` blocks ``A``, ``B`` with ``A u_a + B u_b = 0`` for the locked DOFs of a joint."""
+    Q = joint_frame(joint.axis)
+    R = rotation(joint.axis, angle_deg)
+    Q6 = sp.block_diag([Q, Q]).toarray()
+    R6 = sp.block_diag([R, R]).toarray()
+    keep = [d for d in range(6) if d not in joint.release]
+    A = Q6.T[keep]
+    B = -(Q6.T @ R6)[keep]
+    return A, B
+
+
+def check_system(system: System) -> None:
+    """Connection names, coincident joined points, axes, signals, and one connected system."""
+    src = system.source
+    comps = system.components
+    if not comps:
+        raise ModelError(f"{src}: a system needs at least one component")
+    scale = max(max(float(np.ptp(c.nodes, axis=0).max()) if len(c.nodes) else 0.0
+                    for c in comps.values()), 1.0)
+    for j in system.joints:
+        for side in (j.a, j.b):
+            if side[0] not in comps:
+                raise ModelError(f"{src}: joint {j.name!r} names component {side[0]!r}, which "
+                                 f"does not exist (have: {', '.join(comps)})")
+            comps[side[0]].connection(side[1])
+        if j.a[0] == j.b[0]:
+            raise ModelError(f"{src}: joint {j.name!r} joins component {j.a[0]!r} to itself")
+        ax = np.asarray(j.axis, float)
+        if ax.shape != (3,) or not np.all(np.isfinite(ax)) or np.linalg.norm(ax) == 0:
+            raise ModelError(f"{src}: joint {j.name!r}: axis must be 3 finite numbers of nonzero "
+                             f"length, got {np.asarray(j.axis).tolist()}")
+        pa = comps[j.a[0]].connection(j.a[1]).point
+        pb = comps[j.b[0]].connection(j.b[1]).point
+        if np.linalg.norm(pa - pb) > 1e-6 * scale:
+            raise ModelError(f"{src}: joint {j.name!r}: connection points do not coincide at angle "
+                             f"zero: {j.a[0]}.{j.a[1]} at {pa.tolist()}, {j.b[0]}.{j.b[1]} at "
+                             f"{pb.tolist()} (distance {np.linalg.norm(pa - pb):.4g})")
+    for s in system.inputs + system.outputs:
+        for t in s.terms:
+            if t.component not in comps:
+                raise ModelError(f"{src}: signal {s.name!r} names component {t.component!r}, "
+                                 "which does not exist")
+            comps[t.component].dof_rows(t.node, [t.slot])
+    # one connected system: union-find over components
+    parent = {c: c for c in comps}
+
+    def find(c):
+        while parent[c] != c:
+            c = parent[c]
+        return c
+
+    for j in system.joints:
+        parent[find(j.a[0])] = find(j.b[0])
+    roots = {find(c) for c in comps}
+    if len(roots) > 1:
+        groups = {}
+        for c in comps:
+            groups.setdefault(find(c), []).append(c)
+        raise ModelError(f"{src}: the system falls apart into {len(roots)} unconnected parts: "
+                         + "; ".join(", ".join(g) for g in groups.values()))
+
+
+@dataclass
+class Assembled:
+    """A system assembled at one configuration (full order, sparse)."""
+
+    config: dict
+    K: sp.csr_matrix
+    M: sp.csr_matrix
+    G: sp.csr_matrix  # n x a
+    H: sp.csr_matrix  # m x n
+    P: sp.csr_matrix  # p x n, x_stacked = P x_n
+    C: sp.csr_matrix  # l x p, C x_stacked = 0
+    blocks: dict  # component -> slice of the stacked vector
+    expected_rigid: int | None
+
+    @property
+    def n(self) -> int:
+        return self.K.shape[0]
+
+    def P_c(self, name: str) -> sp.csr_matrix:
+        """``P_c(alpha)``: component DOFs from system DOFs."""
+        return self.P[self.blocks[name]]
+
+
+def constraint_matrix(system: System, config: dict | None, conn_rows) -> tuple:
+    """Stack every joint's ``A_j U_a + B_j U_b`` (l x p), ``U`` the connection rows (6 x n_c).
+
+    ``conn_rows(component, connection)`` returns the 6 x n_c rows of a connection node, so the same
+    function serves full-order components (rows of ``T``) and reduced ones (``T_conn V_c``).
+    Returns the sparse ``C`` and, per joint, the row range and the two sides' column offsets.
+    """
+    angles = system.angles(config)
+    sizes = {name: conn_rows.size(name) for name in system.components}
+    off, k = {}, 0
+    for name in system.components:
+        off[name] = k
+        k += sizes[name]
+    rows, info = [], []
+    r0 = 0
+    for j in system.joints:
+        A, B = joint_blocks(j, angles[j.name])
+        Ua = sp.csr_matrix(conn_rows(*j.a))
+        Ub = sp.csr_matrix(conn_rows(*j.b))
+        blk = [sp.csr_matrix((len(A), s)) for s in sizes.values()]
+        names = list(system.components)
+        blk[names.index(j.a[0])] = sp.csr_matrix(A) @ Ua
+        blk[names.index(j.b[0])] = sp.csr_matrix(B) @ Ub
+        rows.append(sp.hstack(blk))
+        info.append((j, slice(r0, r0 + len(A)), A, B))
+        r0 += len(A)
+    C = sp.vstack(rows).tocsr() if rows else sp.csr_matrix((0, k))
+    return C, info, off
+
+
+class _FullRows:
+    """Connection rows of full-order components (rows of each component's ``T``)."""
+
+    def __init__(self, system: System):
+        self.system = system
+
+    def size(self, name):
+        return self.system.components[name].n
+
+    def __call__(self, comp, conn):
+        c = self.system.components[comp]
+        return c.dof_rows(c.connection(conn).node)
+
+
+def eliminate(C: sp.csr_matrix, candidates: list[np.ndarray], src: str = "") -> sp.csr_matrix:
+    """Sparse null-space basis ``P`` of ``C`` by eliminating slave DOFs joint by joint.
+
+    ``candidates[j]`` lists, for the rows of joint ``j`` (taken in order, ``l_j`` rows each), the
+    stacked DOFs allowed to become slaves (one connection node's independent DOFs). The slaves are
+    the pivots of a column-pivoted QR of ``C[rows_j, cand]``; then
+    ``x_s = -C_ss^-1 C_so x_o`` and substitution resolves chains of joints.
+    """
+    p = C.shape[1]
+    C = C.tocsr()
+    slaves, exprs = [], []
+    is_slave = np.zeros(p, bool)
+    for rows_j, cand in candidates:
+        Cj = C[rows_j]
+        l = Cj.shape[0]
+        block = Cj[:, cand].toarray()
+        _, R, piv = sla.qr(block, pivoting=True, mode="economic")
+        if l == 0:
+            continue
+        if abs(R[l - 1, l - 1]) < 1e-10 * max(abs(R[0, 0]), 1e-300):
+            raise ModelError(f"{src}: joint rows {rows_j} cannot be eliminated: the locked DOFs are "
+                             "not independent on the connection node")
+        s = np.asarray(cand)[piv[:l]]
+        if np.any(is_slave[s]):
+            raise ModelError(f"{src}: a connection DOF is constrained by two joints (closed loops "
+                             "are not supported)")
+        is_slave[s] = True
+        Cs = Cj[:, s].toarray()
+        keep = np.ones(p, bool)
+        keep[s] = False
+        others = (Cj @ sp.diags(keep.astype(float))).tocsr()
+        others.eliminate_zeros()
+        cols = np.unique(others.indices)
+        # x_s = -C_ss^-1 C_so x_o on the few columns the joint rows touch
+        Xc = -np.linalg.solve(Cs, others[:, cols].toarray())
+        X = sp.csr_matrix((Xc.ravel(), (np.repeat(np.arange(l), len(cols)), np.tile(cols, l))),
+                          shape=(l, p))
+        expr = sp.csr_matrix(X)
+        slaves.append(s)
+        exprs.append(expr)
+    masters = np.flatnonzero(~is_slave)
+    index = -np.ones(p, dtype=np.int64)
+    index[masters] = np.arange(len(masters))
+    # E: stacked DOFs in terms of stacked DOFs (identity on masters, expressions on slaves)
+    S = sp.csr_matrix((np.ones(len(masters)), (masters, masters)), shape=(p, p))
+    for s, expr in zip(slaves, exprs, strict=True):
+        rows = sp.csr_matrix((np.ones(len(s)), (s, np.arange(len(s)))), shape=(p, len(s)))
+        S = S + rows @ expr
+    S = S.tocsr()
+    # resolve chains: repeatedly substitute slave columns until none remain
+    for _ in range(len(slaves) + 1):
+        slave_cols = S[:, is_slave]
+        if slave_cols.nnz == 0:
+            break
+        S = _substitute(S, is_slave)
+    else:
+        raise ModelError(f"{src}: joint elimination did not resolve (a loop of joints?)")
+    P = S[:, masters].tocsr()
+    P.eliminate_zeros()
+    return P
+
+
+def _substitute(S: sp.csr_matrix, is_slave: np.ndarray) -> sp.csr_matrix:
+    """One substitution pass ``S <- S_masters + S_slaves S[slaves]`` (resolves one chain level)."""
+    p = S.shape[0]
+    D = sp.diags(is_slave.astype(float), shape=(p, p))
+    Mk = sp.diags((~is_slave).astype(float), shape=(p, p))
+    return (S @ Mk + (S @ D) @ S).tocsr()
+
+
+def slave_candidates(system: System, info, conn_index) -> list:
+    """For each joint: its constraint rows and the connection DOFs that may become slaves.
+
+    ``b``'s connection node is preferred (it is the side that turns); if its DOFs are not
+    independent (a second connection of a rigid body, say), ``a``'s are used.
+    """
+    out = []
+    for j, rows, _, _ in info:
+        cand = conn_index(*j.b)
+        if cand is None:
+            cand = conn_index(*j.a)
+        if cand is None:
+            raise ModelError(f"{system.source}: joint {j.name!r}: neither connection node has six "
+                             "independent DOFs to eliminate")
+        out.append((rows, cand))
+    return out
+
+
+def assemble(system: System, config: dict | None = None) -> Assembled:
+    """Assemble ``K_nn, M_nn, G_na, H_mn`` and the sparse ``P(alpha)`` at a configuration."""
+    off = system.offsets
+
+    def conn_index(comp, conn):
+        c = system.components[comp]
+        d = c.dofs[c.connection(conn).node]
+        return None if np.any(d < 0) else d + off[comp]
+
+    C, info, _ = constraint_matrix(system, config, _FullRows(system))
+    P = eliminate(C, slave_candidates(system, info, conn_index), system.source)
+    Kb = sp.block_diag([c.K for c in system.components.values()], format="csr")
+    Mb = sp.block_diag([c.M for c in system.components.values()], format="csr")
+    K = (P.T @ Kb @ P).tocsr()
+    M = (P.T @ Mb @ P).tocsr()
+    K = 0.5 * (K + K.T)
+    M = 0.5 * (M + M.T)
+    blocks = {}
+    for name, c in system.components.items():
+        blocks[name] = slice(off[name], off[name] + c.n)
+    G = (P.T @ system.G()).tocsr()
+    H = (system.H() @ P).tocsr()
+    return Assembled(dict(config or {}), K.tocsr(), M.tocsr(), G, H, P, C, blocks,
+                     system.expected_rigid())
+
+
+def signal_terms(system_components: dict, spec_at: str, dof, value: float, src: str,
+                 item: str) -> Term:
+    """Parse ``at = "component.connection"`` (or ``"component.node:17"``) into a :class:`Term`."""
+    if not isinstance(spec_at, str) or "." not in spec_at:
+        raise ModelError(f"{src}: {item}: 'at' must be 'component.connection', got {spec_at!r}")
+    comp, where = spec_at.split(".", 1)
+    if comp not in system_components:
+        raise ModelError(f"{src}: {item}: component {comp!r} does not exist (have: "
+                         f"{', '.join(system_components)})")
+    c = system_components[comp]
+    if where.startswith("node:"):
+        node = int(where[5:])
+        if not 0 <= node < len(c.nodes):
+            raise ModelError(f"{src}: {item}: node {node} does not exist in {comp!r}")
+    else:
+        node = c.connection(where).node
+    try:
+        slot = dof_index(dof)
+    except ModelError as e:
+        raise ModelError(f"{src}: {item}: {e}") from None
+    if not isinstance(value, (int, float)) or not np.isfinite(value):
+        raise ModelError(f"{src}: {item}: value must be a number, got {value!r}")
+    return Term(comp, node, slot, float(value))
