@@ -310,13 +310,16 @@ class _FullRows:
         return c.dof_rows(c.connection(conn).node)
 
 
-def eliminate(C: sp.csr_matrix, candidates: list[np.ndarray], src: str = "") -> sp.csr_matrix:
+def eliminate(C: sp.csr_matrix, candidates: list, src: str = "", slaves_given=None):
     """Sparse null-space basis ``P`` of ``C`` by eliminating slave DOFs joint by joint.
 
     ``candidates[j]`` lists, for the rows of joint ``j`` (taken in order, ``l_j`` rows each), the
     stacked DOFs allowed to become slaves (one connection node's independent DOFs). The slaves are
     the pivots of a column-pivoted QR of ``C[rows_j, cand]``; then
-    ``x_s = -C_ss^-1 C_so x_o`` and substitution resolves chains of joints.
+    ``x_s = -C_ss^-1 C_so x_o`` and substitution resolves chains of joints. ``slaves_given``
+    (one array per joint) reuses an earlier choice, so that the minimal coordinates ``x_n`` mean the
+    same DOFs at every configuration (the paper's one-angle projection relies on it).
+    Returns ``P`` and the slaves used.
     """
     p = C.shape[1]
     C = C.tocsr()
@@ -325,19 +328,27 @@ def eliminate(C: sp.csr_matrix, candidates: list[np.ndarray], src: str = "") -> 
     for rows_j, cand in candidates:
         Cj = C[rows_j]
         l = Cj.shape[0]
-        block = Cj[:, cand].toarray()
-        _, R, piv = sla.qr(block, pivoting=True, mode="economic")
         if l == 0:
+            slaves.append(np.zeros(0, dtype=np.int64))
+            exprs.append(sp.csr_matrix((0, p)))
             continue
-        if abs(R[l - 1, l - 1]) < 1e-10 * max(abs(R[0, 0]), 1e-300):
-            raise ModelError(f"{src}: joint rows {rows_j} cannot be eliminated: the locked DOFs are "
-                             "not independent on the connection node")
-        s = np.asarray(cand)[piv[:l]]
+        if slaves_given is not None:
+            s = np.asarray(slaves_given[len(slaves)])
+        else:
+            block = Cj[:, cand].toarray()
+            _, R, piv = sla.qr(block, pivoting=True, mode="economic")
+            if abs(R[l - 1, l - 1]) < 1e-10 * max(abs(R[0, 0]), 1e-300):
+                raise ModelError(f"{src}: joint rows {rows_j} cannot be eliminated: the locked DOFs "
+                                 "are not independent on the connection node")
+            s = np.asarray(cand)[piv[:l]]
         if np.any(is_slave[s]):
             raise ModelError(f"{src}: a connection DOF is constrained by two joints (closed loops "
                              "are not supported)")
         is_slave[s] = True
         Cs = Cj[:, s].toarray()
+        if np.linalg.cond(Cs) > 1e10:
+            raise ModelError(f"{src}: joint rows {rows_j}: the slave DOFs chosen at the first "
+                             "configuration cannot be eliminated at this one")
         keep = np.ones(p, bool)
         keep[s] = False
         others = (Cj @ sp.diags(keep.astype(float))).tocsr()
@@ -369,7 +380,7 @@ def eliminate(C: sp.csr_matrix, candidates: list[np.ndarray], src: str = "") -> 
         raise ModelError(f"{src}: joint elimination did not resolve (a loop of joints?)")
     P = S[:, masters].tocsr()
     P.eliminate_zeros()
-    return P
+    return P, slaves
 
 
 def _substitute(S: sp.csr_matrix, is_slave: np.ndarray) -> sp.csr_matrix:
@@ -408,7 +419,10 @@ def assemble(system: System, config: dict | None = None) -> Assembled:
         return None if np.any(d < 0) else d + off[comp]
 
     C, info, _ = constraint_matrix(system, config, _FullRows(system))
-    P = eliminate(C, slave_candidates(system, info, conn_index), system.source)
+    given = getattr(system, "_slaves", None)
+    P, used = eliminate(C, slave_candidates(system, info, conn_index), system.source, given)
+    if given is None:
+        system._slaves = used
     Kb = sp.block_diag([c.K for c in system.components.values()], format="csr")
     Mb = sp.block_diag([c.M for c in system.components.values()], format="csr")
     K = (P.T @ Kb @ P).tocsr()

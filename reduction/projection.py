@@ -1,0 +1,166 @@
+"""Component bases for P&A and EP&A (METHOD.md sections 4, 6, 7).
+
+P&A: the kept system modes of each configuration projected onto each component,
+``Psi_c = P_c(alpha_j) Phi_nk(alpha_j)``, stacked over configurations, orthonormalised.
+EP&A system level: the same with ``[Phi_nk, Phi_na]``. EP&A component level: the P&A basis, the
+component's rigid-body modes and its residual inertia-relief attachment modes.
+
+Orthonormalisation is in the component's mass metric: with ``Psi^T M_c Psi = W S^2 W^T`` the basis
+is ``V_c = Psi W_r S_r^-1`` over singular values ``S_r > svd_rtol * S_max``. This is the SVD of
+``M_c^(1/2) Psi``: it does not depend on units (metres against radians) and gives ``V^T M_c V = I``.
+The span is what makes captured modes exact; the metric only decides which directions count as
+dependent.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from fe import Component, ModelError
+
+
+@dataclass
+class Basis:
+    """A component basis ``V`` (n_c x r, ``V^T M_c V = I``) and how it was made."""
+
+    name: str
+    V: np.ndarray
+    projected: int
+    dropped: int
+    parts: dict = field(default_factory=dict)  # how many vectors came from what
+
+    @property
+    def r(self) -> int:
+        return self.V.shape[1]
+
+
+def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "") -> tuple:
+    """``V`` with ``V^T M V = I`` spanning ``Psi`` up to ``rtol``; returns ``(V, dropped)``."""
+    Psi = np.asarray(Psi, float)
+    if Psi.shape[1] == 0:
+        raise ModelError(f"component {name!r}: the projected basis is empty")
+    # scale columns first so tiny and large vectors compete fairly
+    norms = np.sqrt(np.maximum(np.einsum("ij,ij->j", Psi, M @ Psi), 0.0))
+    ok = norms > 0
+    if not np.any(norms > 1e-300):
+        raise ModelError(f"component {name!r}: every projected vector is zero")
+    Psi = Psi[:, ok] / norms[ok]
+    Gm = Psi.T @ (M @ Psi)
+    Gm = 0.5 * (Gm + Gm.T)
+    s2, W = sla.eigh(Gm)
+    s2, W = s2[::-1], W[:, ::-1]
+    s = np.sqrt(np.clip(s2, 0.0, None))
+    keep = s > rtol * s[0]
+    V = Psi @ (W[:, keep] / s[keep])
+    # one re-orthonormalisation pass: Gram matrices lose accuracy as s^2 (cheap at r columns)
+    G2 = V.T @ (M @ V)
+    L = np.linalg.cholesky(0.5 * (G2 + G2.T))
+    V = np.linalg.solve(L, V.T).T
+    return V, int(Psi.shape[1] + (~ok).sum() - keep.sum())
+
+
+def project_sets(system, sets, projection_assembled=None) -> dict[str, np.ndarray]:
+    """Stack ``P_c Phi`` over the configuration sets ``[(Assembled, Phi_n x k), ...]`` per component.
+
+    With ``projection_assembled`` (the paper's variant) every set is projected with that one
+    configuration's ``P_c`` instead of its own.
+    """
+    out = {name: [] for name in system.components}
+    for asm, Phi in sets:
+        use = projection_assembled if projection_assembled is not None else asm
+        for name in system.components:
+            out[name].append(np.asarray(use.P_c(name) @ Phi))
+    return {k: np.hstack(v) for k, v in out.items()}
+
+
+def rigid_modes(comp: Component) -> np.ndarray:
+    """The component's rigid-body modes, mass-orthonormal (geometric: exact null space of K)."""
+    R = comp.rigid_body_vectors(comp.mass_properties()["center"] if comp.M.nnz else (0, 0, 0))
+    V, _ = orthonormalize(R, comp.M, 1e-10, comp.name)
+    return V
+
+
+def pa_bases(system, Psi: dict, rtol: float = 1e-8, add_rigid: bool = False) -> dict[str, Basis]:
+    """Orthonormalised component bases from projected vectors (P&A, or EP&A system level).
+
+    Rigid components keep their full 6-DOF space. ``add_rigid`` puts each free component's own
+    rigid-body modes in front (the component-level variant needs them).
+    """
+    bases = {}
+    for name, comp in system.components.items():
+        if comp.rigid or comp.n <= 6:
+            bases[name] = Basis(name, np.linalg.inv(np.linalg.cholesky(comp.M.toarray())).T,
+                                Psi[name].shape[1], 0, {"full": comp.n})
+            continue
+        X = Psi[name]
+        parts = {"projected": X.shape[1]}
+        if add_rigid and not comp.supported:
+            R = rigid_modes(comp)
+            X = np.hstack([R, X])
+            parts["rigid"] = R.shape[1]
+        V, dropped = orthonormalize(X, comp.M, rtol, name)
+        bases[name] = Basis(name, V, Psi[name].shape[1], dropped, parts)
+    return bases
+
+
+def attachment_loads(system, name: str) -> sp.csr_matrix:
+    """``F_a`` of a component: unit loads on every connection DOF and every input DOF (n_c x a).
+
+    Loads are columns of ``T^T`` so that a connection on a dependent node (a second connection of
+    a rigid body, a spider slave) still loads the independent DOFs it acts through.
+    """
+    comp = system.components[name]
+    cols = []
+    for conn in comp.connections.values():
+        cols.append(comp.dof_rows(conn.node).T)
+    for sig in system.inputs:
+        for t in sig.terms:
+            if t.component == name:
+                cols.append(comp.dof_rows(t.node, [t.slot]).T)
+    return sp.hstack(cols).tocsr() if cols else sp.csr_matrix((comp.n, 0))
+
+
+def epa_component_bases(system, pa: dict[str, Basis], rtol: float = 1e-8, support=None,
+                        factors=None) -> dict[str, Basis]:
+    """EP&A component level: ``[Theta_c, Psi_res]`` orthonormalised, per flexible component.
+
+    ``Theta_c = V_c T_c`` from the projected component eigenproblem (the component's own rigid
+    modes are in ``V_c``: :func:`pa_bases` with ``add_rigid``), and
+
+        Psi_res = (P^T S P - Theta_f Lambda_f^-1 Theta_f^T) F_a,   P = I - M Theta_r Theta_r^T
+
+    ``P^T S P`` is the inertia-relief flexibility: the sum over all flexible modes of the free
+    component, so ``Psi_res`` is the static part of the component's truncated modes under unit
+    loads at its interface and input DOFs.
+    """
+    from .statics import elastic_flexibility_apply
+
+    out = {}
+    for name, comp in system.components.items():
+        b = pa[name]
+        if comp.rigid or comp.n <= 6:
+            out[name] = b
+            continue
+        V = b.V
+        Kr = V.T @ (comp.K @ V)
+        lam, Tm = sla.eigh(0.5 * (Kr + Kr.T))  # V^T M V = I
+        nr = 0 if comp.supported else 6 * comp.bodies
+        Theta = V @ Tm
+        Theta_f, lam_f = Theta[:, nr:], lam[nr:]  # Theta[:, :nr]: the rigid modes
+        Fa = attachment_loads(system, name)
+        if comp.supported:
+            FeFa = elastic_flexibility_apply(comp.K, comp.M, np.zeros((comp.n, 0)), Fa)
+        else:
+            FeFa = elastic_flexibility_apply(comp.K, comp.M, rigid_modes(comp), Fa,
+                                             support=None if support is None else support.get(name))
+        Psi_res = FeFa - Theta_f @ ((Theta_f.T @ Fa) / lam_f[:, None])
+        X = np.hstack([Theta, Psi_res])
+        Vn, dropped = orthonormalize(X, comp.M, rtol, name)
+        parts = dict(b.parts)
+        parts["residual"] = Psi_res.shape[1]
+        out[name] = Basis(name, Vn, b.projected, b.dropped + dropped, parts)
+    return out

@@ -1,0 +1,132 @@
+"""Reduced components and their reassembly at any configuration (METHOD.md section 4).
+
+A reduced component is ``M^ = V^T M V``, ``K^ = V^T K V`` with, for every connection, the 6 x r
+rows ``U^ = T_conn V`` and, for every DOF an input or output acts on, one row. At a configuration
+the joint blocks of :func:`reduction.system.joint_blocks` give
+
+    D(alpha) = [A_j U^_a,  B_j U^_b]_j   (l x j),   D = U [S 0] [P_jl P_js]^T
+
+and the reduced system ``M_ss = P_js^T blkdiag(M^_c) P_js``, ``K_ss``, ``G_sa``, ``H_ms`` alike.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+from fe import DOF_NAMES, ModelError
+
+from .system import System, constraint_matrix
+
+
+@dataclass
+class ReducedComponent:
+    """A reduced component: ``M``, ``K`` (r x r), connection rows (6 x r), DOF rows (r,)."""
+
+    name: str
+    M: np.ndarray
+    K: np.ndarray
+    conn: dict[str, np.ndarray]
+    dof_rows: dict[tuple[int, int], np.ndarray] = field(default_factory=dict)
+    V: np.ndarray | None = None  # n_c x r, kept to recover full-order shapes (not exported)
+    node_names: dict[int, str] = field(default_factory=dict)
+
+    @property
+    def r(self) -> int:
+        return self.M.shape[0]
+
+
+def reduce_component(system: System, name: str, V: np.ndarray) -> ReducedComponent:
+    """Project component ``name`` on basis ``V`` and keep the rows joints and signals need."""
+    comp = system.components[name]
+    KV = comp.K @ V
+    MV = comp.M @ V
+    Mr = V.T @ MV
+    Kr = V.T @ KV
+    conn = {cn: np.asarray(comp.dof_rows(c.node) @ V) for cn, c in comp.connections.items()}
+    rows = {}
+    node_names = {c.node: cn for cn, c in comp.connections.items()}
+    for sig in system.inputs + system.outputs:
+        for t in sig.terms:
+            if t.component == name:
+                rows[(t.node, t.slot)] = np.asarray(comp.dof_rows(t.node, [t.slot]) @ V).ravel()
+    return ReducedComponent(name, 0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T), conn, rows, V, node_names)
+
+
+@dataclass
+class ReducedSystem:
+    """A reduced system at one configuration."""
+
+    config: dict
+    M: np.ndarray
+    K: np.ndarray
+    G: np.ndarray  # s x a
+    H: np.ndarray  # m x s
+    P: np.ndarray  # j x s, null space of D
+    blocks: dict  # component -> slice of the stacked reduced coordinates
+    constraint_rank: int
+
+    @property
+    def n(self) -> int:
+        return self.M.shape[0]
+
+
+class _ReducedRows:
+    def __init__(self, reduced: dict[str, ReducedComponent]):
+        self.reduced = reduced
+
+    def size(self, name):
+        return self.reduced[name].r
+
+    def __call__(self, comp, conn):
+        return self.reduced[comp].conn[conn]
+
+
+def reassemble(system: System, reduced: dict[str, ReducedComponent], config: dict | None,
+               rtol: float = 1e-10) -> ReducedSystem:
+    """Reduced system at ``config``: null space of ``D(alpha)`` by dense SVD (small: j columns)."""
+    C, _, off = constraint_matrix(system, config, _ReducedRows(reduced))
+    D = C.toarray()
+    j = D.shape[1]
+    if D.shape[0]:
+        _, s, Vt = sla.svd(D, full_matrices=True)
+        rank = int(np.sum(s > rtol * max(s[0], 1e-300)))
+        P = Vt[rank:].T
+    else:
+        rank, P = 0, np.eye(j)
+    Mb = sla.block_diag(*[reduced[n].M for n in system.components])
+    Kb = sla.block_diag(*[reduced[n].K for n in system.components])
+    M = P.T @ Mb @ P
+    K = P.T @ Kb @ P
+    blocks = {n: slice(off[n], off[n] + reduced[n].r) for n in system.components}
+    G = P.T @ signal_matrix(system, reduced, system.inputs, off, j).T
+    H = signal_matrix(system, reduced, system.outputs, off, j) @ P
+    return ReducedSystem(dict(config or {}), 0.5 * (M + M.T), 0.5 * (K + K.T), G, H, P, blocks, rank)
+
+
+def signal_matrix(system, reduced, signals, off, j) -> np.ndarray:
+    """Rows of the signals over the stacked reduced coordinates (len(signals) x j)."""
+    out = np.zeros((len(signals), j))
+    for i, s in enumerate(signals):
+        for t in s.terms:
+            row = reduced[t.component].dof_rows[(t.node, t.slot)]
+            out[i, off[t.component]: off[t.component] + len(row)] += t.value * row
+    return out
+
+
+def dof_label(rc: ReducedComponent, node: int, slot: int) -> str:
+    """``dof_<connection>_<dof>`` for a connection node, else ``dof_node<N>_<dof>``."""
+    where = rc.node_names.get(node, f"node{node}")
+    return f"dof_{where}_{DOF_NAMES[slot]}"
+
+
+def check_reduced(reduced: dict[str, ReducedComponent], system: System) -> None:
+    """Every component of the system has a reduced model with its connection rows."""
+    for name, comp in system.components.items():
+        if name not in reduced:
+            raise ModelError(f"no reduced model for component {name!r}")
+        missing = set(comp.connections) - set(reduced[name].conn)
+        if missing:
+            raise ModelError(f"reduced component {name!r} lacks connection rows {sorted(missing)}")

@@ -1,0 +1,286 @@
+"""One reduction study: full order at every angle, selection, bases, reassembly, comparisons.
+
+This is what ``epa reduce`` runs. It returns plain data (a :class:`Study` with a JSON-ready
+``summary``) plus the reduced component models; it never prints (progress goes through the
+``progress`` callback) and never plots.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+from fe import ModelError
+
+from . import eigen, projection, selection, statics
+from .reassembly import ReducedComponent, reassemble, reduce_component
+from .system import System, assemble
+
+METHODS = ("pa", "epa-system", "epa-component")
+
+DEFAULTS = {
+    "count": 6,  # flexible modes kept per design configuration, by MIC
+    "threshold": None,  # normalised MIC threshold (0..1), optional
+    "selection_band_hz": None,  # candidates restricted to a band; default: the response band
+    "modes": None,  # full-order modes computed per configuration; default from count and band
+    "methods": list(METHODS),
+    "projection": "own",  # or "clock=300": the paper's one-angle variant
+    "svd_rtol": 1e-8,
+    "residual_at": "all",  # EP&A system level: residual vectors at all design configurations
+    "frf_points": 400,
+    "frf_range_hz": [0.1, 100.0],
+}
+
+
+def settings_of(system: System, overrides: dict | None = None) -> dict:
+    """Reduction settings: defaults, then the system file's [reduction], then ``overrides``."""
+    s = dict(DEFAULTS)
+    unknown = set(system.reduction) - set(DEFAULTS)
+    if unknown:
+        raise ModelError(f"{system.source}: [reduction] unknown key(s) {sorted(unknown)} "
+                         f"(valid: {sorted(DEFAULTS)})")
+    s.update(system.reduction)
+    s.update({k: v for k, v in (overrides or {}).items() if v is not None})
+    bad = [m for m in s["methods"] if m not in METHODS]
+    if bad:
+        raise ModelError(f"unknown method(s) {bad}: valid methods are {', '.join(METHODS)}")
+    return s
+
+
+def parse_config(text: str, system: System) -> dict:
+    """``"clock=300"`` -> ``{"clock": 300.0}`` (several as ``a=1,b=2``)."""
+    out = {}
+    for part in str(text).split(","):
+        if "=" not in part:
+            raise ModelError(f"configuration {text!r}: expected name=value, e.g. clock=300")
+        k, v = part.split("=", 1)
+        try:
+            out[k.strip()] = float(v)
+        except ValueError:
+            raise ModelError(f"configuration {text!r}: {v!r} is not a number") from None
+    system.angles(out)
+    return out
+
+
+@dataclass
+class FullOrder:
+    """Full-order results at one configuration."""
+
+    config: dict
+    asm: object
+    modes: eigen.Modes
+    gain: np.ndarray  # m x a pseudo-static gain
+    selected: np.ndarray  # indices into modes (flexible, by MIC)
+    score: np.ndarray
+    F_e_G: np.ndarray  # n x a inertia-relief static response
+    timings_s: dict = field(default_factory=dict)
+
+
+def full_order(system: System, config: dict, s: dict, progress=None) -> FullOrder:
+    """Assemble, solve modes, pseudo-static gain and MIC selection at one configuration."""
+    t = {}
+    t0 = time.perf_counter()
+    asm = assemble(system, config)
+    t["assembly"] = time.perf_counter() - t0
+    nr = asm.expected_rigid
+    count = s["count"] or 0
+    nmodes = s["modes"] or (nr or 0) + max(3 * count, 30)
+    nmodes = min(nmodes, asm.n - 1)
+    t0 = time.perf_counter()
+    md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr)
+    t["eigensolve"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    Phi_r = md.Phi[:, : md.n_rigid]
+    G = asm.G.toarray()
+    F_e_G = statics.elastic_flexibility_apply(asm.K, asm.M, Phi_r, G)
+    F_e_G = F_e_G.reshape(asm.n, -1)
+    gain = np.asarray(asm.H @ F_e_G)
+    t["statics"] = time.perf_counter() - t0
+    mic = selection.modal_influence(md.omega2, md.Phi, G, asm.H, md.n_rigid)
+    score = selection.mic_score(mic)
+    band = s["selection_band_hz"] or system.response.get("band_hz")
+    sel = selection.select(md.frequencies_hz, score, md.n_rigid, count=s["count"],
+                           threshold=s["threshold"], band_hz=band)
+    if progress:
+        progress(f"full order at {config}: {asm.n} DOFs, {md.n_rigid} rigid, "
+                 f"{len(sel)} selected, {sum(t.values()):.1f} s")
+    return FullOrder(config, asm, md, gain, sel, score, F_e_G, t)
+
+
+def design_sets(fulls: list[FullOrder], method: str, s: dict):
+    """The vectors each design configuration contributes: rigid + selected (+ residuals)."""
+    sets = []
+    for fo in fulls:
+        md = fo.modes
+        idx = np.concatenate([np.arange(md.n_rigid), fo.selected])
+        Phi = md.Phi[:, idx]
+        if method == "epa-system" and (s["residual_at"] == "all" or fo.config in s["residual_at"]):
+            Phi_kf = md.Phi[:, fo.selected]
+            Phi_na = statics.truncation_residual(fo.F_e_G, Phi_kf, md.omega2[fo.selected],
+                                                 fo.asm.G.toarray())
+            Phi = np.hstack([Phi, Phi_na])
+        sets.append((fo.asm, Phi))
+    return sets
+
+
+def build_reduced(system: System, fulls: list[FullOrder], method: str, s: dict,
+                  projection_fo: FullOrder | None = None):
+    """Component bases and reduced components for one method."""
+    sets = design_sets(fulls, "epa-system" if method == "epa-system" else "pa", s)
+    Psi = projection.project_sets(system, sets,
+                                  None if projection_fo is None else projection_fo.asm)
+    if method == "epa-component":
+        pa = projection.pa_bases(system, Psi, s["svd_rtol"], add_rigid=True)
+        bases = projection.epa_component_bases(system, pa, s["svd_rtol"])
+    else:
+        bases = projection.pa_bases(system, Psi, s["svd_rtol"])
+    reduced = {n: reduce_component(system, n, b.V) for n, b in bases.items()}
+    return bases, reduced
+
+
+def mac_matrix(X, Y, Mb) -> np.ndarray:
+    """Mass-weighted MAC between columns: ``(x^T M y)^2 / (x^T M x)(y^T M y)``."""
+    MY = Mb @ Y
+    num = (X.T @ MY) ** 2
+    return num / np.outer(np.einsum("ij,ij->j", X, Mb @ X), np.einsum("ij,ij->j", Y, MY))
+
+
+def compare(system, fo: FullOrder, reduced: dict[str, ReducedComponent], targets, s,
+            Mb, rigid_ref: float) -> dict:
+    """Reassemble at ``fo.config`` and compare with the full order: modes, MAC, gain."""
+    rs = reassemble(system, reduced, fo.config)
+    w, Z = sla.eigh(rs.K, rs.M)
+    nr = int(np.sum(w < 1e-6 * rigid_ref))
+    f = np.sqrt(np.clip(w, 0, None)) / (2 * np.pi)
+    f[:nr] = 0.0
+    # full-order shapes of the reduced modes on the stacked component DOFs
+    Vb = sla.block_diag(*[reduced[n].V for n in system.components])
+    Xr = Vb @ (rs.P @ Z[:, nr:])
+    Xf = np.asarray(fo.asm.P @ fo.modes.Phi[:, targets])
+    mac = mac_matrix(Xf, Xr, Mb) if len(targets) and Xr.shape[1] else np.zeros((len(targets), 0))
+    kept, used = [], set()
+    for i, ti in enumerate(targets):
+        order = np.argsort(-mac[i])
+        j = next((int(k) for k in order if int(k) not in used), None)
+        if j is None:
+            continue
+        used.add(j)
+        ff, fr = float(fo.modes.frequencies_hz[ti]), float(f[nr + j])
+        kept.append({"full_hz": ff, "reduced_hz": fr, "rel_error": abs(fr - ff) / ff,
+                     "mac": float(mac[i, j])})
+    extraneous = [float(f[nr + j]) for j in range(Xr.shape[1]) if j not in used]
+    gain = statics.modal_gain(w, Z, rs.G, rs.H, nr)
+    rel = np.abs(gain - fo.gain) / np.maximum(np.abs(fo.gain), 1e-300)
+    return {"reduced": rs, "w": w, "Z": Z, "n_rigid": nr, "frequencies_hz": f,
+            "kept": kept, "extraneous_hz": extraneous, "gain": gain, "gain_rel_error": rel}
+
+
+def targets_at(fo: FullOrder) -> np.ndarray:
+    """The modes a reduced model is judged on at a configuration: the MIC selection there."""
+    return fo.selected
+
+
+@dataclass
+class Study:
+    """Everything a report needs, as plain data, plus the reduced component models."""
+
+    summary: dict
+    reduced: dict  # method -> {component: ReducedComponent}
+    fulls: list
+    evaluations: dict = field(default_factory=dict)
+
+
+def run_study(system: System, overrides: dict | None = None, progress=None) -> Study:
+    """Full order at every design and evaluate configuration, then every method's reduction."""
+    s = settings_of(system, overrides)
+    timings = {}
+    t0 = time.perf_counter()
+    designs = system.design_configurations() or [{}]
+    evals = system.evaluate_configurations()
+    fulls = [full_order(system, c, s, progress) for c in designs]
+    evfulls = [full_order(system, c, s, progress) for c in evals]
+    timings["full_order"] = time.perf_counter() - t0
+    proj = s["projection"]
+    proj_fo = None
+    if proj != "own":
+        pc = parse_config(proj, system)
+        proj_fo = next((fo for fo in fulls if fo.config == pc), None)
+        if proj_fo is None:
+            raise ModelError(f"projection configuration {proj!r} is not one of the design "
+                             f"configurations {[fo.config for fo in fulls]}")
+    Mb = _stacked_mass(system)
+    reduced_all, per_method = {}, {}
+    for method in s["methods"]:
+        t1 = time.perf_counter()
+        bases, reduced = build_reduced(system, fulls, method, s, proj_fo)
+        reduced_all[method] = reduced
+        per_method[method] = {"bases": bases}
+        timings[f"reduce_{method}"] = time.perf_counter() - t1
+        if progress:
+            progress(f"{method}: component sizes "
+                     + ", ".join(f"{n} {b.r}" for n, b in bases.items()))
+    results = []
+    t1 = time.perf_counter()
+    for fo, design in [(f, True) for f in fulls] + [(f, False) for f in evfulls]:
+        ref = float(fo.modes.omega2[fo.modes.n_rigid]) if len(fo.modes.omega2) > fo.modes.n_rigid else 1.0
+        entry = {"at": fo.config, "design": design, "full": full_entry(system, fo), "methods": {}}
+        for method in s["methods"]:
+            cmp_ = compare(system, fo, reduced_all[method], targets_at(fo), s, Mb, ref)
+            entry["methods"][method] = method_entry(system, cmp_)
+            entry["methods"][method]["_cmp"] = cmp_
+        results.append(entry)
+    timings["compare"] = time.perf_counter() - t1
+    summary = {
+        "system": system.name,
+        "settings": {k: v for k, v in s.items()},
+        "inputs": [i.name for i in system.inputs],
+        "outputs": [o.name for o in system.outputs],
+        "components": {n: {"dofs": c.n} for n, c in system.components.items()},
+        "reduced_components": {m: {n: {"dofs": b.r, "projected": b.projected, "dropped": b.dropped,
+                                       "parts": b.parts}
+                                   for n, b in per_method[m]["bases"].items()}
+                               for m in s["methods"]},
+        "results": results,
+        "timings_s": {**timings, "per_configuration": [
+            {"at": fo.config, **fo.timings_s} for fo in fulls + evfulls]},
+    }
+    return Study(summary, reduced_all, fulls + evfulls)
+
+
+def _stacked_mass(system):
+    import scipy.sparse as sp
+
+    return sp.block_diag([c.M for c in system.components.values()], format="csr")
+
+
+def gain_dict(system, E) -> dict:
+    """``{output: {input: value}}``."""
+    return {o.name: {i.name: float(E[r, c]) for c, i in enumerate(system.inputs)}
+            for r, o in enumerate(system.outputs)}
+
+
+def full_entry(system, fo: FullOrder) -> dict:
+    md = fo.modes
+    return {"dofs": int(fo.asm.n), "rigid_body_modes": int(md.n_rigid),
+            "frequencies_hz": [float(x) for x in md.frequencies_hz],
+            "selected_hz": [float(md.frequencies_hz[i]) for i in fo.selected],
+            "pseudo_static_gain": gain_dict(system, fo.gain),
+            "max_residual": float(np.max(md.residuals[md.n_rigid:])) if len(md.residuals) > md.n_rigid else 0.0}
+
+
+def method_entry(system, c: dict) -> dict:
+    kept = c["kept"]
+    return {
+        "dofs": int(c["reduced"].n),
+        "rigid_body_modes": int(c["n_rigid"]),
+        "frequencies_hz": [float(x) for x in c["frequencies_hz"]],
+        "kept": kept,
+        "extraneous_hz": c["extraneous_hz"],
+        "pseudo_static_gain": gain_dict(system, c["gain"]),
+        "pseudo_static_gain_rel_error": gain_dict(system, c["gain_rel_error"]),
+        "kept_max_rel_error": max((k["rel_error"] for k in kept), default=0.0),
+        "kept_min_mac": min((k["mac"] for k in kept), default=1.0),
+    }
