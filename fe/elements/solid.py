@@ -1,0 +1,240 @@
+"""Linear elastic solids assembled by scikit-fem on the sub-mesh of the solid cells.
+
+For each group of cells scikit-fem builds, over ``ElementVector`` of the cell's element,
+
+    K = int_V  eps(v) : C eps(u) dV,    C eps = 2 mu eps + lambda tr(eps) I,
+    M = int_V  rho  u . v dV,
+
+with ``lambda = E nu / ((1 + nu)(1 - 2 nu))`` and ``mu = E / (2 (1 + nu))``. The matrices are mapped
+to the builder's translational slots ``6 node + (0, 1, 2)``: solid nodes have three DOFs, their
+rotations stay inactive, and joints attach to solids through rigid spiders.
+
+Supported meshio cell types (VTK node order, as meshio gives every format):
+
+=================  ======================  ==========================================================
+meshio type        scikit-fem element      geometry
+=================  ======================  ==========================================================
+``tetra``          ``ElementTetP1``        affine
+``tetra10``        ``ElementTetP2``        isoparametric (curved mid-side nodes honoured)
+``hexahedron``     ``ElementHex1``         trilinear
+``hexahedron20``   ``ElementHexS2``        trilinear: mid-side nodes must lie on the edge midpoints
+``wedge``          ``ElementWedge1``       linear x linear
+=================  ======================  ==========================================================
+
+An element is degenerate when the scaled Jacobian ``det[a b c] / (|a||b||c|)`` of the edges at one
+of its corners is below ``1e-8`` in magnitude, or changes sign between corners (a twisted or
+mis-numbered element). A uniformly inverted element (mirrored node order) is accepted: scikit-fem
+integrates with ``|det J|``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import skfem
+from skfem.helpers import dot
+from skfem.models.elasticity import lame_parameters, linear_elasticity
+
+from ..component import ComponentBuilder, ModelError
+
+# meshio (VTK) hexahedron -> scikit-fem MeshHex1 local order; the permutation skfem.io.meshio uses
+_HEX_TO_SKFEM = np.array([0, 4, 3, 1, 7, 5, 2, 6])
+
+_HEX_EDGES = [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4),
+              (0, 4), (1, 5), (2, 6), (3, 7)]
+_TET_EDGES = [(0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3)]
+
+
+@dataclass(frozen=True)
+class _SolidType:
+    """How one meshio cell type maps onto scikit-fem."""
+
+    nnodes: int
+    nvert: int
+    mesh: type
+    element: type
+    to_skfem: np.ndarray  # meshio vertex order -> skfem vertex order
+    corners: tuple  # per corner: (i, j, k, l) with edges i->j, i->k, i->l right-handed
+    edges: tuple = ()  # mid-side nodes nvert.. lie on these meshio vertex pairs
+    isoparametric: bool = False
+
+
+_HEX_CORNERS = ((0, 1, 3, 4), (1, 2, 0, 5), (2, 3, 1, 6), (3, 0, 2, 7),
+                (4, 7, 5, 0), (5, 4, 6, 1), (6, 5, 7, 2), (7, 6, 4, 3))
+_TET_CORNERS = ((0, 1, 2, 3),)
+_WEDGE_CORNERS = ((0, 1, 2, 3), (1, 2, 0, 4), (2, 0, 1, 5),
+                  (3, 5, 4, 0), (4, 3, 5, 1), (5, 4, 3, 2))
+
+SOLID_TYPES = {
+    "tetra": _SolidType(4, 4, skfem.MeshTet1, skfem.ElementTetP1, np.arange(4), _TET_CORNERS),
+    "tetra10": _SolidType(10, 4, skfem.MeshTet1, skfem.ElementTetP2, np.arange(4), _TET_CORNERS,
+                          tuple(_TET_EDGES), isoparametric=True),
+    "hexahedron": _SolidType(8, 8, skfem.MeshHex1, skfem.ElementHex1, _HEX_TO_SKFEM,
+                             _HEX_CORNERS),
+    "hexahedron20": _SolidType(20, 8, skfem.MeshHex1, skfem.ElementHexS2, _HEX_TO_SKFEM,
+                               _HEX_CORNERS, tuple(_HEX_EDGES)),
+    "wedge": _SolidType(6, 6, skfem.MeshWedge1, skfem.ElementWedge1, np.arange(6),
+                        _WEDGE_CORNERS),
+}
+
+
+def add_solids(builder: ComponentBuilder, points_index, cells, cell_type: str, *, E: float,
+               nu: float, rho: float, what: str = "solid") -> None:
+    """Add linear elastic solid cells (stiffness and consistent mass) to ``builder``.
+
+    Parameters
+    ----------
+    builder : ComponentBuilder
+    points_index : array of int or None
+        Builder node of each point number used in ``cells`` (``node = points_index[cells]``);
+        ``None`` when ``cells`` already hold builder node indices.
+    cells : (E, nnodes) int
+        Connectivity in meshio (VTK) order.
+    cell_type : str
+        A key of :data:`SOLID_TYPES`.
+    E, nu, rho : float
+        Young's modulus, Poisson's ratio (``-1 < nu < 0.5``), density.
+    what : str
+        Names the item in error messages (e.g. ``'[[solid]] #1 cells="hub"'``).
+    """
+    where = f"{builder.source}: {what}"
+    spec = _solid_type(cell_type, where)
+    _check_material(E, nu, rho, where)
+    conn = np.asarray(cells, dtype=np.int64)
+    if points_index is not None:
+        conn = np.asarray(points_index, dtype=np.int64)[conn]
+    if conn.ndim != 2 or conn.shape[1] != spec.nnodes:
+        raise ModelError(f"{where}: {cell_type} cells need {spec.nnodes} nodes each, "
+                         f"got an array of shape {conn.shape}")
+    if len(conn) == 0:
+        raise ModelError(f"{where}: no {cell_type} cells")
+    if conn.min() < 0 or conn.max() >= len(builder.nodes):
+        raise ModelError(f"{where}: cells name nodes outside 0..{len(builder.nodes) - 1}")
+    X = builder.nodes
+    _check_jacobians(X[conn[:, : spec.nvert]], spec, where)
+    basis, raw = _basis_and_slots(X, conn, spec, where)
+    lam, mu = lame_parameters(E, nu)
+    K = skfem.asm(linear_elasticity(lam, mu), basis)
+    M = skfem.asm(_mass_form(rho), basis)
+    builder.add_matrix(raw, K, M)
+
+
+def _mass_form(rho: float):
+    @skfem.BilinearForm
+    def mass(u, v, w):
+        return rho * dot(u, v)
+
+    return mass
+
+
+def _solid_type(cell_type: str, where: str) -> _SolidType:
+    try:
+        return SOLID_TYPES[cell_type]
+    except KeyError:
+        raise ModelError(f"{where}: cell type {cell_type!r} is not a supported solid "
+                         f"(supported: {', '.join(SOLID_TYPES)})") from None
+
+
+def _check_material(E, nu, rho, where: str) -> None:
+    if not (np.isfinite(E) and E > 0):
+        raise ModelError(f"{where}: E must be > 0, got {E}")
+    if not (np.isfinite(nu) and -1.0 < nu < 0.5):
+        raise ModelError(f"{where}: nu must be in (-1, 0.5) for a solid, got {nu}")
+    if not (np.isfinite(rho) and rho > 0):
+        raise ModelError(f"{where}: rho must be > 0, got {rho}")
+
+
+def scaled_jacobians(xyz: np.ndarray, cell_type: str) -> np.ndarray:
+    """Scaled corner Jacobians ``det[a b c] / (|a| |b| |c|)``, (E, corners), of solid cells.
+
+    ``a, b, c`` are the edges from a corner to its three neighbours, ordered so that a well
+    numbered (VTK order) element has all values in ``(0, 1]``.
+    """
+    idx = np.asarray(SOLID_TYPES[cell_type].corners)  # (C, 4)
+    P = np.asarray(xyz, float)
+    a, b, c = (P[:, idx[:, j]] - P[:, idx[:, 0]] for j in (1, 2, 3))  # (E, C, 3)
+    det = np.einsum("eci,eci->ec", np.cross(a, b), c)
+    scale = np.linalg.norm(a, axis=2) * np.linalg.norm(b, axis=2) * np.linalg.norm(c, axis=2)
+    return np.divide(det, scale, out=np.zeros_like(det), where=scale > 0)
+
+
+def _check_jacobians(xyz: np.ndarray, spec: _SolidType, where: str, tol: float = 1e-8) -> None:
+    cell_type = next(k for k, v in SOLID_TYPES.items() if v is spec)
+    J = scaled_jacobians(xyz, cell_type)
+    lo, hi = J.min(axis=1), J.max(axis=1)
+    bad = (np.abs(J).min(axis=1) < tol) | ((lo < 0) & (hi > 0))
+    if np.any(bad):
+        e = int(np.flatnonzero(bad)[0])
+        raise ModelError(f"{where}: {int(bad.sum())} degenerate or mis-numbered {cell_type} "
+                         f"cell(s), first is cell {e} of the block (scaled corner Jacobians "
+                         f"{np.round(J[e], 6).tolist()}; a valid cell has them all of one sign "
+                         f"and away from 0)")
+
+
+def _basis_and_slots(X: np.ndarray, conn: np.ndarray, spec: _SolidType, where: str):
+    """scikit-fem basis on the sub-mesh of ``conn`` and the raw slot of each of its DOFs."""
+    corners = conn[:, : spec.nvert]
+    verts, t_local = np.unique(corners, return_inverse=True)
+    t_local = t_local.reshape(corners.shape)
+    t = np.ascontiguousarray(t_local[:, spec.to_skfem].T)
+    mesh = spec.mesh(np.ascontiguousarray(X[verts].T), t)
+    mid = _mid_nodes(mesh, conn, t_local, spec, where) if spec.edges else None
+    if mid is not None and spec.isoparametric:
+        mesh = skfem.MeshTet2(np.hstack([X[verts].T, X[mid].T]), t)
+    elif mid is not None:
+        _check_straight_edges(X, mesh, verts, mid, where)
+    quadrature = _wedge_quadrature() if spec.element is skfem.ElementWedge1 else None
+    basis = skfem.Basis(mesh, skfem.ElementVector(spec.element()), quadrature=quadrature)
+    raw = np.full(basis.N, -1, dtype=np.int64)
+    for c in range(3):
+        raw[basis.nodal_dofs[c]] = 6 * verts + c
+        if mid is not None:
+            raw[basis.edge_dofs[c]] = 6 * mid + c
+    if np.any(raw < 0):  # an element type with facet/interior DOFs slipped in
+        raise ModelError(f"{where}: internal error, unmapped scikit-fem DOFs")
+    return basis, raw
+
+
+def _wedge_quadrature(order: int = 2):
+    """Triangle rule (x, y) times Gauss rule (z) on the reference wedge, weights summing to 1/2.
+
+    scikit-fem 12's own wedge rule extrudes along the wrong axis and sums to 1/4: it gives half
+    the volume of a wedge (its ``MeshWedge1()`` unit cube weighs 0.5).
+    """
+    from skfem.quadrature import get_quadrature
+    from skfem.refdom import RefLine, RefTri
+
+    Xt, Wt = get_quadrature(RefTri, order)
+    Xl, Wl = get_quadrature(RefLine, order)
+    X = np.vstack([np.repeat(Xt, Xl.shape[1], axis=1), np.tile(Xl, Xt.shape[1])])
+    return X, np.outer(Wt, Wl).ravel()
+
+
+def _mid_nodes(mesh, conn, t_local, spec: _SolidType, where: str) -> np.ndarray:
+    """Builder node on each scikit-fem edge of ``mesh``, from the cells' mid-side nodes."""
+    nv = mesh.p.shape[1]
+    edges = np.sort(mesh.edges, axis=0)
+    keys = edges[0].astype(np.int64) * nv + edges[1]
+    order = np.argsort(keys)
+    pairs = np.asarray(spec.edges)  # (k, 2) meshio local vertex pairs
+    la, lb = t_local[:, pairs[:, 0]], t_local[:, pairs[:, 1]]  # (E, k)
+    ek = np.minimum(la, lb) * nv + np.maximum(la, lb)
+    pos = order[np.searchsorted(keys, ek, sorter=order)]
+    nodes = conn[:, spec.nvert:]
+    mid = np.full(len(keys), -1, dtype=np.int64)
+    mid[pos.ravel()] = nodes.ravel()
+    if np.any(mid[pos] != nodes):
+        raise ModelError(f"{where}: cells sharing an edge have different mid-side nodes "
+                         "(a non-conforming quadratic mesh)")
+    return mid
+
+
+def _check_straight_edges(X, mesh, verts, mid, where: str, tol: float = 1e-6) -> None:
+    e = mesh.edges
+    a, b = X[verts[e[0]]], X[verts[e[1]]]
+    off = np.linalg.norm(X[mid] - 0.5 * (a + b), axis=1) / np.linalg.norm(b - a, axis=1)
+    if off.max() > tol:
+        raise ModelError(f"{where}: hexahedron20 cells must have straight edges with mid-side "
+                         f"nodes at the midpoints (largest offset {off.max():.3g} of the edge "
+                         "length); use tetra10 for curved geometry")

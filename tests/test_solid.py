@@ -1,0 +1,194 @@
+"""Solid elements: patch test, rigid-body modes, exact mass properties, convergence to analytic."""
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+import fe
+from fe.elements.solid import SOLID_TYPES, add_solids, scaled_jacobians
+from reduction.eigen import modes
+
+# Kuhn split of a VTK-ordered hexahedron into six tetrahedra along its 0-6 diagonal: conforming
+# between neighbouring hexes because every face is split along the diagonal from its lowest corner
+_KUHN = [(0, 1, 2, 6), (0, 2, 3, 6), (0, 3, 7, 6), (0, 7, 4, 6), (0, 4, 5, 6), (0, 5, 1, 6)]
+_WEDGES = [(0, 1, 2, 4, 5, 6), (0, 2, 3, 4, 6, 7)]
+
+
+def box_mesh(cell_type, size=(1.0, 1.0, 1.0), n=(1, 1, 1), origin=(0.0, 0.0, 0.0),
+             distort=0.0, seed=0):
+    """A box of ``cell_type`` cells in VTK order; interior nodes moved by ``distort`` x spacing."""
+    xs = [np.linspace(0.0, s, k + 1) for s, k in zip(size, n, strict=True)]
+    X, Y, Z = np.meshgrid(*xs, indexing="ij")
+    pts = np.column_stack([A.ravel(order="F") for A in (X, Y, Z)])
+    nx, ny, nz = n
+    def idx(i, j, k):
+        return i + (nx + 1) * (j + (ny + 1) * k)
+    I, J, K = (a.ravel() for a in np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz),
+                                              indexing="ij"))
+    hexes = np.column_stack([idx(I, J, K), idx(I + 1, J, K), idx(I + 1, J + 1, K),
+                             idx(I, J + 1, K), idx(I, J, K + 1), idx(I + 1, J, K + 1),
+                             idx(I + 1, J + 1, K + 1), idx(I, J + 1, K + 1)])
+    if distort:
+        h = np.array(size) / np.array(n)
+        inner = np.all((pts > 1e-12) & (pts < np.array(size) - 1e-12), axis=1)
+        rng = np.random.default_rng(seed)
+        pts[inner] += distort * h * rng.uniform(-1, 1, (int(inner.sum()), 3))
+    pts = pts + np.asarray(origin)
+    base = cell_type.removesuffix("10").removesuffix("20")
+    if base == "tetra":
+        cells = hexes[:, np.array(_KUHN)].reshape(-1, 4)
+        vol = np.einsum("ij,ij->i", np.cross(pts[cells[:, 1]] - pts[cells[:, 0]],
+                                             pts[cells[:, 2]] - pts[cells[:, 0]]),
+                        pts[cells[:, 3]] - pts[cells[:, 0]])
+        cells[vol < 0] = cells[vol < 0][:, [0, 2, 1, 3]]
+    elif base == "wedge":
+        cells = hexes[:, np.array(_WEDGES)].reshape(-1, 6)
+    else:
+        cells = hexes
+    if cell_type in ("tetra10", "hexahedron20"):
+        pts, cells = _add_mid_nodes(pts, cells, cell_type)
+    return pts, cells
+
+
+def _add_mid_nodes(pts, cells, cell_type):
+    from fe.elements.solid import _HEX_EDGES, _TET_EDGES
+
+    pairs = np.array(_TET_EDGES if cell_type == "tetra10" else _HEX_EDGES)
+    a, b = cells[:, pairs[:, 0]], cells[:, pairs[:, 1]]
+    key = np.stack([np.minimum(a, b), np.maximum(a, b)], axis=-1).reshape(-1, 2)
+    uniq, inv = np.unique(key, axis=0, return_inverse=True)
+    mid = len(pts) + inv.reshape(a.shape)
+    new = 0.5 * (pts[uniq[:, 0]] + pts[uniq[:, 1]])
+    return np.vstack([pts, new]), np.hstack([cells, mid])
+
+
+def solid_component(cell_type, E=1.0, nu=0.3, rho=1.0, **box):
+    pts, cells = box_mesh(cell_type, **box)
+    b = fe.ComponentBuilder("box", pts)
+    add_solids(b, None, cells, cell_type, E=E, nu=nu, rho=rho)
+    return b.build(), pts, cells
+
+
+ALL_TYPES = list(SOLID_TYPES)
+
+
+def test_generated_cells_have_positive_scaled_jacobians():
+    for ct in ALL_TYPES:
+        pts, cells = box_mesh(ct, n=(2, 2, 2), distort=0.2)
+        nv = SOLID_TYPES[ct].nvert
+        assert scaled_jacobians(pts[cells[:, :nv]], ct).min() > 0.1, ct
+
+
+@pytest.mark.parametrize("cell_type", ALL_TYPES)
+def test_patch_test_uniform_strain_energy_and_zero_interior_forces(cell_type):
+    E, nu = 7.0, 0.3
+    size = (2.0, 1.0, 1.5)
+    c, pts, _ = solid_component(cell_type, E=E, nu=nu, size=size, n=(3, 2, 2), distort=0.25)
+    G = np.array([[1.0, 0.3, -0.2], [0.3, -0.5, 0.4], [-0.2, 0.4, 0.7]]) * 1e-3
+    u_raw = np.zeros((len(pts), 6))
+    u_raw[:, :3] = pts @ G.T
+    x = np.zeros(c.n)
+    mask = c.dofs >= 0
+    x[c.dofs[mask]] = u_raw[mask]
+    lam, mu = E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
+    w_exact = 0.5 * np.prod(size) * (2 * mu * np.sum(G * G) + lam * np.trace(G) ** 2)
+    assert np.isclose(0.5 * x @ (c.K @ x), w_exact, rtol=1e-11)
+    inner = np.all((pts > 1e-9) & (pts < np.array(size) - 1e-9), axis=1)
+    f = c.K @ x
+    assert np.abs(f[c.dofs[inner][:, :3].ravel()]).max() < 1e-12 * np.abs(f).max()
+
+
+@pytest.mark.parametrize("cell_type", ALL_TYPES)
+def test_free_solid_has_exactly_six_rigid_body_modes(cell_type):
+    c, _, _ = solid_component(cell_type, size=(2.0, 1.0, 1.0), n=(2, 1, 1), distort=0.0)
+    assert c.n == 3 * len(c.nodes)  # rotations of solid nodes stay inactive
+    w = sla.eigh(c.K.toarray(), c.M.toarray(), eigvals_only=True)
+    assert np.all(np.abs(w[:6]) < 1e-10 * w[6])
+    R = c.rigid_body_vectors(origin=(0.3, -0.2, 0.1))
+    assert np.abs(c.K @ R).max() < 1e-12 * abs(c.K).max()
+
+
+@pytest.mark.parametrize("cell_type", ALL_TYPES)
+def test_mass_properties_of_offset_box_are_exact(cell_type):
+    a, b, h, rho = 2.0, 1.0, 0.5, 7.5
+    origin = np.array([1.0, -2.0, 0.5])
+    c, _, _ = solid_component(cell_type, rho=rho, size=(a, b, h), n=(2, 2, 1), origin=origin)
+    mp = c.mass_properties()
+    m = rho * a * b * h
+    assert np.isclose(mp["mass"], m, rtol=1e-12)
+    np.testing.assert_allclose(mp["center"], origin + [a / 2, b / 2, h / 2], rtol=1e-12)
+    J = m / 12 * np.diag([b**2 + h**2, a**2 + h**2, a**2 + b**2])
+    np.testing.assert_allclose(mp["inertia"], J, atol=1e-11 * m)
+
+
+def test_mirrored_hexahedra_give_the_same_matrices():
+    c, pts, cells = solid_component("hexahedron", n=(2, 1, 1), distort=0.0)
+    b = fe.ComponentBuilder("mirror", pts)
+    add_solids(b, None, cells[:, [4, 5, 6, 7, 0, 1, 2, 3]], "hexahedron", E=1.0, nu=0.3, rho=1.0)
+    m = b.build()
+    assert abs(m.K - c.K).max() < 1e-13 and abs(m.M - c.M).max() < 1e-13
+
+
+def _axial_frequency(cell_type, n, L=1.0, h=0.1):
+    """First axial mode of a free-free bar (nu = 0) whose lateral displacements are held at zero.
+
+    Holding uy = uz = 0 keeps the exact rod mode and removes the bending and torsion modes that
+    would otherwise cross it (an unsymmetric tetrahedral split couples them).
+    """
+    pts, cells = box_mesh(cell_type, size=(L, h, h), n=(n, 1, 1))
+    b = fe.ComponentBuilder("bar", pts)
+    add_solids(b, None, cells, cell_type, E=1.0, nu=0.0, rho=1.0)
+    b.fix(np.arange(len(pts)), [1, 2])
+    c = b.build()
+    md = modes(c.K, c.M, 3)
+    assert md.n_rigid == 1  # the axial translation
+    return md.frequencies_hz[1]
+
+
+@pytest.mark.parametrize("cell_type, ns, rate", [
+    ("hexahedron", (4, 8, 16), 2.0), ("tetra", (4, 8, 16), 2.0),
+    ("wedge", (4, 8, 16), 2.0), ("hexahedron20", (2, 4, 8), 4.0), ("tetra10", (2, 4, 8), 4.0),
+])
+def test_axial_mode_of_free_bar_converges_at_the_expected_rate(cell_type, ns, rate):
+    # with nu = 0 the rod mode u = cos(pi x / L) e_x is an exact 3D elasticity mode: f = c / 2L
+    f_exact = 1.0 / 2.0
+    err = np.array([_axial_frequency(cell_type, n) / f_exact - 1.0 for n in ns])
+    assert np.all(err > 0)  # consistent mass and conforming elements: bounded from above
+    slope = np.polyfit(np.log(1.0 / np.array(ns)), np.log(err), 1)[0]
+    assert abs(slope - rate) < 0.2, (err, slope)
+    assert err[-1] < 0.01
+
+
+@pytest.mark.parametrize("cell_type", ["hexahedron20", "tetra10"])
+def test_free_free_bending_matches_euler_bernoulli(cell_type):
+    E, nu, rho, L, h = 70e9, 0.3, 2700.0, 2.0, 0.05
+    c, _, _ = solid_component(cell_type, E=E, nu=nu, rho=rho, size=(L, h, h), n=(40, 1, 1))
+    md = modes(c.K, c.M, 8)
+    assert md.n_rigid == 6
+    beta_l = 4.730040745
+    f_eb = beta_l**2 / (2 * np.pi * L**2) * np.sqrt(E * h**4 / 12 / (rho * h * h))
+    f = md.frequencies_hz[6:8]  # the two bending planes of a square section
+    np.testing.assert_allclose(f, f_eb, rtol=0.01)
+    assert np.all(f < f_eb)  # shear and rotary inertia lower a slender 3D bar
+
+
+def test_degenerate_cell_is_an_error_naming_the_item():
+    pts, cells = box_mesh("hexahedron", n=(1, 1, 1))
+    pts[6] = pts[2]  # collapse a top corner onto the bottom face
+    b = fe.ComponentBuilder("bad", pts, source="part.toml")
+    with pytest.raises(fe.ModelError, match=r"part.toml: \[\[solid\]\] #1.*degenerate"):
+        add_solids(b, None, cells, "hexahedron", E=1.0, nu=0.3, rho=1.0, what="[[solid]] #1")
+
+
+def test_twisted_hexahedron_numbering_is_an_error():
+    pts, cells = box_mesh("hexahedron", n=(1, 1, 1))
+    b = fe.ComponentBuilder("bad", pts, source="part.toml")
+    with pytest.raises(fe.ModelError, match="mis-numbered"):
+        add_solids(b, None, cells[:, [0, 1, 3, 2, 4, 5, 6, 7]], "hexahedron", E=1.0, nu=0.3,
+                   rho=1.0)
+
+
+def test_unsupported_cell_type_lists_the_supported_ones():
+    b = fe.ComponentBuilder("bad", np.zeros((5, 3)), source="part.toml")
+    with pytest.raises(fe.ModelError, match="pyramid.*supported: tetra"):
+        add_solids(b, None, np.arange(5)[None], "pyramid", E=1.0, nu=0.3, rho=1.0)
