@@ -1,0 +1,343 @@
+"""3D frame (beam) elements, two nodes, six DOFs a node, vectorised over elements.
+
+Local frame (like Nastran CBAR): local ``x`` runs from node 1 to node 2; the orientation vector
+``v`` lies in the local ``x``-``y`` plane, so ``z = x cross v / |x cross v|`` and ``y = z cross x``.
+``Iy`` is the second moment of area about local ``y`` (bending in the local ``x``-``z`` plane, DOFs
+``w, theta_y`` with ``theta_y = -dw/dx``), ``Iz`` about local ``z`` (bending in ``x``-``y``, DOFs
+``v, theta_z`` with ``theta_z = dv/dx``), ``J`` the torsion constant (``G J`` the torsional
+stiffness). DOFs per element, node 1 then node 2, each ``(ux, uy, uz, rx, ry, rz)``.
+
+Bending is the shear-flexible (Timoshenko) beam of Przemieniecki, whose interdependent cubic
+shape functions (Friedman & Kosmatka 1993) solve the static beam equations exactly, with
+
+    Phi_y = 12 E Iz / (G Ay L^2),    Phi_z = 12 E Iy / (G Az L^2),
+
+``Ay``, ``Az`` the shear areas (default ``5/6 A``, the rectangle's value); Euler-Bernoulli is
+``Phi = 0``. Axial and torsional parts are linear. Element matrices go to the global frame as
+``K = T^T K_loc T`` with ``T = blockdiag(Lambda, Lambda, Lambda, Lambda)``, rows of ``Lambda`` the
+local axes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..assemble import element_dofs
+from ..component import ComponentBuilder, ModelError
+
+SHEAR_FACTOR = 5.0 / 6.0  # default shear area / A (a rectangular section)
+PARALLEL_TOL = 1e-6  # |x cross v| / |v| below this: the orientation vector is parallel
+THEORIES = {"timoshenko": True, "euler-bernoulli": False, "euler_bernoulli": False, "eb": False}
+MASSES = ("consistent", "lumped")
+
+# local DOF indices of the four uncoupled parts of the 12 x 12 element matrix
+_AXIAL = np.array([0, 6])
+_TORSION = np.array([3, 9])
+_BEND_XY = np.array([1, 5, 7, 11])  # v1, theta_z1, v2, theta_z2  (theta_z = +dv/dx)
+_BEND_XZ = np.array([2, 4, 8, 10])  # w1, theta_y1, w2, theta_y2  (theta_y = -dw/dx)
+_SIGN_XZ = np.array([1.0, -1.0, 1.0, -1.0])  # maps (w, -dw/dx) onto the planar (v, dv/dx) form
+
+
+def local_axes(X1, X2, orientation=None) -> tuple[np.ndarray, np.ndarray]:
+    """Element frames ``Lambda`` (E, 3, 3) (rows: local x, y, z in global axes) and lengths (E,).
+
+    ``x = (X2 - X1) / L``; ``z = x cross v / |x cross v|``; ``y = z cross x``. Default ``v``:
+    global z, or global y for an element within about 2.6 deg of z (``|x . e_z| > 0.999``).
+
+    Raises
+    ------
+    ModelError
+        A zero-length element, a zero orientation vector or one parallel to an element.
+    """
+    X1 = np.atleast_2d(np.asarray(X1, float))
+    X2 = np.atleast_2d(np.asarray(X2, float))
+    d = X2 - X1
+    L = np.linalg.norm(d, axis=1)
+    if np.any(~(L > 0)):
+        e = int(np.flatnonzero(~(L > 0))[0])
+        raise ModelError(f"element {e} has zero length (both nodes at {X1[e].tolist()})")
+    x = d / L[:, None]
+    if orientation is None:
+        v = np.where(np.abs(x[:, 2:3]) > 0.999, [0.0, 1.0, 0.0], [0.0, 0.0, 1.0])
+    else:
+        v = np.broadcast_to(np.asarray(orientation, float), x.shape)
+    vn = np.linalg.norm(v, axis=1)
+    z = np.cross(x, v)
+    zn = np.linalg.norm(z, axis=1)
+    bad = ~(zn > PARALLEL_TOL * vn)
+    if np.any(bad):
+        e = int(np.flatnonzero(bad)[0])
+        raise ModelError(f"orientation vector {v[e].tolist()} is zero or parallel to element {e} "
+                         f"(axis {x[e].round(6).tolist()}): give a vector off the element axis")
+    z = z / zn[:, None]
+    y = np.cross(z, x)
+    return np.stack([x, y, z], axis=1), L
+
+
+def planar_bending_stiffness(L, EI, Phi) -> np.ndarray:
+    """Timoshenko bending stiffness (E, 4, 4) on ``(v1, theta1, v2, theta2)``, ``theta = dv/dx``.
+
+        K = EI / ((1 + Phi) L^3) [[ 12,  6L,          -12,  6L         ],
+                                  [ 6L,  (4+Phi)L^2,  -6L,  (2-Phi)L^2 ],
+                                  [-12, -6L,           12, -6L         ],
+                                  [ 6L,  (2-Phi)L^2,  -6L,  (4+Phi)L^2 ]]
+    """
+    L, EI, Phi = (np.asarray(a, float) for a in (L, EI, Phi))
+    a, b = (4.0 + Phi) * L**2, (2.0 - Phi) * L**2
+    s = 6.0 * L
+    t = np.full_like(L, 12.0)
+    K = np.stack([
+        np.stack([t, s, -t, s], -1),
+        np.stack([s, a, -s, b], -1),
+        np.stack([-t, -s, t, -s], -1),
+        np.stack([s, b, -s, a], -1),
+    ], -2)
+    return K * (EI / ((1.0 + Phi) * L**3))[:, None, None]
+
+
+def planar_bending_mass(L, rhoA, rhoI, Phi) -> np.ndarray:
+    """Consistent Timoshenko bending mass (E, 4, 4) on ``(v1, theta1, v2, theta2)``.
+
+    ``M = rho A int N_v^T N_v dx + rho I int N_theta^T N_theta dx`` with the exact static shape
+    functions (Przemieniecki; Friedman & Kosmatka 1993). With ``d = (1 + Phi)^2``, translation
+
+        rho A L / d [[m1, m2 L, m3, -m4 L], [., m5 L^2, m4 L, -m6 L^2], [., ., m1, -m2 L],
+                     [., ., ., m5 L^2]]
+        m1 = 13/35 + 7/10 Phi + 1/3 Phi^2,   m2 = 11/210 + 11/120 Phi + 1/24 Phi^2,
+        m3 = 9/70 + 3/10 Phi + 1/6 Phi^2,    m4 = 13/420 + 3/40 Phi + 1/24 Phi^2,
+        m5 = 1/105 + 1/60 Phi + 1/120 Phi^2, m6 = 1/140 + 1/60 Phi + 1/120 Phi^2,
+
+    rotary inertia
+
+        rho I / (d L) [[6/5, r1 L, -6/5, r1 L], [., r2 L^2, -r1 L, r3 L^2], [., ., 6/5, -r1 L],
+                       [., ., ., r2 L^2]]
+        r1 = 1/10 - 1/2 Phi,  r2 = 2/15 + 1/6 Phi + 1/3 Phi^2,  r3 = -1/30 - 1/6 Phi + 1/6 Phi^2.
+    """
+    L, rhoA, rhoI, P = (np.asarray(a, float) for a in (L, rhoA, rhoI, Phi))
+    m1 = 13 / 35 + 7 / 10 * P + P**2 / 3
+    m2 = (11 / 210 + 11 / 120 * P + P**2 / 24) * L
+    m3 = 9 / 70 + 3 / 10 * P + P**2 / 6
+    m4 = (13 / 420 + 3 / 40 * P + P**2 / 24) * L
+    m5 = (1 / 105 + P / 60 + P**2 / 120) * L**2
+    m6 = (1 / 140 + P / 60 + P**2 / 120) * L**2
+    Mt = np.stack([
+        np.stack([m1, m2, m3, -m4], -1),
+        np.stack([m2, m5, m4, -m6], -1),
+        np.stack([m3, m4, m1, -m2], -1),
+        np.stack([-m4, -m6, -m2, m5], -1),
+    ], -2)
+    c = np.full_like(L, 6 / 5)
+    r1 = (1 / 10 - P / 2) * L
+    r2 = (2 / 15 + P / 6 + P**2 / 3) * L**2
+    r3 = (-1 / 30 - P / 6 + P**2 / 6) * L**2
+    Mr = np.stack([
+        np.stack([c, r1, -c, r1], -1),
+        np.stack([r1, r2, -r1, r3], -1),
+        np.stack([-c, -r1, c, -r1], -1),
+        np.stack([r1, r3, -r1, r2], -1),
+    ], -2)
+    d = (1.0 + P) ** 2
+    return (Mt * (rhoA * L / d)[:, None, None] + Mr * (rhoI / (d * L))[:, None, None])
+
+
+def _two_node(k) -> np.ndarray:
+    """``k [[1, -1], [-1, 1]]`` (E, 2, 2)."""
+    return np.asarray(k, float)[:, None, None] * np.array([[1.0, -1.0], [-1.0, 1.0]])
+
+
+def _scatter(axial, torsion, bend_xy, bend_xz) -> np.ndarray:
+    """The 12 x 12 local matrix from its four uncoupled parts."""
+    out = np.zeros((len(axial), 12, 12))
+    out[:, _AXIAL[:, None], _AXIAL] = axial
+    out[:, _TORSION[:, None], _TORSION] = torsion
+    out[:, _BEND_XY[:, None], _BEND_XY] = bend_xy
+    out[:, _BEND_XZ[:, None], _BEND_XZ] = bend_xz * np.outer(_SIGN_XZ, _SIGN_XZ)
+    return out
+
+
+def _lumped_local(L, rho, A, Iy, Iz) -> np.ndarray:
+    """Diagonal local lumped mass (E, 12, 12): half the element to each node.
+
+    Translations ``rho A L / 2``; rotations the section's own rotary inertia about each local
+    axis, ``rho (Iy + Iz) L / 2`` (x), ``rho Iy L / 2`` (y), ``rho Iz L / 2`` (z).
+    """
+    half = 0.5 * rho * L
+    node = np.stack([A, A, A, Iy + Iz, Iy, Iz], -1) * half[:, None]
+    diag = np.concatenate([node, node], axis=1)
+    return diag[:, :, None] * np.eye(12)
+
+
+def _to_global(A_loc, Lam) -> np.ndarray:
+    """``T^T A_loc T`` with ``T = blockdiag(Lambda x 4)``, batched: (E, 12, 12)."""
+    E = len(A_loc)
+    A4 = A_loc.reshape(E, 4, 3, 4, 3)
+    out = np.einsum("epi,eapbq,eqj->eaibj", Lam, A4, Lam, optimize=True)
+    return out.reshape(E, 12, 12)
+
+
+def frame_matrices(X1, X2, *, E, G, rho, A, Iy, Iz, J, orientation=None, theory="timoshenko",
+                   Ay=None, Az=None, mass="consistent") -> tuple[np.ndarray, np.ndarray]:
+    """Global-frame stiffness and mass (E, 12, 12) of 3D two-node frame elements.
+
+    Parameters
+    ----------
+    X1, X2 : (E, 3) node coordinates; local x runs from node 1 to node 2.
+    E, G, rho, A, Iy, Iz, J : scalars or (E,) arrays. Young's and shear moduli, density, area,
+        second moments about local y and local z, torsion constant.
+    orientation : (3,) or (E, 3), optional
+        Vector ``v`` in the local x-y plane: ``z = x cross v`` normalised, ``y = z cross x``.
+        Default global z (global y for elements nearly parallel to z). For a section with
+        ``Iy != Iz`` give it explicitly: the default switches frame near vertical.
+    theory : ``"timoshenko"`` (default) or ``"euler-bernoulli"`` (``Phi = 0``).
+    Ay, Az : shear areas for shear along local y and z; default ``5/6 A``.
+    mass : ``"consistent"`` or ``"lumped"``.
+
+    Returns
+    -------
+    Ke, Me : (E, 12, 12), DOFs ``(ux, uy, uz, rx, ry, rz)`` of node 1 then node 2.
+
+    Notes
+    -----
+    Local stiffness: axial ``EA/L [[1,-1],[-1,1]]``, torsion ``GJ/L [[1,-1],[-1,1]]``, bending
+    :func:`planar_bending_stiffness` with ``(EIz, Phi_y)`` on ``(v, theta_z)`` and ``(EIy, Phi_z)``
+    on ``(w, -theta_y)``, ``Phi_y = 12 E Iz / (G Ay L^2)``, ``Phi_z = 12 E Iy / (G Az L^2)``.
+
+    Consistent mass: axial ``rho A L / 6 [[2,1],[1,2]]``, torsion ``rho Ip L / 6 [[2,1],[1,2]]``
+    with the polar moment ``Ip = Iy + Iz`` (the section's mass moment about the axis), bending
+    :func:`planar_bending_mass` (translation and rotary inertia ``rho Iz``, ``rho Iy``). Rigid-body
+    motions are in the shape functions, so the mass properties are exact.
+
+    Lumped mass: diagonal in the local frame, half the element at each node; translations
+    ``rho A L / 2`` (so diagonal in the global frame too), rotations the section's own rotary
+    inertia ``rho L / 2 (Iy + Iz, Iy, Iz)`` about local (x, y, z). No ``rho A L^3`` rotary term
+    is added: the rotational block is small and, unless ``Iy = Iz``, a full 3 x 3 per node.
+    """
+    Lam, L = local_axes(X1, X2, orientation)
+    n = len(L)
+    Ev, Gv, rhov, Av, Iyv, Izv, Jv = (np.broadcast_to(np.asarray(a, float), (n,))
+                                      for a in (E, G, rho, A, Iy, Iz, J))
+    key = str(theory).lower()
+    if key not in THEORIES:
+        raise ModelError(f"unknown beam theory {theory!r}: expected 'timoshenko' or 'euler-bernoulli'")
+    if mass not in MASSES:
+        raise ModelError(f"unknown beam mass {mass!r}: expected one of {', '.join(MASSES)}")
+    if THEORIES[key]:
+        Ays = SHEAR_FACTOR * Av if Ay is None else np.broadcast_to(np.asarray(Ay, float), (n,))
+        Azs = SHEAR_FACTOR * Av if Az is None else np.broadcast_to(np.asarray(Az, float), (n,))
+        Phi_y = 12.0 * Ev * Izv / (Gv * Ays * L**2)
+        Phi_z = 12.0 * Ev * Iyv / (Gv * Azs * L**2)
+    else:
+        Phi_y = Phi_z = np.zeros(n)
+    K = _scatter(_two_node(Ev * Av / L), _two_node(Gv * Jv / L),
+                 planar_bending_stiffness(L, Ev * Izv, Phi_y),
+                 planar_bending_stiffness(L, Ev * Iyv, Phi_z))
+    if mass == "consistent":
+        rod = np.array([[2.0, 1.0], [1.0, 2.0]]) / 6.0
+        M = _scatter((rhov * Av * L)[:, None, None] * rod,
+                     (rhov * (Iyv + Izv) * L)[:, None, None] * rod,
+                     planar_bending_mass(L, rhov * Av, rhov * Izv, Phi_y),
+                     planar_bending_mass(L, rhov * Av, rhov * Iyv, Phi_z))
+    else:
+        M = _lumped_local(L, rhov, Av, Iyv, Izv)
+    return _to_global(K, Lam), _to_global(M, Lam)
+
+
+def _fail(builder: ComponentBuilder, what: str, message: str) -> ModelError:
+    return ModelError(f"{builder.source}: component {builder.name!r}: {what}: {message}")
+
+
+def _check_positive(builder, what, name, value, n) -> np.ndarray:
+    """``value`` as (n,) floats, every entry finite and > 0; else a ModelError quoting it."""
+    try:
+        arr = np.broadcast_to(np.asarray(value, float), (n,))
+    except (TypeError, ValueError):
+        shape = np.shape(value)
+        raise _fail(builder, what, f"{name} must be a number or one value per element ({n}), "
+                    f"got {value!r} (shape {shape})") from None
+    bad = ~(np.isfinite(arr) & (arr > 0))
+    if np.any(bad):
+        e = int(np.flatnonzero(bad)[0])
+        where = "" if np.ndim(value) == 0 else f" (element {e})"
+        raise _fail(builder, what, f"{name} must be finite and > 0, got {float(arr[e])}{where}")
+    return arr
+
+
+def _shear_modulus(builder, what, E, nu, G, n) -> np.ndarray:
+    """``G`` given, or ``E / (2 (1 + nu))`` with ``0 < nu < 0.5``; both given must agree."""
+    if G is None and nu is None:
+        raise _fail(builder, what, "give the shear modulus G or Poisson's ratio nu")
+    if nu is not None:
+        nuv = np.broadcast_to(np.asarray(nu, float), (n,))
+        bad = ~((nuv > 0) & (nuv < 0.5))
+        if np.any(bad):
+            raise _fail(builder, what, f"nu must satisfy 0 < nu < 0.5, got "
+                        f"{float(nuv[int(np.flatnonzero(bad)[0])])}")
+        G_nu = E / (2.0 * (1.0 + nuv))
+    if G is None:
+        return G_nu
+    Gv = _check_positive(builder, what, "G", G, n)
+    if nu is not None and not np.allclose(Gv, G_nu, rtol=1e-6, atol=0.0):
+        raise _fail(builder, what, f"G = {float(Gv[0])} disagrees with E / (2 (1 + nu)) = "
+                    f"{float(G_nu[0])}: give one of them")
+    return Gv
+
+
+def _check_conn(builder, what, conn) -> np.ndarray:
+    conn = np.asarray(conn)
+    if conn.ndim != 2 or conn.shape[1] != 2 or len(conn) == 0:
+        raise _fail(builder, what, f"connectivity must be (E, 2) node indices with E >= 1, got "
+                    f"shape {conn.shape}")
+    if not np.issubdtype(conn.dtype, np.integer):
+        raise _fail(builder, what, f"connectivity must be integer node indices, got {conn.dtype}")
+    N = len(builder.nodes)
+    bad = (conn < 0) | (conn >= N)
+    if np.any(bad):
+        e = int(np.flatnonzero(bad.any(axis=1))[0])
+        raise _fail(builder, what, f"element {e} names node(s) {conn[e].tolist()}, valid 0..{N - 1}")
+    return conn.astype(np.int64)
+
+
+def _check_geometry(builder, what, X1, X2, orientation) -> None:
+    L = np.linalg.norm(X2 - X1, axis=1)
+    if np.any(~(L > 0)):
+        e = int(np.flatnonzero(~(L > 0))[0])
+        raise _fail(builder, what, f"element {e} has zero length (both nodes at {X1[e].tolist()})")
+    if orientation is None:
+        return
+    v = np.asarray(orientation, float)
+    if v.shape not in {(3,), (len(L), 3)} or not np.all(np.isfinite(v)):
+        raise _fail(builder, what, f"orientation must be 3 finite numbers or one vector per element "
+                    f"({len(L)}, 3), got {v.tolist()}")
+    try:
+        local_axes(X1, X2, v)
+    except ModelError as err:
+        raise _fail(builder, what, str(err)) from None
+
+
+def add_beams(builder: ComponentBuilder, conn, *, E, rho, A, Iy, Iz, J, nu=None, G=None,
+              orientation=None, theory="timoshenko", Ay=None, Az=None, mass="consistent",
+              what="beam") -> None:
+    """Add frame elements on node pairs ``conn`` (E, 2) of ``builder`` (see :func:`frame_matrices`).
+
+    ``G`` or ``nu`` gives the shear modulus (``G = E / (2 (1 + nu))``). Every input is checked
+    before any element is added: E, rho, A, Iy, Iz, J (and Ay, Az if given) finite and > 0,
+    ``0 < nu < 0.5``, node indices valid, no zero-length element, ``orientation`` off every
+    element axis. A failure raises :class:`fe.ModelError` naming ``builder.source``, ``what`` (the
+    item, e.g. ``"[[beam]] cells='booms'"``), the parameter and its value.
+    """
+    conn = _check_conn(builder, what, conn)
+    n = len(conn)
+    if str(theory).lower() not in THEORIES:
+        raise _fail(builder, what, f"theory must be 'timoshenko' or 'euler-bernoulli', got {theory!r}")
+    if mass not in MASSES:
+        raise _fail(builder, what, f"mass must be 'consistent' or 'lumped', got {mass!r}")
+    vals = {name: _check_positive(builder, what, name, v, n)
+            for name, v in (("E", E), ("rho", rho), ("A", A), ("Iy", Iy), ("Iz", Iz), ("J", J))}
+    shear = {name: None if v is None else _check_positive(builder, what, name, v, n)
+             for name, v in (("Ay", Ay), ("Az", Az))}
+    Gv = _shear_modulus(builder, what, vals["E"], nu, G, n)
+    X1, X2 = builder.nodes[conn[:, 0]], builder.nodes[conn[:, 1]]
+    _check_geometry(builder, what, X1, X2, orientation)
+    Ke, Me = frame_matrices(X1, X2, G=Gv, orientation=orientation, theory=theory, mass=mass,
+                            **vals, **shear)
+    builder.add_elements(element_dofs(conn), Ke, Me)
