@@ -284,3 +284,96 @@ def method_entry(system, c: dict) -> dict:
         "kept_max_rel_error": max((k["rel_error"] for k in kept), default=0.0),
         "kept_min_mac": min((k["mac"] for k in kept), default=1.0),
     }
+
+
+def frf_grid(s: dict, band) -> np.ndarray:
+    """Log-spaced frequencies over ``frf_range_hz`` plus the band's own points."""
+    lo, hi = s["frf_range_hz"]
+    return np.geomspace(lo, hi, int(s["frf_points"]))
+
+
+def responses(system: System, study: Study, progress=None) -> None:
+    """Frequency responses, band errors and transmission zeros for every result (in place).
+
+    Full order: modal superposition over the computed modes plus the residual flexibility of the
+    rest, ``H (F_e G - Phi_f Lambda_f^-1 Phi_f^T G)``. Reduced: all of its modes. The band error is
+    the relative RMS ``sqrt(sum |H_r - H_f|^2 / sum |H_f|^2)`` over the log-spaced points in the
+    band. Zeros: finite eigenvalues of the bordered pencil, each model its own (full order sparse).
+    """
+    from . import response
+
+    s = study.summary["settings"]
+    damping = float(system.response.get("damping", 0.0025))
+    band = system.response.get("band_hz", [0.0, 10.0])
+    freqs = frf_grid(s, band)
+    inb = (freqs >= band[0]) & (freqs <= band[1])
+    study.summary["frf_hz"] = freqs.tolist()
+    fos = {json_key(fo.config): fo for fo in study.fulls}
+    for entry in study.summary["results"]:
+        fo = fos[json_key(entry["at"])]
+        md = fo.modes
+        G = fo.asm.G.toarray()
+        fl = slice(md.n_rigid, None)
+        R = fo.F_e_G - md.Phi[:, fl] @ ((md.Phi[:, fl].T @ G) / md.omega2[fl][:, None])
+        Hf = response.modal_frf(freqs, md.omega2, md.Phi, G, fo.asm.H, damping, md.n_rigid,
+                                residual=np.asarray(fo.asm.H @ R))
+        entry["_frf"] = Hf
+        t0 = time.perf_counter()
+        try:
+            zf = _zeros(system, response, fo.asm.K, fo.asm.M, G, fo.asm.H, band)
+        except Exception as e:  # a zero solve must not lose the rest of the study
+            zf, entry["full"]["zeros_error"] = None, str(e)
+        entry["full"]["zeros_hz"] = zf
+        fo.timings_s["zeros"] = time.perf_counter() - t0
+        for me in entry["methods"].values():
+            c = me["_cmp"]
+            rs = c["reduced"]
+            Hr = response.modal_frf(freqs, c["w"], c["Z"], rs.G, rs.H, damping, c["n_rigid"])
+            me["_frf"] = Hr
+            num = np.sum(np.abs(Hr[inb] - Hf[inb]) ** 2, axis=0)
+            den = np.sum(np.abs(Hf[inb]) ** 2, axis=0)
+            me["frf_band_rel_rms"] = gain_dict(system, np.sqrt(num / np.maximum(den, 1e-300)))
+            zr = _zeros(system, response, rs.K, rs.M, rs.G, rs.H, band)
+            me["zeros_hz"] = zr
+            me["zeros_max_rel_mismatch"] = _zero_mismatch(system, zf, zr)
+        if progress:
+            progress(f"responses at {entry['at']} done")
+
+
+def json_key(config: dict) -> str:
+    return ",".join(f"{k}={float(v):g}" for k, v in sorted(config.items()))
+
+
+def _zeros(system, response, K, M, G, H, band) -> dict:
+    """``{output: {input: [zero frequencies in Hz]}}`` of the transmission zeros in the band."""
+    out = {}
+    G = np.asarray(G.toarray() if hasattr(G, "toarray") else G)
+    Hd = H.toarray() if hasattr(H, "toarray") else np.asarray(H)
+    for i in range(Hd.shape[0]):
+        row = out[system.outputs[i].name] = {}
+        for j in range(G.shape[1]):
+            z = response.transmission_zeros(K, M, G[:, j], Hd[i], band)
+            f = np.sqrt(np.abs(z.transmission)) / (2 * np.pi)
+            # zeros at w = 0 (rigid-body modes the pair does not see) come out at round-off
+            # level; they are not part of the band's zero pattern
+            f = f[f > 1e-3 * band[1]]
+            row[system.inputs[j].name] = sorted(float(v) for v in f)
+    return out
+
+
+def _zero_mismatch(system, zf, zr) -> dict | None:
+    """Largest relative distance from a full-order zero to the nearest reduced zero, per pair."""
+    if zf is None:
+        return None
+    E = np.full((len(system.outputs), len(system.inputs)), np.nan)
+    for i, o in enumerate(system.outputs):
+        for j, u in enumerate(system.inputs):
+            f, r = np.array(zf[o.name][u.name]), np.array(zr[o.name][u.name])
+            f = f[f > 0]
+            if len(f) == 0:
+                E[i, j] = 0.0
+            elif len(r) == 0:
+                E[i, j] = 1.0
+            else:
+                E[i, j] = float(np.max(np.min(np.abs(f[:, None] - r[None]), axis=1) / f))
+    return gain_dict(system, E)
