@@ -91,6 +91,7 @@ class Component:
     bodies: int = 1
     supported: bool = False
     rigid: bool = False
+    rigid_mass: np.ndarray | None = None  # 6x6 R^T M_raw R about the origin, fixed slots included
 
     @property
     def n(self) -> int:
@@ -143,14 +144,23 @@ class Component:
         With the rigid-body vectors ``R`` about the origin, ``M_rr = R^T M R`` is the 6x6 rigid
         mass matrix ``[[m I, -m [c]x], [m [c]x, J_O]]``; ``J_c = J_O - m ([c]^T [c])`` (parallel axes).
         """
-        R = self.rigid_body_vectors()
-        Mrr = R.T @ (self.M @ R)
+        if self.rigid_mass is not None:  # from all raw slots: a support does not hide mass
+            Mrr = self.rigid_mass
+        else:
+            R = self.rigid_body_vectors()
+            Mrr = R.T @ (self.M @ R)
         m = Mrr[0, 0]
         S = Mrr[3:, :3]  # m [c]x
         c = np.array([S[2, 1], S[0, 2], S[1, 0]]) / m if m > 0 else np.zeros(3)
         cx = skew(c)
         J = Mrr[3:, 3:] + m * cx @ cx
         return {"mass": float(m), "center": c, "inertia": 0.5 * (J + J.T), "Mrr": Mrr}
+
+
+def _rigid_mass(M_raw, nodes) -> np.ndarray:
+    """``R^T M_raw R`` over every raw slot (``R`` the rigid motions about the origin), 6x6."""
+    R = rigid_motion(nodes)
+    return R.T @ (M_raw @ R)
 
 
 def skew(v) -> np.ndarray:
@@ -349,5 +359,6 @@ class ComponentBuilder:
             dofs=index.reshape(N, 6), T=T, node_sets=dict(self.node_sets),
             connections=dict(self.connections), source=self.source, bodies=self.bodies,
             supported=bool(fixed.any()),
+            rigid_mass=_rigid_mass(M_raw, self.nodes),
         )
         return comp
