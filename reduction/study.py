@@ -377,3 +377,35 @@ def _zero_mismatch(system, zf, zr) -> dict | None:
             else:
                 E[i, j] = float(np.max(np.min(np.abs(f[:, None] - r[None]), axis=1) / f))
     return gain_dict(system, E)
+
+
+def system_modes(system: System, config: dict | None, count: int) -> dict:
+    """What ``epa modes SYSTEM.toml --at ...`` prints: modes and pseudo-static gain at one angle."""
+    t0 = time.perf_counter()
+    asm = assemble(system, config)
+    md = eigen.modes(asm.K, asm.M, min(count, asm.n - 1), expected_rigid=asm.expected_rigid)
+    G = asm.G.toarray()
+    F_e_G = statics.elastic_flexibility_apply(asm.K, asm.M, md.Phi[:, : md.n_rigid], G)
+    gain = np.asarray(asm.H @ F_e_G.reshape(asm.n, -1))
+    return {"system": system.name, "at": dict(config or {}), "dofs": int(asm.n),
+            "rigid_body_modes": int(md.n_rigid),
+            "expected_rigid_body_modes": asm.expected_rigid,
+            "frequencies_hz": [float(f) for f in md.frequencies_hz],
+            "pseudo_static_gain": gain_dict(system, gain),
+            "max_residual": float(np.max(md.residuals)) if len(md.residuals) else 0.0,
+            "timings_s": {**md.timings_s, "total": time.perf_counter() - t0}}
+
+
+def reduce_job(system: System, out, overrides: dict | None = None, progress=None,
+               plots: bool = True, title: str | None = None) -> Study:
+    """``epa reduce``: the study, its responses and every output file."""
+    from .report import write_outputs
+
+    t0 = time.perf_counter()
+    study = run_study(system, overrides, progress)
+    t1 = time.perf_counter()
+    responses(system, study, progress)
+    study.summary["timings_s"]["responses"] = time.perf_counter() - t1
+    study.summary["timings_s"]["total_before_report"] = time.perf_counter() - t0
+    write_outputs(system, study, out, float(system.response.get("damping", 0.0025)), plots, title)
+    return study
