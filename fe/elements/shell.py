@@ -1,0 +1,453 @@
+"""Flat-facet shell elements (4-node quads, 3-node triangles), vectorised over elements.
+
+Every element is flat: a facet with its own local frame ``(e1, e2, n)`` in which a membrane and a
+plate are superposed, with six DOFs per node ``(ux, uy, uz, rx, ry, rz)`` in the global frame.
+
+Quadrilateral (the workhorse)
+    * membrane: bilinear Q4 plus Wilson-Taylor incompatible modes ``1 - xi^2``, ``1 - eta^2``
+      (QM6, with Taylor's centre-Jacobian correction so that the patch test is passed), condensed
+      per element. Plain Q4 locks in in-plane bending; QM6 represents it exactly on rectangles.
+    * drilling: the Hughes-Brezzi penalty ``gamma t int (theta_z - omega)^2 dA``,
+      ``omega = (v_,x - u_,y) / 2`` (2x2 Gauss). A rigid rotation about the normal has
+      ``theta_z = omega`` and costs nothing, so the six rigid-body modes stay exact, while every
+      other drilling motion has stiffness. ``gamma = drilling * G``; the default is small (1e-4)
+      because on a faceted curved surface the nodal bending rotation leaks into the neighbouring
+      facets' normal rotation by ``sin(angle between facets / 2)`` and a stiff penalty would then
+      stiffen bending (relative energy error about ``(gamma / E) (delta lambda / t)^2`` for facet
+      angle ``delta``, wavelength ``lambda``); 1e-4 keeps it below 1e-4 on meshes of interest and the
+      spurious drilling modes above 1 kHz for ordinary metal shells.
+    * bending: MITC4 (Bathe-Dvorkin): bilinear rotations, curvatures at 2x2 Gauss points, and
+      covariant transverse shear strains tied at the edge midpoints, ``gamma_xi`` interpolated
+      linearly in ``eta`` from ``(0, -1)``, ``(0, 1)`` and ``gamma_eta`` in ``xi`` from ``(-1, 0)``,
+      ``(1, 0)``. It is free of shear locking for thin plates and has no spurious modes.
+    * warping: the mean plane has the normal ``(X3 - X1) x (X4 - X2)`` through the centroid; nodes
+      are projected onto it and each projected node is joined to its real node by a rigid link
+      ``u_p = u + theta x d``, ``d = -h n``. A rigid motion of the real nodes is then a rigid motion
+      of the facet, so warped quads keep six exact rigid-body modes.
+
+Triangle
+    * membrane: Allman's triangle (1984): the quadratic LST field whose midside displacements are
+      given by the corner translations and drilling rotations,
+      ``u_m = (u_i + u_j)/2 + (l_ij/8)(theta_i - theta_j) n_ij`` (``n_ij`` the left normal of side
+      ``i -> j``). It represents linear strain far better than the CST, and uses the drilling DOF
+      physically. Its single spurious mode (equal ``theta`` at the three corners) is suppressed by
+      the same Hughes-Brezzi penalty at the centroid: ``gamma t A (mean theta - omega_c)^2``.
+    * bending: DKT (Batoz, Bathe, Ho 1980): quadratic rotations whose midside values follow from
+      the Kirchhoff constraints along each side (cubic ``w``, linear normal rotation). For the thin
+      shells this project models it is more accurate than MITC3, and it cannot shear-lock. It has
+      no transverse shear flexibility (thick triangles are Kirchhoff plates).
+
+Mass (consistent, not lumped)
+    Translational ``rho t N^T N`` and rotary ``rho t^3/12 N^T N`` on all three rotations (bilinear
+    ``N`` on quads, linear ``N`` on triangles, i.e. the Allman and DKT enrichments are left out of
+    the mass). Giving the drilling rotation the same rotary inertia as the bending rotations keeps
+    ``M`` positive definite and invariant to the facet frame; it adds ``rho t^3 A / 12`` to the
+    inertia about each facet normal (a relative error ``t^2 / (12 r^2)`` for radius of gyration
+    ``r``). The translational part reproduces the exact mass, centre and inertia of the faceted
+    surface.
+
+Convention: local slopes ``beta = (theta_y, -theta_x)`` (``u = z beta_x``, ``v = z beta_y``),
+curvatures ``kappa = (beta_x,x, beta_y,y, beta_x,y + beta_y,x)``, transverse shear
+``gamma = grad w + beta``; plane-stress ``C = E/(1-nu^2) [[1, nu, 0], [nu, 1, 0], [0, 0, (1-nu)/2]]``,
+membrane ``t C``, bending ``t^3/12 C``, shear ``k G t`` with ``k = 5/6``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..assemble import element_dofs
+from ..component import ComponentBuilder, ModelError
+
+DRILLING = 1e-4
+"""Default drilling penalty ``gamma / G``."""
+
+SHEAR_CORRECTION = 5.0 / 6.0
+
+_G2 = 1.0 / np.sqrt(3.0)
+_QUAD_XI = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])  # node (xi, eta)
+_QUAD_GAUSS = _G2 * _QUAD_XI  # 2x2 Gauss points, weight 1 each
+_TRI_MID = np.array([[0.5, 0.5, 0.0], [0.0, 0.5, 0.5], [0.5, 0.0, 0.5]])  # area coords, w = A/3
+_TRI_EDGES = ((0, 1), (1, 2), (2, 0))  # LST midside nodes 3, 4, 5
+
+
+# -- materials and frames ------------------------------------------------------------------
+def plane_stress(E: float, nu: float) -> np.ndarray:
+    """``C = E/(1-nu^2) [[1, nu, 0], [nu, 1, 0], [0, 0, (1-nu)/2]]`` (3, 3)."""
+    return E / (1.0 - nu**2) * np.array([[1.0, nu, 0.0], [nu, 1.0, 0.0], [0.0, 0.0, 0.5 * (1 - nu)]])
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def facet_frames(X: np.ndarray):
+    """Local frames of flat facets: ``Lam`` (E,3,3) rows ``e1, e2, n``; in-plane ``xy`` (E,nn,2);
+    signed offsets ``h`` (E,nn) of the nodes from the mean plane through the centroid.
+
+    Quads: ``n`` along ``(X3 - X1) x (X4 - X2)``, ``e1`` along the mean ``xi`` direction
+    ``(X2 + X3 - X1 - X4)`` projected on the plane. Triangles: ``e1`` along side 1-2.
+    """
+    c = X.mean(axis=1)
+    if X.shape[1] == 4:
+        n = _unit(np.cross(X[:, 2] - X[:, 0], X[:, 3] - X[:, 1]))
+        a = X[:, 1] + X[:, 2] - X[:, 0] - X[:, 3]
+    else:
+        n = _unit(np.cross(X[:, 1] - X[:, 0], X[:, 2] - X[:, 0]))
+        a = X[:, 1] - X[:, 0]
+    e1 = _unit(a - np.einsum("ei,ei->e", a, n)[:, None] * n)
+    e2 = np.cross(n, e1)
+    Lam = np.stack([e1, e2, n], axis=1)
+    loc = np.einsum("eij,enj->eni", Lam, X - c[:, None, :])
+    return Lam, loc[:, :, :2], loc[:, :, 2]
+
+
+def _to_global(A_loc: np.ndarray, Lam: np.ndarray, d: np.ndarray | None) -> np.ndarray:
+    """``T^T A T`` with per-node ``T = [[Lam, -Lam [d]x], [0, Lam]]`` (rigid link to the facet).
+
+    ``A_loc`` (E, 6nn, 6nn) in local DOFs, ``d`` (E, nn, 3) link vectors from the real node to the
+    projected node, or None for exactly flat facets.
+    """
+    E, k, _ = A_loc.shape
+    nn = k // 6
+    T = np.zeros((E, nn, 6, 6))
+    T[:, :, :3, :3] = Lam[:, None]
+    T[:, :, 3:, 3:] = Lam[:, None]
+    if d is not None:
+        dx = np.zeros((E, nn, 3, 3))
+        dx[..., 0, 1], dx[..., 0, 2], dx[..., 1, 2] = -d[..., 2], d[..., 1], -d[..., 0]
+        dx[..., 1, 0], dx[..., 2, 0], dx[..., 2, 1] = d[..., 2], -d[..., 1], d[..., 0]
+        T[:, :, :3, 3:] = -np.einsum("eij,enjk->enik", Lam, dx)
+    A = A_loc.reshape(E, nn, 6, nn, 6)
+    A = np.einsum("eaki,eakbl->eaibl", T, A, optimize=True)
+    A = np.einsum("eaibl,eblj->eaibj", A, T, optimize=True)
+    return A.reshape(E, k, k)
+
+
+# -- quadrilateral -------------------------------------------------------------------------
+def _q4_derivatives(g: np.ndarray):
+    """Bilinear ``N`` (4,) and ``dN/d(xi, eta)`` (2, 4) at the point ``g``."""
+    xi, eta = g
+    N = 0.25 * (1 + _QUAD_XI[:, 0] * xi) * (1 + _QUAD_XI[:, 1] * eta)
+    dN = 0.25 * np.array([_QUAD_XI[:, 0] * (1 + _QUAD_XI[:, 1] * eta),
+                          _QUAD_XI[:, 1] * (1 + _QUAD_XI[:, 0] * xi)])
+    return N, dN
+
+
+def _jacobian(dN: np.ndarray, xy: np.ndarray):
+    """``J = [[x_xi, y_xi], [x_eta, y_eta]]`` (E,2,2), ``det J`` (E,), ``J^-1`` (E,2,2)."""
+    J = np.einsum("ka,eai->eki", dN, xy)
+    det = J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]
+    inv = np.stack([np.stack([J[:, 1, 1], -J[:, 0, 1]], -1),
+                    np.stack([-J[:, 1, 0], J[:, 0, 0]], -1)], 1) / det[:, None, None]
+    return J, det, inv
+
+
+def quad_jacobians(xy: np.ndarray) -> np.ndarray:
+    """``det J`` at the centre, the Gauss points and the corners (E, 9): all positive for a
+    convex quad (a corner value is a quarter of the cross product of the two sides there)."""
+    pts = np.vstack([[0.0, 0.0], _QUAD_GAUSS, _QUAD_XI])
+    return np.stack([_jacobian(_q4_derivatives(g)[1], xy)[1] for g in pts], axis=1)
+
+
+def _quad_membrane(xy, t, C, gamma):
+    """QM6 membrane + Hughes-Brezzi drilling on (u, v, theta_z), condensed: (E, 24, 24) local.
+
+    ``K = sum_g w_g t det J (B^T C B + gamma b b^T)`` over 24 nodal + 4 incompatible DOFs
+    ``(a1u, a2u, a1v, a2v)``, then ``K_cc - K_ci K_ii^-1 K_ic``.
+    """
+    E = len(xy)
+    _, det0, inv0 = _jacobian(_q4_derivatives((0.0, 0.0))[1], xy)
+    K = np.zeros((E, 28, 28))
+    iu, iv, iz = 6 * np.arange(4), 6 * np.arange(4) + 1, 6 * np.arange(4) + 5
+    for g in _QUAD_GAUSS:
+        N, dN = _q4_derivatives(g)
+        _, det, inv = _jacobian(dN, xy)
+        dNx = np.einsum("eij,ja->eia", inv, dN)  # (E, 2, 4): d/dx, d/dy
+        dP = np.array([[-2 * g[0], 0.0], [0.0, -2 * g[1]]])  # d(1-xi^2, 1-eta^2)/d(xi, eta)
+        dPx = np.einsum("eij,jm->eim", inv0, dP) * (det0 / det)[:, None, None]  # Taylor
+        B = np.zeros((E, 3, 28))
+        B[:, 0, iu], B[:, 1, iv] = dNx[:, 0], dNx[:, 1]
+        B[:, 2, iu], B[:, 2, iv] = dNx[:, 1], dNx[:, 0]
+        B[:, 0, 24:26], B[:, 1, 26:28] = dPx[:, 0], dPx[:, 1]
+        B[:, 2, 24:26], B[:, 2, 26:28] = dPx[:, 1], dPx[:, 0]
+        b = np.zeros((E, 28))  # theta_z - (v_,x - u_,y) / 2
+        b[:, iz] = N
+        b[:, iu], b[:, iv] = 0.5 * dNx[:, 1], -0.5 * dNx[:, 0]
+        b[:, 24:26], b[:, 26:28] = 0.5 * dPx[:, 1], -0.5 * dPx[:, 0]
+        w = (t * det)[:, None, None]
+        K += w * (np.einsum("eki,kl,elj->eij", B, C, B, optimize=True)
+                  + gamma * b[:, :, None] * b[:, None, :])
+    Kci = K[:, :24, 24:]
+    return K[:, :24, :24] - Kci @ np.linalg.solve(K[:, 24:, 24:], np.swapaxes(Kci, 1, 2))
+
+
+def _mitc4_shear_tying(xy):
+    """Covariant shear ``gamma_xi`` at (0, -1), (0, 1) and ``gamma_eta`` at (-1, 0), (1, 0).
+
+    ``gamma_xi = w_,xi + beta . x_,xi`` along the side through the tying point, rows (E, 4, 24)
+    over local DOFs, with ``beta = (theta_y, -theta_x)``.
+    """
+    E = len(xy)
+    rows = np.zeros((E, 4, 24))
+    for r, (a, b) in enumerate(((0, 1), (3, 2), (0, 3), (1, 2))):  # side a -> b
+        dx = 0.5 * (xy[:, b] - xy[:, a])  # x_,xi (or x_,eta) at the side midpoint
+        rows[:, r, 6 * a + 2], rows[:, r, 6 * b + 2] = -0.5, 0.5
+        for node in (a, b):
+            rows[:, r, 6 * node + 4] += 0.5 * dx[:, 0]  # beta_x = theta_y
+            rows[:, r, 6 * node + 3] -= 0.5 * dx[:, 1]  # beta_y = -theta_x
+    return rows
+
+
+def _quad_plate(xy, t, C, G):
+    """MITC4 bending + assumed transverse shear on (w, theta_x, theta_y): (E, 24, 24) local.
+
+    ``K = sum_g det J [B_k^T (t^3/12 C) B_k + k G t B_s^T B_s]`` with ``B_s = J^-1 B_cov``.
+    """
+    E = len(xy)
+    Db = (t**3 / 12.0)[:, None, None] * C
+    tying = _mitc4_shear_tying(xy)
+    K = np.zeros((E, 24, 24))
+    ix, iy = 6 * np.arange(4) + 3, 6 * np.arange(4) + 4
+    for g in _QUAD_GAUSS:
+        _, dN = _q4_derivatives(g)
+        _, det, inv = _jacobian(dN, xy)
+        dNx = np.einsum("eij,ja->eia", inv, dN)
+        Bk = np.zeros((E, 3, 24))
+        Bk[:, 0, iy] = dNx[:, 0]  # beta_x,x
+        Bk[:, 1, ix] = -dNx[:, 1]  # beta_y,y
+        Bk[:, 2, iy], Bk[:, 2, ix] = dNx[:, 1], -dNx[:, 0]
+        xi, eta = g
+        cov = np.stack([0.5 * (1 - eta) * tying[:, 0] + 0.5 * (1 + eta) * tying[:, 1],
+                        0.5 * (1 - xi) * tying[:, 2] + 0.5 * (1 + xi) * tying[:, 3]], axis=1)
+        Bs = np.einsum("eij,ejk->eik", inv, cov)  # [gxz, gyz] = J^-1 [g_xi, g_eta]
+        K += np.einsum("eki,ekl,elj->eij", Bk, Db, Bk, optimize=True) * det[:, None, None]
+        K += (SHEAR_CORRECTION * G * t * det)[:, None, None] * np.einsum("eki,ekj->eij", Bs, Bs)
+    return K
+
+
+def _quad_mass_shape(xy):
+    """``int N^T N dA`` (E, 4, 4), 2x2 Gauss (exact for a flat quad)."""
+    out = 0.0
+    for g in _QUAD_GAUSS:
+        N, dN = _q4_derivatives(g)
+        out = out + _jacobian(dN, xy)[1][:, None, None] * np.outer(N, N)
+    return out
+
+
+# -- triangle ------------------------------------------------------------------------------
+def _tri_geometry(xy):
+    """Area ``A`` (E,) and gradients of the area coordinates ``dL`` (E, 2, 3)."""
+    x, y = xy[:, :, 0], xy[:, :, 1]
+    j, k = [1, 2, 0], [2, 0, 1]
+    b = y[:, j] - y[:, k]
+    c = x[:, k] - x[:, j]
+    A2 = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
+    return 0.5 * A2, np.stack([b, c], axis=1) / A2[:, None, None]
+
+
+def _lst_gradients(L, dL):
+    """Gradients (E, 2, 6) of the six quadratic shape functions at area coordinates ``L`` (3,)."""
+    g = [(4 * L[i] - 1) * dL[:, :, i] for i in range(3)]
+    g += [4 * (L[j] * dL[:, :, i] + L[i] * dL[:, :, j]) for i, j in _TRI_EDGES]
+    return np.stack(g, axis=2)
+
+
+def _lst_strain(dN):
+    """``B`` (E, 3, 12) of a 6-node field ``(p_x, p_y)``: ``(p_x,x, p_y,y, p_x,y + p_y,x)``."""
+    B = np.zeros((len(dN), 3, 12))
+    B[:, 0, 0::2], B[:, 1, 1::2] = dN[:, 0], dN[:, 1]
+    B[:, 2, 0::2], B[:, 2, 1::2] = dN[:, 1], dN[:, 0]
+    return B
+
+
+def _allman_map(xy):
+    """(E, 12, 9): LST nodal ``(u, v)`` from corner ``(u, v, theta_z)``, Allman's midsides."""
+    T = np.zeros((len(xy), 12, 9))
+    for i in range(3):
+        T[:, 2 * i, 3 * i] = T[:, 2 * i + 1, 3 * i + 1] = 1.0
+    for m, (i, j) in enumerate(_TRI_EDGES, start=3):
+        dx, dy = (xy[:, j] - xy[:, i]).T
+        T[:, 2 * m, [3 * i, 3 * j]] = T[:, 2 * m + 1, [3 * i + 1, 3 * j + 1]] = 0.5
+        T[:, 2 * m, 3 * i + 2], T[:, 2 * m, 3 * j + 2] = -dy / 8, dy / 8
+        T[:, 2 * m + 1, 3 * i + 2], T[:, 2 * m + 1, 3 * j + 2] = dx / 8, -dx / 8
+    return T
+
+
+def _dkt_map(xy):
+    """(E, 12, 9): quadratic slopes ``beta`` at the 6 nodes from corner ``(w, theta_x, theta_y)``.
+
+    Corners ``beta = (theta_y, -theta_x)``; midside of side ``i -> j`` (unit tangent ``s``,
+    normal ``n``, length ``l``): ``beta_m = 3/(2l) s (w_i - w_j) + (n n^T/2 - s s^T/4)(beta_i +
+    beta_j)`` (cubic ``w`` with ``gamma_sz = 0`` at the midside, linear normal slope).
+    """
+    T = np.zeros((len(xy), 12, 9))
+    for i in range(3):
+        T[:, 2 * i, 3 * i + 2] = 1.0
+        T[:, 2 * i + 1, 3 * i + 1] = -1.0
+    for m, (i, j) in enumerate(_TRI_EDGES, start=3):
+        d = xy[:, j] - xy[:, i]
+        ell = np.linalg.norm(d, axis=1)
+        s = d / ell[:, None]
+        n = np.stack([s[:, 1], -s[:, 0]], axis=1)
+        P = 0.5 * n[:, :, None] * n[:, None, :] - 0.25 * s[:, :, None] * s[:, None, :]
+        r = slice(2 * m, 2 * m + 2)
+        for node, sign in ((i, 1.0), (j, -1.0)):
+            T[:, r, 3 * node] = sign * 1.5 * s / ell[:, None]
+            T[:, r, 3 * node + 1] = -P[:, :, 1]
+            T[:, r, 3 * node + 2] = P[:, :, 0]
+    return T
+
+
+def _tri_local(xy, t, C, G, gamma):
+    """Allman membrane + drilling penalty + DKT bending: (E, 18, 18) local."""
+    E = len(xy)
+    A, dL = _tri_geometry(xy)
+    Tm, Tb = _allman_map(xy), _dkt_map(xy)
+    Km = np.zeros((E, 12, 12))
+    Kb = np.zeros((E, 12, 12))
+    Db = (t**3 / 12.0)[:, None, None] * C
+    for L in _TRI_MID:
+        B = _lst_strain(_lst_gradients(L, dL))
+        Km += (t * A / 3)[:, None, None] * np.einsum("eki,kl,elj->eij", B, C, B, optimize=True)
+        Kb += (A / 3)[:, None, None] * np.einsum("eki,ekl,elj->eij", B, Db, B, optimize=True)
+    # drilling: mean theta - omega at the centroid, omega = (v_,x - u_,y)/2 of the Allman field
+    dN = _lst_gradients(np.full(3, 1.0 / 3.0), dL)
+    om = np.zeros((E, 12))
+    om[:, 0::2], om[:, 1::2] = -0.5 * dN[:, 1], 0.5 * dN[:, 0]
+    b = -np.einsum("ek,ekj->ej", om, Tm)
+    b[:, 2::3] += 1.0 / 3.0
+    Km = np.einsum("eki,ekl,elj->eij", Tm, Km, Tm, optimize=True)
+    Km += (gamma * t * A)[:, None, None] * b[:, :, None] * b[:, None, :]
+    Kb = np.einsum("eki,ekl,elj->eij", Tb, Kb, Tb, optimize=True)
+    K = np.zeros((E, 18, 18))
+    im = (6 * np.arange(3)[:, None] + [0, 1, 5]).ravel()
+    ib = (6 * np.arange(3)[:, None] + [2, 3, 4]).ravel()
+    K[:, im[:, None], im] = Km
+    K[:, ib[:, None], ib] = Kb
+    return K
+
+
+def _tri_mass_shape(xy):
+    """``int N^T N dA = A/12 (1 + delta_ij)`` (E, 3, 3) for linear ``N``."""
+    A, _ = _tri_geometry(xy)
+    return A[:, None, None] / 12.0 * (np.ones((3, 3)) + np.eye(3))
+
+
+# -- public --------------------------------------------------------------------------------
+def shell_matrices(X, *, E: float, nu: float, rho: float, thickness, drilling: float = DRILLING):
+    """Global-frame stiffness and consistent mass of flat-facet shells.
+
+    Parameters
+    ----------
+    X : (n_el, 4, 3) quads (nodes counter-clockwise about the side taken as the normal) or
+        (n_el, 3, 3) triangles.
+    E, nu, rho : Young's modulus, Poisson's ratio, density.
+    thickness : float or (n_el,).
+    drilling : Hughes-Brezzi penalty ``gamma / G`` on ``(theta_z - omega)^2``.
+
+    Returns
+    -------
+    Ke, Me : (n_el, 6 nn, 6 nn), DOFs per node ``(ux, uy, uz, rx, ry, rz)`` in the global frame.
+        ``Me = int rho t N^T N`` on the translations and ``rho t^3/12 N^T N`` on each rotation.
+    """
+    X = np.asarray(X, float)
+    n_el, nn = X.shape[:2]
+    t = np.broadcast_to(np.asarray(thickness, float), (n_el,)).copy()
+    C = plane_stress(E, nu)
+    G = E / (2.0 * (1.0 + nu))
+    Lam, xy, h = facet_frames(X)
+    if nn == 4:
+        K = _quad_plate(xy, t, C, G)
+        K += _quad_membrane(xy, t, C, drilling * G)  # only slots u, v, theta_z are non-zero
+        S = _quad_mass_shape(xy)
+        d = -h[:, :, None] * Lam[:, None, 2, :]  # real node -> projected node
+    else:
+        K = _tri_local(xy, t, C, G, drilling * G)
+        S = _tri_mass_shape(xy)
+        d = None
+    dens = np.empty((n_el, 6))
+    dens[:, :3] = (rho * t)[:, None]
+    dens[:, 3:] = (rho * t**3 / 12.0)[:, None]
+    M = np.einsum("eab,ek,kl->eakbl", S, dens, np.eye(6)).reshape(n_el, 6 * nn, 6 * nn)
+    return _to_global(K, Lam, d), _to_global(M, Lam, d)
+
+
+def check_shell_geometry(X, source: str, what: str) -> None:
+    """``ModelError`` naming the first bad element: NaN, zero area or a non-convex quad."""
+    X = np.asarray(X, float)
+    bad = ~np.all(np.isfinite(X), axis=(1, 2))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ModelError(f"{source}: {what}: element {i} has non-finite node coordinates "
+                         f"{X[i].tolist()}")
+    nn = X.shape[1]
+    edges = np.linalg.norm(X - np.roll(X, -1, axis=1), axis=2)
+    scale = edges.max(axis=1)
+    if nn == 4:
+        area2 = np.linalg.norm(np.cross(X[:, 2] - X[:, 0], X[:, 3] - X[:, 1]), axis=1)
+    else:
+        area2 = np.linalg.norm(np.cross(X[:, 1] - X[:, 0], X[:, 2] - X[:, 0]), axis=1)
+    bad = (edges.min(axis=1) <= 1e-12 * scale) | (area2 <= 1e-10 * scale**2)
+    if nn == 4 and not bad.all():
+        ok = np.flatnonzero(~bad)
+        _, xy, _ = facet_frames(X[ok])
+        bad[ok] = np.any(quad_jacobians(xy) <= 1e-10 * scale[ok, None] ** 2, axis=1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ModelError(f"{source}: {what}: element {i} is degenerate (zero area, coincident "
+                         f"nodes or a non-convex quad): nodes at {X[i].tolist()}")
+
+
+def add_shells(builder: ComponentBuilder, conn, *, E: float, nu: float, rho: float, thickness,
+               drilling: float | None = None, what: str = "shell") -> int:
+    """Add flat-facet shell elements on the nodes ``conn`` (n_el, 3) or (n_el, 4) of ``builder``.
+
+    Validates the material and geometry, computes :func:`shell_matrices` in one vectorised call
+    and adds them to ``builder``. Returns the number of elements.
+    """
+    src = builder.source
+    conn = np.asarray(conn)
+    if conn.ndim != 2 or conn.shape[1] not in (3, 4):
+        raise ModelError(f"{src}: {what}: connectivity must be (n, 3) triangles or (n, 4) quads, "
+                         f"got shape {conn.shape}")
+    if not np.issubdtype(conn.dtype, np.integer):
+        raise ModelError(f"{src}: {what}: connectivity must hold integer node indices")
+    conn = conn.astype(np.int64)
+    t = np.asarray(thickness, float)
+    _check_scalars(src, what, E, nu, rho, t, drilling, len(conn))
+    N = len(builder.nodes)
+    out = (conn < 0) | (conn >= N)
+    if out.any():
+        i = int(np.flatnonzero(out.any(axis=1))[0])
+        raise ModelError(f"{src}: {what}: element {i} names nodes {conn[i].tolist()}, valid are "
+                         f"0..{N - 1}")
+    s = np.sort(conn, axis=1)
+    rep = np.any(s[:, 1:] == s[:, :-1], axis=1)
+    if rep.any():
+        i = int(np.flatnonzero(rep)[0])
+        raise ModelError(f"{src}: {what}: element {i} repeats a node: {conn[i].tolist()}")
+    X = builder.nodes[conn]
+    check_shell_geometry(X, src, what)
+    Ke, Me = shell_matrices(X, E=E, nu=nu, rho=rho, thickness=t,
+                            drilling=DRILLING if drilling is None else drilling)
+    builder.add_elements(element_dofs(conn), Ke, Me)
+    return len(conn)
+
+
+def _check_scalars(src, what, E, nu, rho, t, drilling, n_el) -> None:
+    """Material and thickness checks with the offending value and the valid range."""
+    if t.ndim > 1 or (t.ndim == 1 and len(t) != n_el):
+        raise ModelError(f"{src}: {what}: thickness must be one value or one per element "
+                         f"({n_el}), got shape {t.shape}")
+    if not np.all(np.isfinite(t)) or np.any(t <= 0):
+        bad = t[~(np.isfinite(t) & (t > 0))] if t.ndim else t
+        raise ModelError(f"{src}: {what}: thickness must be > 0, got {float(np.ravel(bad)[0])!r}")
+    if not (np.isfinite(E) and E > 0):
+        raise ModelError(f"{src}: {what}: Young's modulus E must be > 0, got {float(E)!r}")
+    if not (np.isfinite(nu) and 0 <= nu < 0.5):
+        raise ModelError(f"{src}: {what}: Poisson's ratio nu must be in [0, 0.5), got {float(nu)!r}")
+    if not (np.isfinite(rho) and rho >= 0):
+        raise ModelError(f"{src}: {what}: density rho must be >= 0, got {float(rho)!r}")
+    if drilling is not None and not (np.isfinite(drilling) and drilling > 0):
+        raise ModelError(f"{src}: {what}: drilling penalty must be > 0, got {float(drilling)!r}")
