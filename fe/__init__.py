@@ -10,8 +10,10 @@ from .component import (
     dof_index,
 )
 from .elements.lumped import add_mass, add_spring, rigid_component
+from .io import build_component, read_component
 
 __all__ = [
     "DOF_NAMES", "Component", "ComponentBuilder", "Connection", "ModelError", "dof_digits",
-    "dof_index", "add_mass", "add_spring", "rigid_component",
+    "dof_index", "add_mass", "add_spring", "rigid_component", "build_component",
+    "read_component",
 ]

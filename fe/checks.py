@@ -1,0 +1,120 @@
+"""Model checks: connected parts, ground check, mass properties, rigid-body count.
+
+A free component of ``p`` separate parts has ``6 p`` rigid-body modes. A mesh whose parts were
+meant to be one body (nodes not merged at an interface, a set given no properties) silently gains
+rigid-body modes; these checks make that visible instead of accepted.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import connected_components
+
+from .component import Component
+
+GROUND_TOL = 1e-8
+"""Largest ``|K R| / (|K| |R|)`` (Frobenius) of a free component: round-off, not a restraint."""
+
+
+def dof_owner(component: Component) -> np.ndarray:
+    """Node owning each independent DOF, (n,)."""
+    mask = component.dofs >= 0
+    owner = np.empty(component.n, dtype=np.int64)
+    owner[component.dofs[mask]] = np.nonzero(mask)[0]
+    return owner
+
+
+def connected_parts(component: Component) -> tuple[int, np.ndarray]:
+    """Parts of a component: connected components of the node graph of ``K`` and ``M``.
+
+    Two nodes are joined when a nonzero of ``K`` or ``M`` couples an independent DOF of one to an
+    independent DOF of the other (a spider's slaves act through its master). Returns the number
+    of parts and a part label per node, ``-1`` for nodes without independent DOFs. Supports
+    remove DOFs, so a node clamped in all six splits the structure at it.
+    """
+    owner = dof_owner(component)
+    N = len(component.nodes)
+    pattern = (abs(sp.csr_matrix(component.K)) + abs(sp.csr_matrix(component.M))).tocoo()
+    nodes = np.unique(owner)
+    local = -np.ones(N, dtype=np.int64)
+    local[nodes] = np.arange(len(nodes))
+    r, c = local[owner[pattern.row]], local[owner[pattern.col]]
+    graph = sp.coo_matrix((np.ones(len(r)), (r, c)), shape=(len(nodes), len(nodes)))
+    count, lab = connected_components(graph, directed=False)
+    labels = -np.ones(N, dtype=np.int64)
+    labels[nodes] = lab
+    return int(count), labels
+
+
+def ground_check(component: Component) -> float:
+    """``|K R|_F / (|K|_F |R|_F)`` with ``R`` the rigid-body motions about the centre of mass.
+
+    Near round-off for a component whose stiffness leaves rigid motion free; large when springs
+    to ground, supports or a faulty element restrain it.
+    """
+    if component.n == 0:
+        return 0.0
+    kn = spla.norm(component.K)
+    if kn == 0:
+        return 0.0
+    center = component.mass_properties()["center"]
+    R = component.rigid_body_vectors(origin=center)
+    return float(np.linalg.norm(component.K @ R) / (kn * np.linalg.norm(R)))
+
+
+def check_component(component: Component, modes=None) -> dict:
+    """Mass properties, parts and rigid-body count of a component, with warnings.
+
+    Parameters
+    ----------
+    component : fe.Component
+    modes : reduction.eigen.Modes, optional
+        Lowest modes; their rigid-body count is compared with the expected one (``6 p`` for a
+        free component of ``p`` parts, ``0`` rigid modes wanted for a supported one).
+
+    Returns
+    -------
+    dict
+        ``dofs``, ``mass``, ``center_of_mass`` (3,), ``inertia`` (3x3 about the centre), ``parts``,
+        ``bodies``, ``supported``, ``ground_check``, ``expected_rigid_body_modes`` (None when
+        unknown), ``rigid_body_modes`` (with ``modes``) and ``warnings`` (list of str).
+    """
+    mp = component.mass_properties()
+    parts = 1 if component.rigid else connected_parts(component)[0]
+    g = 0.0 if component.rigid else ground_check(component)
+    warnings = []
+    if not mp["mass"] > 0:
+        warnings.append(f"the component has no mass (total {mp['mass']:.6g})")
+    expected = None
+    if not component.supported:
+        if g > GROUND_TOL:
+            warnings.append(f"the stiffness restrains rigid-body motion (ground check "
+                            f"|K R| / (|K| |R|) = {g:.3g} > {GROUND_TOL:g}): springs to ground "
+                            "or a faulty element")
+        else:
+            expected = 6 * parts
+        if parts > component.bodies:
+            warnings.append(f"the model has {parts} parts not connected to each other where "
+                            f"{component.bodies} bod{'y was' if component.bodies == 1 else 'ies were'}"
+                            f" expected: free-free it has {6 * parts} rigid-body modes, not "
+                            f"{6 * component.bodies} (nodes not merged at an interface, or cells "
+                            "given no properties?)")
+    out = {
+        "dofs": int(component.n), "mass": float(mp["mass"]),
+        "center_of_mass": [float(x) for x in mp["center"]],
+        "inertia": np.asarray(mp["inertia"], float).tolist(), "parts": int(parts),
+        "bodies": int(component.bodies), "supported": bool(component.supported),
+        "ground_check": g, "expected_rigid_body_modes": expected, "warnings": warnings,
+    }
+    if modes is not None:
+        out["rigid_body_modes"] = n_rigid = int(modes.n_rigid)
+        complete = n_rigid < len(modes.omega2)  # a flexible mode was reached: the count is whole
+        if component.supported and n_rigid > 0:
+            warnings.append(f"the supported component has {n_rigid} zero-frequency mode(s): a "
+                            "mechanism or a part the supports do not reach")
+        elif expected is not None and complete and n_rigid != expected:
+            warnings.append(f"found {n_rigid} rigid-body modes where {expected} were expected "
+                            f"({parts} part(s) free-free): a mechanism or a degenerate part")
+    return out

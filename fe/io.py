@@ -1,0 +1,735 @@
+"""Component files: a TOML description of properties, masses, supports and connections over a
+mesh file that meshio reads (Abaqus ``.inp``, Gmsh ``.msh``, Nastran ``.bdf``/``.nas``, VTK, ...).
+
+Code and files share one path: :func:`read_component` parses the TOML, reads the mesh and calls
+:func:`build_component`, which a script may call directly with a dict and a ``meshio.Mesh``.
+
+Schema
+------
+Top level::
+
+    name = "rotor"           # optional; default: the file name without extension
+    mesh = "rotor.inp"       # relative to this file; any format meshio reads
+    bodies = 1               # optional: how many separate bodies the model is meant to be
+                             # (6 rigid-body modes each when free); a mesh with more
+                             # disconnected parts than this is reported by `epa modes`
+
+``[materials.NAME]``: ``E`` (> 0), ``nu`` (Poisson's ratio), ``rho`` (>= 0; > 0 for solids),
+optional ``G`` (beams: the shear modulus, instead of or consistent with ``nu``). Every key a block
+uses must be present.
+
+``[[beam]]`` (line cells, 2-node frame elements, six DOFs a node)::
+
+    cells = "booms"          # a cell set of the mesh (see "Sets" below)
+    material = "al"
+    A = 1e-3                 # area; Iy, Iz second moments about local y, z; J torsion constant
+    Iy = 2e-7
+    Iz = 2e-7
+    J = 4e-7
+    orientation = [0, 0, 1]  # optional: a vector in the local x-y plane (default: global z,
+                             # or global y for elements along z)
+    theory = "timoshenko"    # optional: "timoshenko" (default) or "euler-bernoulli"
+    Ay = 8.3e-4              # optional shear areas (default 5/6 A)
+    Az = 8.3e-4
+    mass = "consistent"      # optional: "consistent" (default) or "lumped"
+
+``[[shell]]`` (triangle or quad cells, flat-facet shells, six DOFs a node)::
+
+    cells = "dish"
+    material = "al"
+    thickness = 0.002        # > 0
+    drilling = 1e-4          # optional drilling penalty / G
+
+``[[solid]]`` (tetra, tetra10, hexahedron, hexahedron20, wedge cells; three DOFs a node: joints,
+concentrated masses with inertia and springs with rotational stiffness reach solids through a
+spider)::
+
+    cells = "hub"
+    material = "al"
+
+``[[mass]]`` (a concentrated mass)::
+
+    point = [0, 0, 5]        # the mesh node at this point; or node = 17 (a mesh node);
+                             # or nodes = "set": a new node at `center` (default: the set's
+                             # centroid) tied to the set by a rigid spider carries the mass
+    mass = 40.0              # > 0
+    inertia = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]  # optional, about the centre of mass:
+                             # Ixx Iyy Izz Ixy Iyz Ixz (tensor products of inertia)
+    center = [0, 0, 5.1]     # optional: centre of mass (default: at the node)
+
+``[[spring]]`` (a 6-DOF bushing, diagonal in the global axes)::
+
+    a = 17                   # a mesh node, or a point [x, y, z] (the mesh node there)
+    b = [0, 0, 1]            # optional; without b the spring goes to ground
+    k = [1e6, 1e6, 1e6, 1e3, 1e3, 1e3]  # kx ky kz krx kry krz, >= 0
+
+``[[spider]]`` (a rigid RBE2 spider, e.g. to carry loads or a later joint)::
+
+    point = [0, 0, 0]        # a new master node here; or node = 17 (a mesh node as master)
+    nodes = "flange"         # the node set it ties
+
+``[[support]]``::
+
+    nodes = "root"           # a node set; or node = 17; or point = [x, y, z]
+    dofs = "123456"          # Nastran-style DOF digits (1-3 translations, 4-6 rotations);
+                             # default "123456"; rotations of solid nodes are ignored
+
+``[[connection]]`` (a 6-DOF connection point that joints attach to)::
+
+    name = "sba"
+    point = [0, 0, 0]
+    nodes = "sba_ring"       # optional: a new node at `point` tied rigidly to these nodes;
+                             # without it, the beam or shell node at `point`
+
+A rigid component has no mesh and no element blocks::
+
+    name = "platform"
+    [rigid]
+    mass = 120.0
+    inertia = [10, 12, 8, 0, 0, 0]   # about `center`, order as for [[mass]]
+    center = [0, 0, 0.4]
+    [[connection]]                   # the first is the reference node
+    name = "mount"
+    point = [0, 0, 0]
+
+Sets
+----
+Cell sets are read from the mesh: meshio ``cell_sets`` (Abaqus ``*ELSET``, Gmsh 4 and others),
+Gmsh physical groups (``gmsh:physical`` tags, named through ``field_data``, an unnamed group by
+its number, e.g. ``cells = "3"``) and Nastran property ids (``cells = "PID3"``). A node set is a
+meshio ``point_sets`` entry (Abaqus ``*NSET``) or else the nodes of the cell set of that name.
+
+Nodes
+-----
+``node = 17`` is the meshio point index, 0-based. meshio numbers the nodes of Abaqus and Nastran
+files 0, 1, ... in the order of the file's node lines (for a file numbered 1..N without gaps,
+``node = id - 1``). 2D meshes are padded to z = 0. A mesh node no element uses is ignored (its
+DOFs are inactive). A point is matched to the nearest node that an element uses, within 1e-6 of
+the model size.
+
+Errors
+------
+Every problem raises :class:`fe.ModelError` naming the file, the item (``[[shell]] #2
+cells="dish"``) and what is wrong, with the offending value and what would be valid.
+"""
+
+from __future__ import annotations
+
+import difflib
+import tomllib
+from pathlib import Path
+
+import meshio
+import numpy as np
+
+from .component import Component, ComponentBuilder, ModelError, dof_digits
+from .elements.lumped import add_mass, add_spring, inertia_tensor, rigid_component
+from .elements.solid import SOLID_TYPES, add_solids
+
+TOP_KEYS = ("name", "mesh", "bodies", "materials", "beam", "shell", "solid", "mass", "spring",
+            "spider", "support", "connection", "rigid")
+BLOCK_KEYS = {
+    "beam": ("cells", "material", "A", "Iy", "Iz", "J", "orientation", "theory", "Ay", "Az",
+             "mass"),
+    "shell": ("cells", "material", "thickness", "drilling"),
+    "solid": ("cells", "material"),
+    "mass": ("node", "point", "nodes", "mass", "inertia", "center"),
+    "spring": ("a", "b", "k"),
+    "spider": ("node", "point", "nodes"),
+    "support": ("node", "point", "nodes", "dofs"),
+    "connection": ("name", "point", "nodes"),
+}
+MATERIAL_KEYS = ("E", "nu", "rho", "G")
+RIGID_KEYS = ("mass", "inertia", "center")
+CELL_TYPES = {"beam": ("line",), "shell": ("triangle", "quad"), "solid": tuple(SOLID_TYPES)}
+_CELL_DIM = {"vertex": 0, "line": 1, "line3": 1, "triangle": 2, "triangle6": 2, "quad": 2,
+             "quad8": 2, "quad9": 2, "tetra": 3, "tetra10": 3, "hexahedron": 3,
+             "hexahedron20": 3, "hexahedron27": 3, "wedge": 3, "wedge15": 3, "pyramid": 3,
+             "pyramid13": 3}
+
+
+# -- entry points -------------------------------------------------------------------------------
+def read_component(path) -> Component:
+    """Read a component TOML file (and the mesh file it names) into a :class:`fe.Component`."""
+    path = Path(path)
+    src = str(path)
+    if not path.is_file():
+        raise ModelError(f"{src}: component file not found")
+    try:
+        spec = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ModelError(f"{src}: TOML syntax error: {e}") from None
+    except UnicodeDecodeError as e:
+        raise ModelError(f"{src}: not a text file: {e}") from None
+    spec.setdefault("name", path.stem)
+    mesh = read_mesh(spec["mesh"], path.parent, src) if isinstance(spec.get("mesh"), str) else None
+    return build_component(spec, mesh, src)
+
+
+def read_mesh(name: str, base_dir, source: str = "<code>") -> meshio.Mesh:
+    """``meshio.read`` of ``base_dir / name``, with a :class:`ModelError` for a missing or bad file."""
+    path = Path(base_dir) / name
+    if not path.is_file():
+        raise ModelError(f"{source}: mesh file {name!r} not found (looked for {path.resolve()})")
+    try:
+        mesh = meshio.read(path)
+        if path.suffix.lower() == ".inp":
+            _abaqus_sets(path.read_text(errors="replace"), mesh)
+    except Exception as e:  # meshio raises many types (ReadError, ValueError, IndexError, ...)
+        raise ModelError(f"{source}: cannot read mesh file {name!r}: {type(e).__name__}: {e}") \
+            from None
+    return mesh
+
+
+def _abaqus_sets(text: str, mesh: meshio.Mesh) -> None:
+    """Re-read the ``*ELSET``/``*NSET`` (and ``*ELEMENT, ELSET=``) sets of an Abaqus input.
+
+    Abaqus sets are cumulative: a name defined twice holds both lists (meshio's own writer
+    repeats a set once per element type). meshio 5.3 keeps only the last definition, so the sets
+    are rebuilt here from the text; files with ``*INCLUDE`` or several ``*NODE`` blocks keep
+    meshio's sets.
+    """
+    lines = text.splitlines()
+    heads = [i for i, ln in enumerate(lines) if ln.startswith("*") and not ln.startswith("**")]
+    keywords = [_abaqus_keyword(lines[i]) for i in heads]
+    kinds = [k for k, _ in keywords]
+    if "INCLUDE" in kinds or kinds.count("NODE") != 1 or kinds.count("ELEMENT") != len(mesh.cells):
+        return
+    bounds = heads[1:] + [len(lines)]
+    elem_ids, node_ids = [], None
+    defs = {"ELSET": {}, "NSET": {}}
+    for (kw, params), a, b in zip(keywords, heads, bounds, strict=True):
+        body = [ln for ln in lines[a + 1 : b] if ln.strip() and not ln.startswith("**")]
+        if kw == "NODE":
+            node_ids = np.array([int(ln.split(",")[0]) for ln in body], dtype=np.int64)
+        elif kw == "ELEMENT":
+            width = mesh.cells[len(elem_ids)].data.shape[1] + 1
+            ids = _ints(body).reshape(-1, width)[:, 0]
+            elem_ids.append(ids)
+            if params.get("ELSET"):
+                defs["ELSET"].setdefault(params["ELSET"], []).append(ids)
+        elif kw in defs and params.get(kw):
+            defs[kw].setdefault(params[kw], []).extend(_set_entries(body, "GENERATE" in params))
+    if node_ids is None or len(node_ids) != len(mesh.points):
+        return
+    all_ids = np.concatenate(elem_ids) if elem_ids else np.zeros(0, np.int64)
+    block = np.repeat(np.arange(len(elem_ids)), [len(e) for e in elem_ids])
+    local = np.concatenate([np.arange(len(e)) for e in elem_ids]) if elem_ids else all_ids
+    mesh.cell_sets = {}
+    for name in defs["ELSET"]:
+        pos = _lookup(all_ids, _resolve(defs["ELSET"], name))
+        mesh.cell_sets[name] = [local[pos[block[pos] == k]] for k in range(len(elem_ids))]
+    mesh.point_sets = {name: np.unique(_lookup(node_ids, _resolve(defs["NSET"], name)))
+                       for name in defs["NSET"]}
+
+
+def _abaqus_keyword(line: str) -> tuple[str, dict]:
+    words = line[1:].split(",")
+    params = {}
+    for w in words[1:]:
+        key, _, value = w.partition("=")
+        params[key.strip().upper()] = value.strip()
+    return words[0].strip().upper(), params
+
+
+def _ints(body: list[str]) -> np.ndarray:
+    return np.array(",".join(body).replace(",", " ").split(), dtype=np.int64)
+
+
+def _set_entries(body: list[str], generate: bool) -> list:
+    """Ids (int arrays) and names of other sets (str) of a set definition."""
+    tokens = [t.strip() for t in ",".join(body).split(",") if t.strip()]
+    names = [t for t in tokens if not t.lstrip("-").isdigit()]
+    ids = np.array([int(t) for t in tokens if t.lstrip("-").isdigit()], dtype=np.int64)
+    if generate:
+        if len(ids) % 3:
+            raise ValueError(f"a GENERATE set needs start, end, step triples, got {ids.tolist()}")
+        ids = np.concatenate([np.arange(a, b + 1, c) for a, b, c in ids.reshape(-1, 3)]) \
+            if len(ids) else ids
+    return [ids, *names]
+
+
+def _resolve(defs: dict, name: str, seen=()) -> np.ndarray:
+    """All ids of set ``name``, following references to other sets of the same kind."""
+    if name in seen:
+        raise ValueError(f"set {name!r} refers to itself")
+    out = []
+    for entry in defs.get(name, []):
+        out.append(_resolve(defs, entry, (*seen, name)) if isinstance(entry, str) else entry)
+    return np.concatenate(out) if out else np.zeros(0, np.int64)
+
+
+def _lookup(ids: np.ndarray, wanted: np.ndarray) -> np.ndarray:
+    """Positions in ``ids`` of the ``wanted`` ids that exist (unknown ids are dropped)."""
+    order = np.argsort(ids)
+    pos = np.searchsorted(ids, wanted, sorter=order)
+    pos = np.clip(pos, 0, max(len(ids) - 1, 0))
+    ok = (len(ids) > 0) & (ids[order[pos]] == wanted) if len(ids) else np.zeros(len(wanted), bool)
+    return np.unique(order[pos[ok]])
+
+
+def build_component(spec: dict, mesh: meshio.Mesh | None, source: str = "<code>",
+                    base_dir=None) -> Component:
+    """Build a :class:`fe.Component` from a parsed component ``spec`` (the TOML schema above).
+
+    ``mesh`` is the mesh the blocks refer to; when it is ``None`` and ``spec["mesh"]`` names a
+    file, that file is read relative to ``base_dir`` (default: the current directory).
+    """
+    _check_keys(spec, TOP_KEYS, source, "the top level")
+    name = str(spec.get("name", Path(source).stem if source != "<code>" else "component"))
+    if "rigid" in spec:
+        return _build_rigid(spec, name, source, mesh)
+    if mesh is None and isinstance(spec.get("mesh"), str):
+        mesh = read_mesh(spec["mesh"], base_dir or ".", source)
+    if mesh is None:
+        raise ModelError(f"{source}: a component needs mesh = \"file\" (or a [rigid] table)")
+    return _Build(spec, mesh, name, source).run()
+
+
+# -- helpers shared by both kinds ------------------------------------------------------------
+def _check_keys(block, valid, source: str, item: str) -> None:
+    if not isinstance(block, dict):
+        raise ModelError(f"{source}: {item} must be a table, got {block!r}")
+    for key in block:
+        if key not in valid:
+            close = difflib.get_close_matches(key, valid, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ModelError(f"{source}: {item}: unknown key {key!r}{hint}; valid keys: "
+                             f"{', '.join(valid)}")
+
+
+def _blocks(spec: dict, kind: str, source: str) -> list[tuple[str, dict]]:
+    """The ``[[kind]]`` blocks with their labels (``[[shell]] #2 cells="dish"``), keys checked."""
+    raw = spec.get(kind, [])
+    if isinstance(raw, dict):
+        raw = [raw]
+    if not isinstance(raw, list):
+        raise ModelError(f"{source}: {kind} must be an array of tables [[{kind}]], got {raw!r}")
+    out = []
+    for i, block in enumerate(raw, start=1):
+        label = f"[[{kind}]] #{i}"
+        if isinstance(block, dict):
+            for key in ("cells", "name", "nodes"):
+                if isinstance(block.get(key), str):
+                    label += f' {key}="{block[key]}"'
+                    break
+        _check_keys(block, BLOCK_KEYS[kind], source, label)
+        out.append((label, block))
+    return out
+
+
+def _number(block, key, source, label, *, default=None, positive=False, nonneg=False) -> float:
+    if key not in block:
+        if default is None:
+            raise ModelError(f"{source}: {label}: missing key {key!r}")
+        return default
+    v = block[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+        raise ModelError(f"{source}: {label}: {key} must be a finite number, got {v!r}")
+    if positive and not v > 0:
+        raise ModelError(f"{source}: {label}: {key} must be > 0, got {float(v)!r}")
+    if nonneg and not v >= 0:
+        raise ModelError(f"{source}: {label}: {key} must be >= 0, got {float(v)!r}")
+    return float(v)
+
+
+def _vector(v, n, source, label, key) -> np.ndarray:
+    ok = isinstance(v, (list, tuple)) and len(v) == n and all(
+        isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+    a = np.asarray(v, float) if ok else None
+    if a is None or not np.all(np.isfinite(a)):
+        raise ModelError(f"{source}: {label}: {key} must be a list of {n} numbers, got {v!r}")
+    return a
+
+
+def _inertia(block, source, label) -> np.ndarray:
+    if "inertia" not in block:
+        return np.zeros(6)
+    J6 = _vector(block["inertia"], 6, source, label, "inertia [Ixx, Iyy, Izz, Ixy, Iyz, Ixz]")
+    J = inertia_tensor(J6)
+    ev = np.linalg.eigvalsh(J)
+    if ev.min() < -1e-12 * max(1.0, abs(ev).max()) or np.any(J6[:3] < 0):
+        raise ModelError(f"{source}: {label}: inertia {J6.tolist()} is not a physical inertia "
+                         f"tensor (principal moments {np.round(ev, 12).tolist()} must be >= 0)")
+    return J6
+
+
+def _build_rigid(spec, name, source, mesh) -> Component:
+    for kind in ("mesh", "beam", "shell", "solid", "mass", "spring", "spider", "support"):
+        if kind in spec:
+            raise ModelError(f"{source}: a [rigid] component takes only [[connection]] blocks, "
+                             f"not {kind!r}")
+    if mesh is not None:
+        raise ModelError(f"{source}: a [rigid] component has no mesh")
+    rigid = spec["rigid"]
+    _check_keys(rigid, RIGID_KEYS, source, "[rigid]")
+    m = _number(rigid, "mass", source, "[rigid]", positive=True)
+    J6 = _inertia(rigid, source, "[rigid]")
+    center = _vector(rigid.get("center", [0, 0, 0]), 3, source, "[rigid]", "center")
+    points = {}
+    for label, block in _blocks(spec, "connection", source):
+        if "nodes" in block:
+            raise ModelError(f"{source}: {label}: a rigid component's connection has no nodes")
+        cname = _connection_name(block, source, label, points)
+        points[cname] = _vector(block.get("point"), 3, source, label, "point")
+    if not points:
+        raise ModelError(f"{source}: [rigid] component {name!r} needs at least one [[connection]]")
+    return rigid_component(name, m, J6, center, points, source=source)
+
+
+def _connection_name(block, source, label, taken) -> str:
+    cname = block.get("name")
+    if not isinstance(cname, str) or not cname:
+        raise ModelError(f"{source}: {label}: name must be a non-empty string, got {cname!r}")
+    if cname in taken:
+        raise ModelError(f"{source}: {label}: connection {cname!r} is defined twice")
+    return cname
+
+
+# -- mesh sets --------------------------------------------------------------------------------
+def mesh_points(mesh: meshio.Mesh, source: str = "<code>") -> np.ndarray:
+    """Mesh points as (N, 3) floats (2D meshes padded with z = 0); NaN/inf is an error."""
+    P = np.asarray(mesh.points, float)
+    if P.ndim != 2 or P.shape[1] not in (2, 3):
+        raise ModelError(f"{source}: mesh points must be 2D or 3D, got shape {P.shape}")
+    if P.shape[1] == 2:
+        P = np.column_stack([P, np.zeros(len(P))])
+    bad = ~np.all(np.isfinite(P), axis=1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ModelError(f"{source}: mesh node {i} has non-finite coordinates {P[i].tolist()} "
+                         f"({int(bad.sum())} such nodes)")
+    return P
+
+
+def cell_sets(mesh: meshio.Mesh) -> dict[str, list[tuple[str, np.ndarray]]]:
+    """Named cell sets of ``mesh``: name -> list of (cell type, connectivity) pieces.
+
+    From ``mesh.cell_sets`` (not meshio's internal ``gmsh:`` ones), Gmsh physical groups
+    (``gmsh:physical`` with names from ``field_data``: ``{name: [tag, dim]}``) and Nastran
+    property ids (``nastran:ref`` as ``PID<n>``).
+    """
+    out: dict[str, list] = {}
+
+    def add(name, block, idx):
+        idx = np.asarray(idx, dtype=np.int64).ravel()
+        if len(idx):
+            out.setdefault(str(name), []).append((block.type, np.asarray(block.data)[idx]))
+
+    for name, per_block in (mesh.cell_sets or {}).items():
+        if str(name).startswith("gmsh:"):
+            continue
+        for block, idx in zip(mesh.cells, per_block, strict=False):
+            if idx is not None:
+                add(name, block, idx)
+    phys = (mesh.cell_data or {}).get("gmsh:physical")
+    if phys is not None:
+        names = {(int(v[0]), int(v[1])): k for k, v in (mesh.field_data or {}).items()
+                 if np.size(v) >= 2}
+        for block, tags in zip(mesh.cells, phys, strict=False):
+            dim = _CELL_DIM.get(block.type, -1)
+            for tag in np.unique(tags):
+                name = names.get((int(tag), dim), str(int(tag)))
+                add(name, block, np.flatnonzero(tags == tag))
+    refs = (mesh.cell_data or {}).get("nastran:ref")
+    if refs is not None:
+        for block, pids in zip(mesh.cells, refs, strict=False):
+            for pid in np.unique(pids):
+                add(f"PID{int(pid)}", block, np.flatnonzero(pids == pid))
+    return out
+
+
+def node_sets(mesh: meshio.Mesh, cells: dict | None = None) -> dict[str, np.ndarray]:
+    """Named node sets: ``mesh.point_sets``, then the nodes of every cell set of another name."""
+    out = {str(k): np.unique(np.asarray(v, dtype=np.int64)) for k, v in
+           (mesh.point_sets or {}).items() if not str(k).startswith("gmsh:")}
+    for name, pieces in (cell_sets(mesh) if cells is None else cells).items():
+        if name not in out:
+            out[name] = np.unique(np.concatenate([c.ravel() for _, c in pieces]))
+    return out
+
+
+# -- a mesh-based component -------------------------------------------------------------------
+class _Build:
+    """One pass over the blocks of a spec, in the order elements, masses, springs, spiders,
+    connections, supports (masses and springs bind to mesh nodes before spiders add nodes)."""
+
+    def __init__(self, spec, mesh, name, source):
+        self.spec, self.mesh, self.src = spec, mesh, source
+        P = mesh_points(mesh, source)
+        self.n_mesh = len(P)
+        self.b = ComponentBuilder(name, P, source=source)
+        self.cells = cell_sets(mesh)
+        self.nodesets = node_sets(mesh, self.cells)
+        self.six = np.zeros(len(P), bool)  # nodes with rotations (beams, shells)
+        self.used = np.zeros(len(P), bool)
+        self.tied = np.zeros(len(P), bool)  # spider slaves
+        self.assigned: dict[str, tuple[np.ndarray, list]] = {}
+        self.materials = spec.get("materials", {})
+        if not isinstance(self.materials, dict):
+            raise ModelError(f"{source}: materials must be tables [materials.NAME]")
+        size = float(np.ptp(P, axis=0).max()) if len(P) else 1.0
+        self.tol = 1e-6 * max(size, 1e-300)
+
+    def run(self) -> Component:
+        bodies = self.spec.get("bodies", 1)
+        if isinstance(bodies, bool) or not isinstance(bodies, int) or bodies < 1:
+            raise ModelError(f"{self.src}: bodies must be an integer >= 1, got {bodies!r}")
+        self.b.bodies = bodies
+        for kind in ("beam", "shell", "solid"):
+            for label, block in _blocks(self.spec, kind, self.src):
+                self.element_block(kind, label, block)
+        if not self.used.any():
+            raise ModelError(f"{self.src}: no elements: give at least one [[beam]], [[shell]] "
+                             "or [[solid]] block")
+        for kind in ("mass", "spring", "spider", "connection", "support"):
+            for label, block in _blocks(self.spec, kind, self.src):
+                getattr(self, kind)(label, block)
+        self.b.node_sets.update({k: v for k, v in self.nodesets.items()})
+        return self.b.build()
+
+    # -- elements ---------------------------------------------------------------------------
+    def element_block(self, kind, label, block):
+        pieces = self.cell_set(block, label)
+        mat = self.material(block, label, kind)
+        for cell_type in dict.fromkeys(t for t, _ in pieces):
+            if cell_type not in CELL_TYPES[kind]:
+                n = sum(len(c) for t, c in pieces if t == cell_type)
+                raise ModelError(f"{self.src}: {label}: {n} {cell_type!r} cells in the set; "
+                                 f"[[{kind}]] takes {', '.join(CELL_TYPES[kind])} cells")
+            conn = np.vstack([c for t, c in pieces if t == cell_type]).astype(np.int64)
+            self.claim(label, cell_type, conn)
+            self.add_cells(kind, label, block, mat, cell_type, conn)
+            self.used[conn.ravel()] = True
+            if kind != "solid":
+                self.six[conn.ravel()] = True
+
+    def add_cells(self, kind, label, block, mat, cell_type, conn):
+        src, b = self.src, self.b
+        if kind == "solid":
+            add_solids(b, None, conn, cell_type, E=mat["E"], nu=mat["nu"], rho=mat["rho"],
+                       what=label)
+        elif kind == "shell":
+            from .elements.shell import add_shells
+
+            t = _number(block, "thickness", src, label, positive=True)
+            drilling = _number(block, "drilling", src, label, positive=True) \
+                if "drilling" in block else None
+            add_shells(b, conn, E=mat["E"], nu=mat["nu"], rho=mat["rho"], thickness=t,
+                       drilling=drilling, what=label)
+        else:
+            from .elements.frame import add_beams
+
+            props = {k: _number(block, k, src, label, positive=True) for k in ("A", "Iy", "Iz", "J")}
+            for k in ("Ay", "Az"):
+                if k in block:
+                    props[k] = _number(block, k, src, label, positive=True)
+            if "orientation" in block:
+                props["orientation"] = _vector(block["orientation"], 3, src, label, "orientation")
+            for k in ("theory", "mass"):
+                if k in block:
+                    props[k] = str(block[k])
+            add_beams(b, conn, E=mat["E"], rho=mat["rho"], nu=mat.get("nu"), G=mat.get("G"),
+                      what=label, **props)
+
+    def claim(self, label, cell_type, conn):
+        """A cell given properties by two blocks would count twice: an error."""
+        rows = np.sort(conn, axis=1)
+        prev_rows, prev_labels = self.assigned.get(cell_type, (rows[:0], []))
+        if len(prev_rows):
+            _, inv = np.unique(np.vstack([prev_rows, rows]), axis=0, return_inverse=True)
+            inv = inv.ravel()
+            hit = np.isin(inv[len(prev_rows):], inv[: len(prev_rows)])
+            if hit.any():
+                i = int(np.flatnonzero(hit)[0])
+                j = int(np.flatnonzero(inv[: len(prev_rows)] == inv[len(prev_rows) + i])[0])
+                raise ModelError(f"{self.src}: {label}: {int(hit.sum())} {cell_type} cell(s) "
+                                 f"already have properties from {prev_labels[j]} (first: nodes "
+                                 f"{conn[i].tolist()})")
+        self.assigned[cell_type] = (np.vstack([prev_rows, rows]),
+                                    prev_labels + [label] * len(rows))
+
+    def cell_set(self, block, label):
+        name = block.get("cells")
+        if not isinstance(name, str):
+            raise ModelError(f"{self.src}: {label}: cells must name a cell set of the mesh, "
+                             f"got {name!r}")
+        if name not in self.cells:
+            valid = ", ".join(sorted(self.cells)) or "none (the mesh has no cell sets)"
+            raise ModelError(f"{self.src}: {label}: the mesh has no cell set {name!r} "
+                             f"(cell sets: {valid})")
+        return self.cells[name]
+
+    def material(self, block, label, kind) -> dict:
+        name = block.get("material")
+        if not isinstance(name, str) or name not in self.materials:
+            valid = ", ".join(sorted(self.materials)) or "none defined"
+            raise ModelError(f"{self.src}: {label}: unknown material {name!r} "
+                             f"(materials: {valid})")
+        mat = self.materials[name]
+        item = f"[materials.{name}]"
+        _check_keys(mat, MATERIAL_KEYS, self.src, item)
+        need = ("E", "rho") + (("nu",) if kind != "beam" or "G" not in mat else ())
+        out = {}
+        for k in need:
+            if k not in mat:
+                raise ModelError(f"{self.src}: {item}: missing {k!r}, which {label} needs")
+        out["E"] = _number(mat, "E", self.src, item, positive=True)
+        out["rho"] = _number(mat, "rho", self.src, item, nonneg=True)
+        if "nu" in mat:
+            out["nu"] = _number(mat, "nu", self.src, item)
+        if "G" in mat:
+            out["G"] = _number(mat, "G", self.src, item, positive=True)
+        return out
+
+    # -- nodes ------------------------------------------------------------------------------
+    def node_of(self, v, label, key) -> int:
+        """A mesh node given as an index or a point, which an element uses."""
+        if isinstance(v, int) and not isinstance(v, bool):
+            if not 0 <= v < self.n_mesh:
+                raise ModelError(f"{self.src}: {label}: {key} = {v} is not a mesh node "
+                                 f"(0..{self.n_mesh - 1})")
+            if not self.used[v]:
+                raise ModelError(f"{self.src}: {label}: {key} = {v}: no element uses mesh node {v}")
+            return v
+        p = _vector(v, 3, self.src, label, key if key != "node" else "point")
+        cand = np.flatnonzero(self.used)
+        d = np.linalg.norm(self.b.nodes[cand] - p, axis=1)
+        i = int(np.argmin(d))
+        if d[i] > self.tol:
+            raise ModelError(f"{self.src}: {label}: no mesh node within {self.tol:.3g} of "
+                             f"{key} {p.tolist()} (nearest is node {int(cand[i])} at "
+                             f"{self.b.nodes[cand[i]].tolist()}, distance {d[i]:.4g})")
+        return int(cand[i])
+
+    def node_set(self, name, label) -> np.ndarray:
+        if not isinstance(name, str) or name not in self.nodesets:
+            valid = ", ".join(sorted(self.nodesets)) or "none"
+            raise ModelError(f"{self.src}: {label}: the mesh has no node set {name!r} "
+                             f"(node sets: {valid})")
+        nodes = self.nodesets[name]
+        nodes = nodes[self.used[nodes]]
+        if len(nodes) == 0:
+            raise ModelError(f"{self.src}: {label}: no element uses any node of set {name!r}")
+        return nodes
+
+    def one_of(self, block, label, keys) -> str:
+        given = [k for k in keys if k in block]
+        if len(given) != 1:
+            raise ModelError(f"{self.src}: {label}: give exactly one of {', '.join(keys)}, "
+                             f"got {given or 'none'}")
+        return given[0]
+
+    def wrap(self, label, fn, *args, **kw):
+        """Call an element function; its ModelError gains the file and the item."""
+        try:
+            return fn(*args, **kw)
+        except ModelError as e:
+            if str(e).startswith(self.src):
+                raise
+            raise ModelError(f"{self.src}: {label}: {e}") from None
+
+    # -- blocks -----------------------------------------------------------------------------
+    def mass(self, label, block):
+        key = self.one_of(block, label, ("node", "point", "nodes"))
+        m = _number(block, "mass", self.src, label, positive=True)
+        J6 = _inertia(block, self.src, label)
+        if key == "nodes":
+            nodes = self.node_set(block["nodes"], label)
+            c = _vector(block["center"], 3, self.src, label, "center") if "center" in block \
+                else self.b.nodes[nodes].mean(axis=0)
+            master = int(self.b.add_nodes(c)[0])
+            self.spider_to(master, nodes, label)
+            self.wrap(label, add_mass, self.b, master, m, J6)
+            return
+        n = self.node_of(block[key], label, key)
+        c = _vector(block["center"], 3, self.src, label, "center") if "center" in block \
+            else self.b.nodes[n]
+        offset = c - self.b.nodes[n]
+        if self.six[n]:
+            self.wrap(label, add_mass, self.b, n, m, J6, offset)
+        elif np.any(J6 != 0) or np.linalg.norm(offset) > self.tol:
+            raise ModelError(f"{self.src}: {label}: node {n} has translations only (a solid "
+                             "node): a mass with inertia or an offset centre needs "
+                             "nodes = \"<set>\" to reach it through a spider")
+        else:
+            self.b.add_elements(6 * n + np.arange(3), None, (m * np.eye(3))[None])
+
+    def spring(self, label, block):
+        if "a" not in block or "k" not in block:
+            raise ModelError(f"{self.src}: {label}: a spring needs a (node or point) and k")
+        k = _vector(block["k"], 6, self.src, label, "k [kx, ky, kz, krx, kry, krz]")
+        if np.any(k < 0):
+            raise ModelError(f"{self.src}: {label}: k must be >= 0, got {k.tolist()}")
+        ends = [self.node_of(block["a"], label, "a")]
+        if "b" in block:
+            ends.append(self.node_of(block["b"], label, "b"))
+            if ends[0] == ends[1]:
+                raise ModelError(f"{self.src}: {label}: a and b are the same node {ends[0]}")
+        if all(self.six[ends]):
+            self.wrap(label, add_spring, self.b, ends[0], ends[1] if len(ends) > 1 else None, k)
+            return
+        if np.any(k[3:] != 0):
+            raise ModelError(f"{self.src}: {label}: node(s) {ends} have translations only (solid "
+                             "nodes): rotational stiffness needs a spider and a 6-DOF node")
+        kt = np.diag(k[:3])
+        Ke = kt if len(ends) == 1 else np.block([[kt, -kt], [-kt, kt]])
+        dofs = np.concatenate([6 * e + np.arange(3) for e in ends])
+        self.b.add_elements(dofs, Ke[None], None)
+
+    def spider_to(self, master, nodes, label):
+        if np.any(self.tied[nodes]):
+            n = int(nodes[self.tied[nodes]][0])
+            raise ModelError(f"{self.src}: {label}: node {n} is already tied by another spider "
+                             "(a node can follow one spider only)")
+        self.wrap(label, self.b.tie, master, nodes, what=label)
+        self.tied[nodes[nodes != master]] = True
+
+    def spider(self, label, block):
+        key = self.one_of(block, label, ("node", "point"))
+        if "nodes" not in block:
+            raise ModelError(f"{self.src}: {label}: a spider needs nodes = \"<set>\"")
+        nodes = self.node_set(block["nodes"], label)
+        if key == "node":
+            master = self.node_of(block["node"], label, "node")
+        else:
+            master = int(self.b.add_nodes(_vector(block["point"], 3, self.src, label, "point"))[0])
+        self.spider_to(master, nodes, label)
+
+    def connection(self, label, block):
+        cname = _connection_name(block, self.src, label, self.b.connections)
+        p = _vector(block.get("point"), 3, self.src, label, "point")
+        if "nodes" in block:
+            nodes = self.node_set(block["nodes"], label)
+            if np.any(self.tied[nodes]):
+                n = int(nodes[self.tied[nodes]][0])
+                raise ModelError(f"{self.src}: {label}: node {n} is already tied by another "
+                                 "spider (a node can follow one spider only)")
+            self.wrap(label, self.b.add_connection, cname, p, nodes=nodes)
+            self.tied[nodes] = True
+            return
+        n = self.node_of(block["point"], label, "point")
+        if self.tied[n]:
+            raise ModelError(f"{self.src}: {label}: the node at {p.tolist()} (node {n}) is tied "
+                             "by a spider: connect to the spider's master instead")
+        if not self.six[n]:
+            raise ModelError(f"{self.src}: {label}: the node at {p.tolist()} (node {n}) has "
+                             "translations only (a solid node): give nodes = \"<set>\" to tie "
+                             "the connection to the solid with a spider")
+        self.wrap(label, self.b.add_connection, cname, self.b.nodes[n], tol=self.tol)
+
+    def support(self, label, block):
+        key = self.one_of(block, label, ("node", "point", "nodes"))
+        nodes = self.node_set(block["nodes"], label) if key == "nodes" else \
+            np.array([self.node_of(block[key], label, key)])
+        dofs = block.get("dofs", "123456")
+        if isinstance(dofs, int) and not isinstance(dofs, bool):
+            dofs = str(dofs)
+        if not isinstance(dofs, str) or not dofs.isdigit() or not set(dofs) <= set("123456"):
+            raise ModelError(f"{self.src}: {label}: dofs must be Nastran DOF digits such as "
+                             f"\"123456\" or \"123\", got {dofs!r}")
+        if np.any(self.tied[nodes]):
+            n = int(nodes[self.tied[nodes]][0])
+            raise ModelError(f"{self.src}: {label}: node {n} is tied by a spider, its DOFs "
+                             "follow the spider's master: support the master instead")
+        self.b.fix(nodes, dof_digits(dofs))
