@@ -1,0 +1,164 @@
+"""The ``epa`` command line: ``epa modes MODEL.toml --count N [--json]`` (``reduce`` and
+``galileo`` to come).
+
+Bad input (a :class:`fe.ModelError` or ``ValueError``) prints ``epa: error: ...`` on stderr,
+nothing on stdout, and exits with code 2; warnings go to stderr as ``epa: warning: ...`` and, with
+``--json``, into the ``warnings`` field too.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from fe import ModelError
+
+EXIT_OK, EXIT_BAD_INPUT = 0, 2
+
+
+class _UnsupportedError(Exception):
+    """A valid request this version cannot serve yet (exit code 2)."""
+
+
+def main(argv=None) -> int:
+    """Run ``epa`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except (ModelError, ValueError, _UnsupportedError) as e:
+        print(f"epa: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as e:
+        print(f"epa: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="epa", description="Sparse FE model reduction (P&A / EP&A) of articulated structures.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    p = sub.add_parser("modes", help="lowest modes of a component or system file",
+                       description="Lowest modes (rigid-body modes included) of a component "
+                                   "TOML file, with its mass properties and model checks.")
+    p.add_argument("model", metavar="MODEL.toml", help="component (or system) TOML file")
+    p.add_argument("--count", "-n", type=int, default=20, help="number of modes (default 20)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--frequency", type=float, default=None, metavar="HZ",
+                   help="place the eigensolver's shift near this frequency (default: automatic)")
+    p.set_defaults(run=_modes)
+    return parser
+
+
+# -- epa modes -----------------------------------------------------------------------------------
+def _modes(args) -> int:
+    if args.count < 1:
+        raise ModelError(f"--count must be >= 1, got {args.count}")
+    if args.frequency is not None and not (np.isfinite(args.frequency) and args.frequency > 0):
+        raise ModelError(f"--frequency must be > 0, got {args.frequency}")
+    spec = _read_toml(Path(args.model))
+    if "components" in spec:
+        result = _system_modes(args)
+    else:
+        result = _component_modes(args)
+    for w in result["warnings"]:
+        print(f"epa: warning: {w}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(_table(result))
+    return EXIT_OK
+
+
+def _read_toml(path: Path) -> dict:
+    if not path.is_file():
+        raise ModelError(f"{path}: file not found")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ModelError(f"{path}: TOML syntax error: {e}") from None
+    except UnicodeDecodeError as e:
+        raise ModelError(f"{path}: not a text file: {e}") from None
+
+
+def _solve(K, M, count, frequency):
+    """``reduction.eigen.modes`` and the warnings to pass on: modes whose residuals the solver
+    finds too large are still reported (with a warning), an eigensolve that fails is an error."""
+    from .eigen import modes
+
+    kw = {} if frequency is None else {"frequency": frequency}
+    try:
+        return modes(K, M, count, **kw), []
+    except (RuntimeError, np.linalg.LinAlgError) as e:
+        partial = getattr(e, "modes", None)
+        if partial is not None:
+            return partial, [f"eigensolver accuracy: {e}"]
+        raise ModelError(f"the eigensolve failed ({type(e).__name__}: {e}); is every DOF "
+                         "given mass, and is the model free of zero-stiffness mechanisms?") \
+            from None
+
+
+def _component_modes(args) -> dict:
+    from fe.checks import check_component
+    from fe.io import read_component
+
+    comp = read_component(args.model)
+    md, solver_warnings = _solve(comp.K, comp.M, args.count, args.frequency)
+    report = check_component(comp, md)
+    report["warnings"] = solver_warnings + report["warnings"]
+    return {
+        "model": str(args.model), "kind": "component", "name": comp.name,
+        "dofs": int(comp.n), "rigid_body_modes": int(md.n_rigid),
+        "frequencies_hz": [float(f) for f in md.frequencies_hz],
+        "max_residual": float(np.max(md.residuals)) if len(md.residuals) else 0.0,
+        **{k: report[k] for k in ("mass", "center_of_mass", "inertia", "parts", "bodies",
+                                  "supported", "expected_rigid_body_modes", "warnings")},
+    }
+
+
+def _system_modes(args) -> dict:
+    # ---- SYSTEM FILES: a file with a `components` table. The lead provides
+    # reduction.io.read_system(path) and reduction.system.system_modes(system, count, ...);
+    # until system_modes exists this branch reports "not supported yet" (exit code 2).
+    try:
+        from .io import read_system
+        from .system import system_modes
+    except ImportError:
+        raise _UnsupportedError("system files are not supported yet") from None
+    system = read_system(args.model)
+    md = system_modes(system, args.count)
+    expected = system.expected_rigid()
+    warnings = []
+    if expected is not None and md.n_rigid != expected and md.n_rigid < len(md.omega2):
+        warnings.append(f"found {md.n_rigid} rigid-body modes where {expected} were expected")
+    return {
+        "model": str(args.model), "kind": "system",
+        "name": getattr(system, "name", Path(args.model).stem),
+        "dofs": int(md.Phi.shape[0]), "rigid_body_modes": int(md.n_rigid),
+        "frequencies_hz": [float(f) for f in md.frequencies_hz],
+        "expected_rigid_body_modes": expected, "warnings": warnings,
+    }
+
+
+def _table(r: dict) -> str:
+    lines = [f"{r['name']} ({r['model']}): {r['dofs']} DOFs"]
+    if r["kind"] == "component":
+        c = ", ".join(f"{x:.6g}" for x in r["center_of_mass"])
+        parts = f"{r['parts']} part" + ("s" if r["parts"] != 1 else "")
+        state = "supported" if r["supported"] else "free"
+        lines.append(f"mass {r['mass']:.6g}, centre of mass ({c}), {parts}, {state}")
+    lines.append(f"rigid-body modes: {r['rigid_body_modes']}")
+    lines.append(" mode  frequency [Hz]")
+    for i, f in enumerate(r["frequencies_hz"], start=1):
+        tag = "  (rigid)" if i <= r["rigid_body_modes"] else ""
+        lines.append(f"{i:5d}  {f:14.6g}{tag}")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,212 @@
+"""``epa modes``: published benchmarks through mesh files, model checks in the output, exit codes."""
+
+import json
+import shutil
+import subprocess
+
+import meshio
+import numpy as np
+import pytest
+from test_io import BAD_CASES, EXAMPLE_TOML, example_mesh, write_bad_case, write_example, write_gmsh
+
+from reduction.cli import main
+
+
+def run(capsys, *argv):
+    """``epa`` through :func:`main`: (exit code, stdout, stderr)."""
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def modes_json(capsys, path, count):
+    code, out, err = run(capsys, "modes", path, "--count", count, "--json")
+    assert code == 0, err
+    return json.loads(out), err
+
+
+# -- published benchmarks -------------------------------------------------------------------------
+FV2_HZ = np.array([11.336] + [17.709] * 7 + [45.345] + [57.390] * 7)
+FV12_HZ = np.array([1.622, 2.360, 2.922, 4.233, 4.233, 7.416])
+
+
+def fv2_mesh(per_arm=4) -> meshio.Mesh:
+    """NAFEMS FV2 double cross: 8 arms of 5 m at 45 deg from a common centre node."""
+    pts, lines = [np.zeros(3)], []
+    for k in range(8):
+        d = np.array([np.cos(np.pi * k / 4), np.sin(np.pi * k / 4), 0.0])
+        prev = 0
+        for j in range(1, per_arm + 1):
+            pts.append(5.0 * j / per_arm * d)
+            lines.append([prev, len(pts) - 1])
+            prev = len(pts) - 1
+    m = meshio.Mesh(np.array(pts), [("line", np.array(lines))])
+    m.cell_sets = {"frame": [np.arange(len(lines))]}
+    m.point_sets = {"ends": per_arm * np.arange(1, 9)}
+    return m
+
+
+FV2_TOML = """\
+name = "fv2"
+mesh = "fv2.inp"
+[materials.steel]
+E = 200e9
+nu = 0.3
+rho = 8000
+[[beam]]
+cells = "frame"
+material = "steel"
+A = 0.015625                 # 0.125 m square
+Iy = 2.0345052083333335e-05  # a^4 / 12
+Iz = 2.0345052083333335e-05
+J = 3.4332275390625e-05      # 0.1406 a^4 (torsion is held by the supports)
+theory = "euler-bernoulli"
+[[support]]                  # in-plane problem: out-of-plane motion suppressed everywhere
+nodes = "frame"
+dofs = "345"
+[[support]]                  # pinned arm ends
+nodes = "ends"
+dofs = "12"
+"""
+
+
+def test_nafems_fv2_pin_ended_double_cross_through_abaqus_file(tmp_path, capsys):
+    fv2_mesh().write(tmp_path / "fv2.inp")
+    (tmp_path / "fv2.toml").write_text(FV2_TOML)
+    r, err = modes_json(capsys, tmp_path / "fv2.toml", 16)
+    assert r["rigid_body_modes"] == 0 and r["supported"] and r["warnings"] == [] and err == ""
+    assert r["dofs"] == 33 * 3 - 8 * 2  # ux uy rz per node, ends pinned
+    np.testing.assert_allclose(r["frequencies_hz"], FV2_HZ, rtol=0.01)
+    assert np.isclose(r["mass"], 8000 * 0.015625 * 40.0, rtol=1e-12)
+
+
+FV12_TOML = """\
+name = "fv12"
+mesh = "fv12.msh"
+[materials.steel]
+E = 200e9
+nu = 0.3
+rho = 8000
+[[shell]]
+cells = "plate"
+material = "steel"
+thickness = 0.05
+"""
+
+
+def test_nafems_fv12_free_square_plate_through_gmsh_file(tmp_path, capsys):
+    n = 16
+    x = np.linspace(0.0, 10.0, n + 1)
+    X, Y = np.meshgrid(x, x, indexing="ij")
+    pts = np.column_stack([X.ravel(order="F"), Y.ravel(order="F"), np.zeros(X.size)])
+    i, j = (a.ravel() for a in np.meshgrid(np.arange(n), np.arange(n), indexing="ij"))
+    k = i + (n + 1) * j
+    m = meshio.Mesh(pts, [("quad", np.column_stack([k, k + 1, k + n + 2, k + n + 1]))])
+    m.cell_sets = {"plate": [np.arange(n * n)]}
+    m.point_sets = {}
+    write_gmsh(m, tmp_path / "fv12.msh")
+    (tmp_path / "fv12.toml").write_text(FV12_TOML)
+    r, _ = modes_json(capsys, tmp_path / "fv12.toml", 12)
+    assert r["rigid_body_modes"] == 6 and r["parts"] == 1 and not r["supported"]
+    f = np.array(r["frequencies_hz"])
+    assert np.all(f[:6] == 0) and np.all(np.diff(f) >= 0)
+    np.testing.assert_allclose(f[6:], FV12_HZ, rtol=0.02)
+
+
+# -- the report around the frequencies ------------------------------------------------------------
+def test_free_example_reports_six_rigid_body_modes_and_its_mass_properties(tmp_path, capsys):
+    # free (no support, no spring to ground); a 20 mm dish keeps the pencil well conditioned
+    path = write_example(tmp_path, "inp", toml=EXAMPLE_TOML.replace(
+        '[[support]]\nnodes = "root"\ndofs = "123456"\n', "").replace(
+        "[[spring]]\na = [1.4, 0, 0.2]\nk = [1e5, 1e5, 1e5, 10, 10, 10]\n", "").replace(
+        "thickness = 0.002", "thickness = 0.02"))
+    r, err = modes_json(capsys, path, 10)
+    assert err == "" and r["warnings"] == []
+    assert r["rigid_body_modes"] == 6 and r["expected_rigid_body_modes"] == 6 and r["parts"] == 1
+    f = np.array(r["frequencies_hz"])
+    assert len(f) == 10 and np.all(f[:6] == 0) and np.all(f[6:] > 0) and np.all(np.diff(f) >= 0)
+    # hub, dish, boom, tip mass, 0.5 kg on node 0: (mass, centre)
+    parts = [(2700 * 0.2**3, [0, 0, 0.1]), (2700 * 0.02 * 0.8**2, [0, 0, 0.2]),
+             (2700 * 1e-3 * 1.0, [0.9, 0, 0.2]), (40.0, [1.4, 0, 0.2]), (0.5, [-0.1, -0.1, 0])]
+    m_total = sum(m for m, _ in parts)
+    assert np.isclose(r["mass"], m_total, rtol=1e-9)
+    center = sum(m * np.array(c) for m, c in parts) / m_total
+    np.testing.assert_allclose(r["center_of_mass"], center, rtol=1e-9, atol=1e-12)
+    for key in ("dofs", "inertia", "bodies", "name", "model"):
+        assert key in r
+
+
+def test_supported_example_has_no_rigid_body_modes(tmp_path, capsys):
+    r, _ = modes_json(capsys, write_example(tmp_path, "msh"), 5)
+    assert r["rigid_body_modes"] == 0 and r["supported"] and r["frequencies_hz"][0] > 0
+
+
+def test_disconnected_parts_are_reported_not_accepted(tmp_path, capsys):
+    # a boom that stops 0.1 m short of the dish: two parts, twelve rigid-body modes free-free
+    m = example_mesh()
+    boom_nodes = np.unique(m.cells[3].data)
+    m.points[boom_nodes[1:], 0] += 0.1
+    m.points = np.vstack([m.points, m.points[boom_nodes[0]] + [0.1, 0, 0]])
+    m.cells[3].data[0, 0] = len(m.points) - 1
+    toml = EXAMPLE_TOML.replace('[[support]]\nnodes = "root"\ndofs = "123456"\n', "").replace(
+        "[[spring]]\na = [1.4, 0, 0.2]\nk = [1e5, 1e5, 1e5, 10, 10, 10]\n", "").replace(
+        "[1.4, 0, 0.2]", "[1.5, 0, 0.2]")
+    path = write_example(tmp_path, "inp", mesh=m, toml=toml)
+    r, err = modes_json(capsys, path, 14)
+    assert r["parts"] == 2 and r["rigid_body_modes"] == 12
+    assert any("2 parts" in w for w in r["warnings"])
+    assert "epa: warning:" in err and "2 parts" in err
+    code, out, err = run(capsys, "modes", path, "--count", 14)
+    assert code == 0 and "2 parts" in out and "epa: warning:" in err
+
+
+def test_readable_table_lists_every_mode(tmp_path, capsys):
+    code, out, _ = run(capsys, "modes", write_example(tmp_path, "inp"), "--count", 4)
+    assert code == 0
+    rows = [ln.split() for ln in out.splitlines() if ln.strip()[:1].isdigit()]
+    assert [int(r[0]) for r in rows] == [1, 2, 3, 4]
+    assert "supported" in out and "DOFs" in out
+
+
+# -- bad input: exit code 2, a message on stderr, nothing on stdout -------------------------------
+@pytest.mark.parametrize("case", BAD_CASES, ids=[c[0] for c in BAD_CASES])
+def test_bad_input_exits_2_with_the_message_on_stderr(tmp_path, capsys, case):
+    code, out, err = run(capsys, "modes", write_bad_case(tmp_path, case), "--count", 6)
+    assert code == 2 and out == ""
+    assert err.startswith("epa: error: ") and "rotor.toml" in err
+
+
+def test_missing_file_and_bad_count_exit_2(tmp_path, capsys):
+    code, out, err = run(capsys, "modes", tmp_path / "none.toml")
+    assert code == 2 and out == "" and err.startswith("epa: error: ") and "none.toml" in err
+    code, out, err = run(capsys, "modes", write_example(tmp_path), "--count", 0)
+    assert code == 2 and out == "" and "--count must be >= 1" in err
+
+
+def test_system_file_branch(tmp_path, capsys):
+    """A TOML with ``components`` is a system file: modes of the assembly, or a clear refusal."""
+    write_example(tmp_path, "inp")
+    sys_path = tmp_path / "system.toml"
+    sys_path.write_text('name = "one"\ncomponents = { rotor = "rotor.toml" }\n')
+    code, out, err = run(capsys, "modes", sys_path, "--count", 4, "--json")
+    import reduction.system
+
+    if hasattr(reduction.system, "system_modes"):
+        assert code == 0 and json.loads(out)["kind"] == "system"
+    else:
+        assert code == 2 and out == "" and "system files are not supported yet" in err
+
+
+@pytest.mark.skipif(shutil.which("epa") is None, reason="console script not installed")
+def test_console_script_runs_epa_modes(tmp_path):
+    good, bad = tmp_path / "good", tmp_path / "bad"
+    good.mkdir()
+    bad.mkdir()
+    ok = subprocess.run(["epa", "modes", str(write_example(good, "inp")), "--count", "3", "--json"],
+                        capture_output=True, text=True, timeout=120)
+    assert ok.returncode == 0, ok.stderr
+    assert json.loads(ok.stdout)["rigid_body_modes"] == 0
+    fail = subprocess.run(["epa", "modes", str(write_bad_case(bad, BAD_CASES[4]))],
+                          capture_output=True, text=True, timeout=120)
+    assert fail.returncode == 2 and fail.stdout == ""
+    assert fail.stderr.startswith("epa: error: ") and "thickness must be > 0" in fail.stderr
