@@ -60,7 +60,8 @@ spider)::
 ``[[spring]]`` (a 6-DOF bushing, diagonal in the global axes)::
 
     a = 17                   # a mesh node, or a point [x, y, z] (the mesh node there)
-    b = [0, 0, 1]            # optional; without b the spring goes to ground
+    b = 18                   # optional, a node at the same point as a (across a gap a diagonal
+                             # spring would resist rigid rotation); without b: to ground
     k = [1e6, 1e6, 1e6, 1e3, 1e3, 1e3]  # kx ky kz krx kry krz, >= 0
 
 ``[[spider]]`` (a rigid RBE2 spider, e.g. to carry loads or a later joint)::
@@ -94,6 +95,7 @@ A rigid component has no mesh and no element blocks::
 
 Sets
 ----
+Wherever a block takes ``nodes``, a list of mesh node indices (``nodes = [4, 8, 12]``) works too.
 Cell sets are read from the mesh: meshio ``cell_sets`` (Abaqus ``*ELSET``, Gmsh 4 and others),
 Gmsh physical groups (``gmsh:physical`` tags, named through ``field_data``, an unnamed group by
 its number, e.g. ``cells = "3"``) and Nastran property ids (``cells = "PID3"``). A node set is a
@@ -603,6 +605,10 @@ class _Build:
         return int(cand[i])
 
     def node_set(self, name, label) -> np.ndarray:
+        """The used nodes of a named node set, or of a list of mesh node indices."""
+        if isinstance(name, list) and name and all(
+                isinstance(v, int) and not isinstance(v, bool) for v in name):
+            return np.unique([self.node_of(v, label, "nodes") for v in name])
         if not isinstance(name, str) or name not in self.nodesets:
             valid = ", ".join(sorted(self.nodesets)) or "none"
             raise ModelError(f"{self.src}: {label}: the mesh has no node set {name!r} "
@@ -666,6 +672,12 @@ class _Build:
             ends.append(self.node_of(block["b"], label, "b"))
             if ends[0] == ends[1]:
                 raise ModelError(f"{self.src}: {label}: a and b are the same node {ends[0]}")
+            gap = float(np.linalg.norm(self.b.nodes[ends[1]] - self.b.nodes[ends[0]]))
+            if gap > self.tol:
+                # a diagonal spring across a gap resists rigid rotation: not a bushing
+                raise ModelError(f"{self.src}: {label}: a (node {ends[0]}) and b (node "
+                                 f"{ends[1]}) are {gap:.4g} apart; a spring joins two nodes at "
+                                 "one point (across a gap it would resist rigid rotation)")
         if all(self.six[ends]):
             self.wrap(label, add_spring, self.b, ends[0], ends[1] if len(ends) > 1 else None, k)
             return

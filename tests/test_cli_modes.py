@@ -3,6 +3,7 @@
 import json
 import shutil
 import subprocess
+import textwrap
 
 import meshio
 import numpy as np
@@ -78,6 +79,21 @@ def test_nafems_fv2_pin_ended_double_cross_through_abaqus_file(tmp_path, capsys)
     assert r["dofs"] == 33 * 3 - 8 * 2  # ux uy rz per node, ends pinned
     np.testing.assert_allclose(r["frequencies_hz"], FV2_HZ, rtol=0.01)
     assert np.isclose(r["mass"], 8000 * 0.015625 * 40.0, rtol=1e-12)
+
+
+def test_nafems_fv2_through_nastran_file_with_property_id_cells(tmp_path, capsys):
+    m = fv2_mesh()
+    m.points = np.round(m.points, 9)  # meshio's Nastran writer fails on 17-digit coordinates
+    m.cell_data = {"nastran:ref": [np.full(32, 7)]}
+    m.cell_sets, m.point_sets = {}, {}
+    m.write(tmp_path / "fv2.bdf")
+    ends = ", ".join(str(4 * k) for k in range(1, 9))
+    toml = FV2_TOML.replace('mesh = "fv2.inp"', 'mesh = "fv2.bdf"').replace(
+        'cells = "frame"', 'cells = "PID7"').replace('nodes = "frame"', 'nodes = "PID7"').replace(
+        'nodes = "ends"', f"nodes = [{ends}]")
+    (tmp_path / "fv2.toml").write_text(toml)
+    r, _ = modes_json(capsys, tmp_path / "fv2.toml", 16)
+    np.testing.assert_allclose(r["frequencies_hz"], FV2_HZ, rtol=0.01)
 
 
 FV12_TOML = """\
@@ -210,3 +226,94 @@ def test_console_script_runs_epa_modes(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert fail.returncode == 2 and fail.stdout == ""
     assert fail.stderr.startswith("epa: error: ") and "thickness must be > 0" in fail.stderr
+
+
+SPRING_BAR_TOML = """\
+mesh = "bar.inp"
+[materials.steel]
+E = 200e9
+nu = 0.3
+rho = 8000
+[[beam]]
+cells = "bar"
+material = "steel"
+A = 1e-4
+Iy = 1e-9
+Iz = 1e-9
+J = 2e-9
+"""
+
+
+def _bar(tmp_path, toml):
+    import fe.meshes
+
+    fe.meshes.beam_line([0, 0, 0], [1, 0, 0], 4, name="bar").write(tmp_path / "bar.inp")
+    (tmp_path / "bar.toml").write_text(SPRING_BAR_TOML + textwrap.dedent(toml))
+    return tmp_path / "bar.toml"
+
+
+def test_spring_to_ground_on_a_free_bar_is_flagged_by_the_ground_check(tmp_path, capsys):
+    path = _bar(tmp_path, """\
+        [[spring]]
+        a = [1, 0, 0]
+        k = [1e3, 0, 0, 0, 0, 0]
+        """)
+    r, err = modes_json(capsys, path, 8)
+    assert r["rigid_body_modes"] == 5 and r["expected_rigid_body_modes"] is None
+    assert any("ground check" in w for w in r["warnings"]) and "ground check" in err
+    # the axial mode on the spring: a rod of mass m = 0.8 kg on k = 1e3, far stiffer in itself
+    f_spring = np.sqrt(1e3 / 0.8) / (2 * np.pi)
+    assert np.isclose(r["frequencies_hz"][5], f_spring, rtol=1e-3)
+
+
+def test_supported_model_with_an_unsupported_part_is_flagged(tmp_path, capsys):
+    import fe.meshes
+
+    m = fe.meshes.merge(fe.meshes.beam_line([0, 0, 0], [1, 0, 0], 4, name="bar"),
+                        fe.meshes.beam_line([0, 1, 0], [1, 1, 0], 4, name="loose"))
+    m.write(tmp_path / "bar.inp")
+    toml = SPRING_BAR_TOML + textwrap.dedent("""\
+        [[beam]]
+        cells = "loose"
+        material = "steel"
+        A = 1e-4
+        Iy = 1e-9
+        Iz = 1e-9
+        J = 2e-9
+        [[support]]
+        node = 0
+        """)
+    (tmp_path / "bar.toml").write_text(toml)
+    r, err = modes_json(capsys, tmp_path / "bar.toml", 8)
+    assert r["parts"] == 2 and r["rigid_body_modes"] == 6
+    assert any("supports do not reach" in w for w in r["warnings"]) and "epa: warning:" in err
+
+
+def test_mass_on_a_spider_and_a_spring_between_coincident_nodes(tmp_path, capsys):
+    """Two bars meeting at x = 1 without a shared node, joined by a 6-DOF spring; a 2 kg mass
+    carried by a spider on the two far ends: one part, six rigid-body modes, the mass once."""
+    import fe.meshes
+
+    a = fe.meshes.beam_line([0, 0, 0], [1, 0, 0], 4, name="bar")
+    b = fe.meshes.beam_line([1, 0, 0], [2, 0, 0], 4, name="bar")
+    m = meshio.Mesh(np.vstack([a.points, b.points]),
+                    [("line", np.vstack([a.cells[0].data, b.cells[0].data + 5]))])
+    m.cell_sets = {"bar": [np.arange(8)]}
+    m.write(tmp_path / "bar.inp")
+    (tmp_path / "bar.toml").write_text(SPRING_BAR_TOML + textwrap.dedent("""\
+        [[mass]]
+        nodes = [0, 9]
+        mass = 2.0
+        center = [1.0, 0.0, 0.1]
+        [[spring]]
+        a = 4
+        b = 5
+        k = [1e6, 1e6, 1e6, 1e3, 1e3, 1e3]
+        """))
+    r, _ = modes_json(capsys, tmp_path / "bar.toml", 8)
+    assert r["rigid_body_modes"] == 6 and r["parts"] == 1 and r["warnings"] == []
+    assert np.isclose(r["mass"], 1.6 + 2.0, rtol=1e-12)
+    np.testing.assert_allclose(r["center_of_mass"], [1.0, 0, 2.0 * 0.1 / 3.6], atol=1e-12)
+    gap = _bar(tmp_path, "[[spring]]\na = 0\nb = 4\nk = [1, 1, 1, 0, 0, 0]\n")
+    code, out, err = run(capsys, "modes", gap, "--count", 3)
+    assert code == 2 and out == "" and "1 apart; a spring joins two nodes at one point" in err
