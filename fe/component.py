@@ -348,8 +348,12 @@ class ComponentBuilder:
             v.append(vv[ok])
         T = sp.csr_matrix((np.concatenate(v), (np.concatenate(r), np.concatenate(c))),
                           shape=(nraw, int(indep.sum())))
-        K = (T.T @ K_raw @ T).tocsr()
-        M = (T.T @ M_raw @ T).tocsr()
+        if self._spiders:
+            K = (T.T @ K_raw @ T).tocsr()
+            M = (T.T @ M_raw @ T).tocsr()
+        else:  # T only selects the independent slots: the same product, done by indexing
+            sel = np.flatnonzero(indep)
+            K, M = (A if len(sel) == nraw else A[sel][:, sel] for A in (K_raw, M_raw))
         K = 0.5 * (K + K.T)
         M = 0.5 * (M + M.T)
         K.sum_duplicates()

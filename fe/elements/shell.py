@@ -102,26 +102,67 @@ def facet_frames(X: np.ndarray):
     return Lam, loc[:, :, :2], loc[:, :, 2]
 
 
-def _to_global(A_loc: np.ndarray, Lam: np.ndarray, d: np.ndarray | None) -> np.ndarray:
-    """``T^T A T`` with per-node ``T = [[Lam, -Lam [d]x], [0, Lam]]`` (rigid link to the facet).
+def _skew(d: np.ndarray) -> np.ndarray:
+    """``[d]x`` (..., 3, 3) of vectors ``d`` (..., 3)."""
+    out = np.zeros(d.shape + (3,))
+    out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -d[..., 2], d[..., 1], -d[..., 0]
+    out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = d[..., 2], -d[..., 1], d[..., 0]
+    return out
 
-    ``A_loc`` (E, 6nn, 6nn) in local DOFs, ``d`` (E, nn, 3) link vectors from the real node to the
-    projected node, or None for exactly flat facets.
+
+def _node_transforms(Lam: np.ndarray, d: np.ndarray | None, nn: int) -> np.ndarray:
+    """Per-node ``T = [[Lam, -Lam [d]x], [0, Lam]]`` (E, nn, 6, 6): local DOFs from global ones.
+
+    ``d`` (E, nn, 3) is the rigid link from the real node to its projection on the facet
+    (``u_p = u + theta x d``), or None for exactly flat facets.
     """
-    E, k, _ = A_loc.shape
-    nn = k // 6
-    T = np.zeros((E, nn, 6, 6))
+    T = np.zeros((len(Lam), nn, 6, 6))
     T[:, :, :3, :3] = Lam[:, None]
     T[:, :, 3:, 3:] = Lam[:, None]
     if d is not None:
-        dx = np.zeros((E, nn, 3, 3))
-        dx[..., 0, 1], dx[..., 0, 2], dx[..., 1, 2] = -d[..., 2], d[..., 1], -d[..., 0]
-        dx[..., 1, 0], dx[..., 2, 0], dx[..., 2, 1] = d[..., 2], -d[..., 1], d[..., 0]
-        T[:, :, :3, 3:] = -np.einsum("eij,enjk->enik", Lam, dx)
-    A = A_loc.reshape(E, nn, 6, nn, 6)
-    A = np.einsum("eaki,eakbl->eaibl", T, A, optimize=True)
-    A = np.einsum("eaibl,eblj->eaibj", A, T, optimize=True)
-    return A.reshape(E, k, k)
+        T[:, :, :3, 3:] = -Lam[:, None] @ _skew(d)
+    return T
+
+
+_MEMBRANE_SLOTS = [0, 1, 5]  # local (u, v, theta_z)
+_PLATE_SLOTS = [2, 3, 4]  # local (w, theta_x, theta_y)
+
+
+def _to_global(Km: np.ndarray, Kp: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """``K = sum_parts T_part^T K_part T_part`` (E, 6nn, 6nn), node block by node block.
+
+    ``Km`` (E, 3nn, 3nn) on the local ``(u, v, theta_z)`` of each node, ``Kp`` on
+    ``(w, theta_x, theta_y)``; ``T`` from :func:`_node_transforms`. Working on 3 x 6 node blocks
+    avoids multiplying the zeros of the full 6nn x 6nn transformation.
+    """
+    E, nn = T.shape[:2]
+    out = np.zeros((E, nn, nn, 6, 6))
+    for Kl, slots in ((Km, _MEMBRANE_SLOTS), (Kp, _PLATE_SLOTS)):
+        Tl = T[:, :, slots, :]  # (E, nn, 3, 6)
+        K5 = Kl.reshape(E, nn, 3, nn, 3).transpose(0, 1, 3, 2, 4)  # (E, a, b, 3, 3)
+        out += np.swapaxes(Tl, 2, 3)[:, :, None] @ (K5 @ Tl[:, None])
+    return out.transpose(0, 1, 3, 2, 4).reshape(E, 6 * nn, 6 * nn)
+
+
+def _mass_global(S: np.ndarray, alpha: np.ndarray, beta: np.ndarray, d: np.ndarray | None):
+    """Consistent mass in the global frame, (E, 6nn, 6nn), in closed form.
+
+    Local ``M_ab = S_ab diag(alpha I, beta I)`` is invariant to the facet rotation, so only the
+    rigid link ``d`` acts: ``T_a^T M_ab T_b = S_ab [[alpha I, -alpha [d_b]x],
+    [alpha [d_a]x, beta I - alpha [d_a]x [d_b]x]]``.
+    """
+    E, nn = S.shape[:2]
+    eye = np.eye(3)
+    out = np.zeros((E, nn, nn, 6, 6))
+    out[..., :3, :3] = alpha[:, None, None, None, None] * eye
+    out[..., 3:, 3:] = beta[:, None, None, None, None] * eye
+    if d is not None:
+        dx = alpha[:, None, None, None] * _skew(d)  # alpha [d]x, (E, nn, 3, 3)
+        out[..., :3, 3:] -= dx[:, None, :]
+        out[..., 3:, :3] += dx[:, :, None]
+        out[..., 3:, 3:] -= dx[:, :, None] @ _skew(d)[:, None, :]
+    out *= S[..., None, None]
+    return out.transpose(0, 1, 3, 2, 4).reshape(E, 6 * nn, 6 * nn)
 
 
 # -- quadrilateral -------------------------------------------------------------------------
@@ -151,79 +192,83 @@ def quad_jacobians(xy: np.ndarray) -> np.ndarray:
 
 
 def _quad_membrane(xy, t, C, gamma):
-    """QM6 membrane + Hughes-Brezzi drilling on (u, v, theta_z), condensed: (E, 24, 24) local.
+    """QM6 membrane + Hughes-Brezzi drilling, condensed: (E, 12, 12) on local (u, v, theta_z).
 
-    ``K = sum_g w_g t det J (B^T C B + gamma b b^T)`` over 24 nodal + 4 incompatible DOFs
-    ``(a1u, a2u, a1v, a2v)``, then ``K_cc - K_ci K_ii^-1 K_ic``.
+    ``K = sum_g w_g t det J (B^T C B + gamma b b^T)`` over 12 nodal + 4 incompatible DOFs
+    ``(a1u, a2u, a1v, a2v)``, then ``K_cc - K_ci K_ii^-1 K_ic``. ``b`` is the row of
+    ``theta_z - (v_,x - u_,y) / 2``.
     """
     E = len(xy)
     _, det0, inv0 = _jacobian(_q4_derivatives((0.0, 0.0))[1], xy)
-    K = np.zeros((E, 28, 28))
-    iu, iv, iz = 6 * np.arange(4), 6 * np.arange(4) + 1, 6 * np.arange(4) + 5
-    for g in _QUAD_GAUSS:
+    iu, iv, iz = 3 * np.arange(4), 3 * np.arange(4) + 1, 3 * np.arange(4) + 2
+    B = np.zeros((E, 4, 4, 16))  # (element, Gauss point, row: exx eyy gxy drill, DOF)
+    DB = np.empty_like(B)
+    for k, g in enumerate(_QUAD_GAUSS):
         N, dN = _q4_derivatives(g)
         _, det, inv = _jacobian(dN, xy)
-        dNx = np.einsum("eij,ja->eia", inv, dN)  # (E, 2, 4): d/dx, d/dy
+        dNx = inv @ dN  # (E, 2, 4): d/dx, d/dy
         dP = np.array([[-2 * g[0], 0.0], [0.0, -2 * g[1]]])  # d(1-xi^2, 1-eta^2)/d(xi, eta)
-        dPx = np.einsum("eij,jm->eim", inv0, dP) * (det0 / det)[:, None, None]  # Taylor
-        B = np.zeros((E, 3, 28))
-        B[:, 0, iu], B[:, 1, iv] = dNx[:, 0], dNx[:, 1]
-        B[:, 2, iu], B[:, 2, iv] = dNx[:, 1], dNx[:, 0]
-        B[:, 0, 24:26], B[:, 1, 26:28] = dPx[:, 0], dPx[:, 1]
-        B[:, 2, 24:26], B[:, 2, 26:28] = dPx[:, 1], dPx[:, 0]
-        b = np.zeros((E, 28))  # theta_z - (v_,x - u_,y) / 2
-        b[:, iz] = N
-        b[:, iu], b[:, iv] = 0.5 * dNx[:, 1], -0.5 * dNx[:, 0]
-        b[:, 24:26], b[:, 26:28] = 0.5 * dPx[:, 1], -0.5 * dPx[:, 0]
+        dPx = (inv0 @ dP) * (det0 / det)[:, None, None]  # Taylor's correction
+        Bg = B[:, k]
+        Bg[:, 0, iu], Bg[:, 1, iv] = dNx[:, 0], dNx[:, 1]
+        Bg[:, 2, iu], Bg[:, 2, iv] = dNx[:, 1], dNx[:, 0]
+        Bg[:, 0, 12:14], Bg[:, 1, 14:16] = dPx[:, 0], dPx[:, 1]
+        Bg[:, 2, 12:14], Bg[:, 2, 14:16] = dPx[:, 1], dPx[:, 0]
+        Bg[:, 3, iz] = N
+        Bg[:, 3, iu], Bg[:, 3, iv] = 0.5 * dNx[:, 1], -0.5 * dNx[:, 0]
+        Bg[:, 3, 12:14], Bg[:, 3, 14:16] = 0.5 * dPx[:, 1], -0.5 * dPx[:, 0]
         w = (t * det)[:, None, None]
-        K += w * (np.einsum("eki,kl,elj->eij", B, C, B, optimize=True)
-                  + gamma * b[:, :, None] * b[:, None, :])
-    Kci = K[:, :24, 24:]
-    return K[:, :24, :24] - Kci @ np.linalg.solve(K[:, 24:, 24:], np.swapaxes(Kci, 1, 2))
+        DB[:, k, :3] = w * (C @ Bg[:, :3])
+        DB[:, k, 3] = gamma * w[:, 0] * Bg[:, 3]
+    B, DB = B.reshape(E, 16, 16), DB.reshape(E, 16, 16)
+    K = np.swapaxes(B, 1, 2) @ DB
+    Kci = K[:, :12, 12:]
+    return K[:, :12, :12] - Kci @ np.linalg.solve(K[:, 12:, 12:], np.swapaxes(Kci, 1, 2))
 
 
 def _mitc4_shear_tying(xy):
     """Covariant shear ``gamma_xi`` at (0, -1), (0, 1) and ``gamma_eta`` at (-1, 0), (1, 0).
 
-    ``gamma_xi = w_,xi + beta . x_,xi`` along the side through the tying point, rows (E, 4, 24)
-    over local DOFs, with ``beta = (theta_y, -theta_x)``.
+    ``gamma_xi = w_,xi + beta . x_,xi`` along the side through the tying point: rows (E, 4, 12)
+    over local (w, theta_x, theta_y) of each node, with ``beta = (theta_y, -theta_x)``.
     """
     E = len(xy)
-    rows = np.zeros((E, 4, 24))
+    rows = np.zeros((E, 4, 12))
     for r, (a, b) in enumerate(((0, 1), (3, 2), (0, 3), (1, 2))):  # side a -> b
         dx = 0.5 * (xy[:, b] - xy[:, a])  # x_,xi (or x_,eta) at the side midpoint
-        rows[:, r, 6 * a + 2], rows[:, r, 6 * b + 2] = -0.5, 0.5
+        rows[:, r, 3 * a], rows[:, r, 3 * b] = -0.5, 0.5
         for node in (a, b):
-            rows[:, r, 6 * node + 4] += 0.5 * dx[:, 0]  # beta_x = theta_y
-            rows[:, r, 6 * node + 3] -= 0.5 * dx[:, 1]  # beta_y = -theta_x
+            rows[:, r, 3 * node + 2] += 0.5 * dx[:, 0]  # beta_x = theta_y
+            rows[:, r, 3 * node + 1] -= 0.5 * dx[:, 1]  # beta_y = -theta_x
     return rows
 
 
 def _quad_plate(xy, t, C, G):
-    """MITC4 bending + assumed transverse shear on (w, theta_x, theta_y): (E, 24, 24) local.
+    """MITC4 bending + assumed transverse shear: (E, 12, 12) on local (w, theta_x, theta_y).
 
     ``K = sum_g det J [B_k^T (t^3/12 C) B_k + k G t B_s^T B_s]`` with ``B_s = J^-1 B_cov``.
     """
     E = len(xy)
-    Db = (t**3 / 12.0)[:, None, None] * C
     tying = _mitc4_shear_tying(xy)
-    K = np.zeros((E, 24, 24))
-    ix, iy = 6 * np.arange(4) + 3, 6 * np.arange(4) + 4
-    for g in _QUAD_GAUSS:
+    ix, iy = 3 * np.arange(4) + 1, 3 * np.arange(4) + 2
+    B = np.zeros((E, 4, 5, 12))  # rows: kxx kyy kxy gxz gyz
+    DB = np.empty_like(B)
+    for k, g in enumerate(_QUAD_GAUSS):
         _, dN = _q4_derivatives(g)
         _, det, inv = _jacobian(dN, xy)
-        dNx = np.einsum("eij,ja->eia", inv, dN)
-        Bk = np.zeros((E, 3, 24))
-        Bk[:, 0, iy] = dNx[:, 0]  # beta_x,x
-        Bk[:, 1, ix] = -dNx[:, 1]  # beta_y,y
-        Bk[:, 2, iy], Bk[:, 2, ix] = dNx[:, 1], -dNx[:, 0]
+        dNx = inv @ dN
+        Bg = B[:, k]
+        Bg[:, 0, iy] = dNx[:, 0]  # beta_x,x
+        Bg[:, 1, ix] = -dNx[:, 1]  # beta_y,y
+        Bg[:, 2, iy], Bg[:, 2, ix] = dNx[:, 1], -dNx[:, 0]
         xi, eta = g
         cov = np.stack([0.5 * (1 - eta) * tying[:, 0] + 0.5 * (1 + eta) * tying[:, 1],
                         0.5 * (1 - xi) * tying[:, 2] + 0.5 * (1 + xi) * tying[:, 3]], axis=1)
-        Bs = np.einsum("eij,ejk->eik", inv, cov)  # [gxz, gyz] = J^-1 [g_xi, g_eta]
-        K += np.einsum("eki,ekl,elj->eij", Bk, Db, Bk, optimize=True) * det[:, None, None]
-        K += (SHEAR_CORRECTION * G * t * det)[:, None, None] * np.einsum("eki,ekj->eij", Bs, Bs)
-    return K
+        Bg[:, 3:] = inv @ cov  # [gxz, gyz] = J^-1 [g_xi, g_eta]
+        DB[:, k, :3] = (t**3 / 12 * det)[:, None, None] * (C @ Bg[:, :3])
+        DB[:, k, 3:] = (SHEAR_CORRECTION * G * t * det)[:, None, None] * Bg[:, 3:]
+    B, DB = B.reshape(E, 20, 12), DB.reshape(E, 20, 12)
+    return np.swapaxes(B, 1, 2) @ DB
 
 
 def _quad_mass_shape(xy):
@@ -299,8 +344,9 @@ def _dkt_map(xy):
     return T
 
 
-def _tri_local(xy, t, C, G, gamma):
-    """Allman membrane + drilling penalty + DKT bending: (E, 18, 18) local."""
+def _tri_local(xy, t, C, gamma):
+    """Allman membrane + drilling penalty (E, 9, 9) on local (u, v, theta_z) of each node, and
+    DKT bending (E, 9, 9) on (w, theta_x, theta_y)."""
     E = len(xy)
     A, dL = _tri_geometry(xy)
     Tm, Tb = _allman_map(xy), _dkt_map(xy)
@@ -320,12 +366,7 @@ def _tri_local(xy, t, C, G, gamma):
     Km = np.einsum("eki,ekl,elj->eij", Tm, Km, Tm, optimize=True)
     Km += (gamma * t * A)[:, None, None] * b[:, :, None] * b[:, None, :]
     Kb = np.einsum("eki,ekl,elj->eij", Tb, Kb, Tb, optimize=True)
-    K = np.zeros((E, 18, 18))
-    im = (6 * np.arange(3)[:, None] + [0, 1, 5]).ravel()
-    ib = (6 * np.arange(3)[:, None] + [2, 3, 4]).ravel()
-    K[:, im[:, None], im] = Km
-    K[:, ib[:, None], ib] = Kb
-    return K
+    return Km, Kb
 
 
 def _tri_mass_shape(xy):
@@ -358,19 +399,15 @@ def shell_matrices(X, *, E: float, nu: float, rho: float, thickness, drilling: f
     G = E / (2.0 * (1.0 + nu))
     Lam, xy, h = facet_frames(X)
     if nn == 4:
-        K = _quad_plate(xy, t, C, G)
-        K += _quad_membrane(xy, t, C, drilling * G)  # only slots u, v, theta_z are non-zero
+        Km, Kp = _quad_membrane(xy, t, C, drilling * G), _quad_plate(xy, t, C, G)
         S = _quad_mass_shape(xy)
         d = -h[:, :, None] * Lam[:, None, 2, :]  # real node -> projected node
     else:
-        K = _tri_local(xy, t, C, G, drilling * G)
+        Km, Kp = _tri_local(xy, t, C, drilling * G)
         S = _tri_mass_shape(xy)
         d = None
-    dens = np.empty((n_el, 6))
-    dens[:, :3] = (rho * t)[:, None]
-    dens[:, 3:] = (rho * t**3 / 12.0)[:, None]
-    M = np.einsum("eab,ek,kl->eakbl", S, dens, np.eye(6)).reshape(n_el, 6 * nn, 6 * nn)
-    return _to_global(K, Lam, d), _to_global(M, Lam, d)
+    K = _to_global(Km, Kp, _node_transforms(Lam, d, nn))
+    return K, _mass_global(S, rho * t, rho * t**3 / 12.0, d)
 
 
 def check_shell_geometry(X, source: str, what: str) -> None:
