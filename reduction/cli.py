@@ -101,6 +101,10 @@ def _solve(K, M, count, frequency):
         raise ModelError(f"the eigensolve failed ({type(e).__name__}: {e}); is every DOF "
                          "given mass, and is the model free of zero-stiffness mechanisms?") \
             from None
+    except ValueError as e:  # not the input's fault: an internal error, with its traceback
+        if isinstance(e, ModelError):
+            raise
+        raise RuntimeError(f"epa: internal error in the eigensolver: {e}") from e
 
 
 def _component_modes(args) -> dict:
