@@ -1,0 +1,286 @@
+"""Frequency responses and transmission zeros against analytic results and direct solves.
+
+Spring-mass chains have known zeros: a driving-point FRF vanishes at the natural frequencies of the
+chain with the driven DOF clamped, and a cross-point FRF between DOFs i < j at those of the two end
+pieces (DOFs < i with i clamped, DOFs > j with j clamped), because the (i, j) cofactor of a
+tridiagonal ``K - lambda M`` is the product of the two end determinants.
+"""
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from reduction import response
+
+
+# -- models ------------------------------------------------------------------------------------
+def chain(n, k=1e4, masses=None):
+    """A free-free chain of ``n`` masses and ``n - 1`` springs ``k``: one rigid-body mode."""
+    m = np.linspace(1.0, 2.0, n) if masses is None else np.broadcast_to(masses, (n,)).astype(float)
+    d = np.full(n, 2 * k)
+    d[[0, -1]] = k
+    K = sp.diags([d, np.full(n - 1, -k), np.full(n - 1, -k)], [0, 1, -1], format="csr")
+    return K, sp.diags(m, format="csr")
+
+
+def unit(n, i):
+    e = np.zeros(n)
+    e[i] = 1.0
+    return e
+
+
+def eig_hz2(K, M, band_hz):
+    """Eigenvalues ``w^2`` of a dense pencil inside a band."""
+    lam = sla.eigh(np.atleast_2d(K), np.atleast_2d(M), eigvals_only=True) if len(K) else np.zeros(0)
+    return lam[(lam >= (2 * np.pi * band_hz[0]) ** 2) & (lam <= (2 * np.pi * band_hz[1]) ** 2)]
+
+
+def all_modes(K, M):
+    w, V = sla.eigh(K.toarray(), M.toarray())
+    w[0] = 0.0
+    return w, V
+
+
+def membrane(nx=15, ny=12, seed=0):
+    """A free scalar spring grid (a membrane) with random springs and masses: 2D, sparse."""
+    rng = np.random.default_rng(seed)
+    idx = np.arange(nx * ny).reshape(ny, nx)
+    edges = np.vstack([np.column_stack([idx[:, :-1].ravel(), idx[:, 1:].ravel()]),
+                       np.column_stack([idx[:-1].ravel(), idx[1:].ravel()])])
+    k = rng.uniform(0.5e4, 1.5e4, len(edges))
+    n = nx * ny
+    rows = np.concatenate([edges[:, 0], edges[:, 1], edges[:, 0], edges[:, 1]])
+    cols = np.concatenate([edges[:, 0], edges[:, 1], edges[:, 1], edges[:, 0]])
+    K = sp.csr_matrix((np.concatenate([k, k, -k, -k]), (rows, cols)), shape=(n, n))
+    return K, sp.diags(rng.uniform(0.5, 1.5, n), format="csr")
+
+
+def planar_truss(bays=20, EA=1e7, rhoA=10.0):
+    """A free braced ladder of bars in the plane (2 DOFs a node): three rigid-body modes."""
+    xy = np.array([[i, j] for i in range(bays + 1) for j in (0.0, 1.0)], float)
+    b = np.arange(bays)
+    bars = np.vstack([np.column_stack([2 * b, 2 * b + 2]), np.column_stack([2 * b + 1, 2 * b + 3]),
+                      np.column_stack([2 * b, 2 * b + 3]),
+                      np.column_stack([2 * np.arange(bays + 1), 2 * np.arange(bays + 1) + 1])])
+    d = xy[bars[:, 1]] - xy[bars[:, 0]]
+    L = np.linalg.norm(d, axis=1)
+    e = d / L[:, None]
+    ee = np.einsum("ei,ej->eij", e, e) * (EA / L)[:, None, None]
+    Ke = np.block([[ee, -ee], [-ee, ee]])
+    m = (rhoA * L / 6)[:, None, None] * np.eye(2)
+    Me = np.block([[2 * m, m], [m, 2 * m]])
+    dofs = (2 * bars[:, :, None] + np.arange(2)).reshape(len(bars), 4)
+    r = np.repeat(dofs, 4, axis=1).ravel()
+    c = np.tile(dofs, (1, 4)).ravel()
+    n = 2 * len(xy)
+    K = sp.csr_matrix((Ke.ravel(), (r, c)), shape=(n, n))
+    M = sp.csr_matrix((Me.ravel(), (r, c)), shape=(n, n))
+    return K, M
+
+
+# -- frequency responses -----------------------------------------------------------------------
+def test_single_dof_peak_is_one_over_2_zeta_k_and_phase_is_minus_90_at_resonance():
+    m, k, zeta = 2.0, 800.0, 0.0025
+    fn = np.sqrt(k / m) / (2 * np.pi)
+    f = np.array([0.5 * fn, fn, 2.0 * fn])
+    Hm = response.modal_frf(f, [k / m], [[1 / np.sqrt(m)]], [[1.0]], [[1.0]], damping=zeta,
+                            n_rigid=0)[:, 0, 0]
+    Hd = response.direct_frf(f, [[k]], [[m]], [[1.0]], [[1.0]], damping_model=2 * zeta)[:, 0, 0]
+    assert np.isclose(abs(Hm[1]), 1 / (2 * zeta * k), rtol=1e-12)
+    assert np.isclose(Hd[1], Hm[1], rtol=1e-12)  # structural eta = 2 zeta equals it at resonance
+    mag, phase = response.bode(Hm)
+    assert np.isclose(mag[1], 20 * np.log10(1 / (2 * zeta * k)))
+    np.testing.assert_allclose(phase, [0.0, -90.0, -180.0], atol=0.2)
+
+
+def test_chain_end_to_end_has_no_zeros_and_loses_180_deg_per_mode():
+    n = 12
+    K, M = chain(n)
+    w, V = all_modes(K, M)
+    f_poles = np.sqrt(w[1:]) / (2 * np.pi)
+    band = (0.01, 0.5 * (f_poles[5] + f_poles[6]))
+    g, h = unit(n, 0), unit(n, n - 1)
+    z = response.transmission_zeros(K, M, g, h, band, method="sparse")
+    assert len(z.omega2) == 0
+    f = np.geomspace(band[0], band[1], 3000)
+    _, phase = response.bode(response.modal_frf(f, w, V, g[:, None], h[None], damping=0.02,
+                                                n_rigid=1)[:, 0, 0])
+    mid = 0.5 * (f_poles[:6] + f_poles[1:7])  # between flexible modes k and k + 1
+    for j, fm in enumerate(mid):
+        assert abs(np.interp(fm, f, phase) - phase[0] + 180.0 * (j + 1)) < 10.0
+    # the rigid-body mode alone at low frequency: -1 / (m w^2), a phase of 180 deg
+    assert abs(np.cos(np.radians(phase[0])) + 1.0) < 1e-6
+
+
+def _chain_frf_setup(n=200, f_band=1.0, nf=400):
+    K, M = chain(n)
+    w, V = all_modes(K, M)
+    G = unit(n, 20)[:, None]
+    H = np.vstack([unit(n, 20), unit(n, 120)])  # driving point and cross point
+    f = np.geomspace(0.02, f_band, nf)
+    f_poles = np.sqrt(w[1:]) / (2 * np.pi)
+    band = (0.0, 1.2 * f_band)
+    zeros = [response.transmission_zeros(K, M, G[:, 0], H[i], band).frequencies_hz for i in (0, 1)]
+    # frequencies more than 5% away from any pole or zero of each pair
+    away = [np.min(np.abs(f[:, None] - np.r_[f_poles, z][None]), axis=1) > 0.05 * f for z in zeros]
+    return K, M, w, V, G, H, f, f_poles, away
+
+
+def _worst_relative_error(Ha, Hb, away):
+    return [float(np.max(np.abs(Ha[a, i, 0] - Hb[a, i, 0]) / np.abs(Hb[a, i, 0])))
+            for i, a in enumerate(away)]
+
+
+def test_modal_frf_converges_to_direct_solve_as_modes_are_added():
+    K, M, w, V, G, H, f, f_poles, away = _chain_frf_setup()
+    Hd = response.direct_frf(f, K, M, G, H)
+    errors, errors_plain, errors_order1 = [], [], []
+    for factor in (1.5, 2.0, 3.0, 5.0):
+        kept = int(np.sum(f_poles < factor * f[-1])) + 1
+        Vk, wk = V[:, :kept], w[:kept]
+        R0 = response.static_residual(K, M, G, H, V[:, :1], Vk[:, 1:], wk[1:])
+        R1 = response.static_residual(K, M, G, H, V[:, :1], Vk[:, 1:], wk[1:], order=1)
+        errors.append(_worst_relative_error(
+            response.modal_frf(f, wk, Vk, G, H, damping=0.0, n_rigid=1, residual=R0), Hd, away))
+        errors_plain.append(_worst_relative_error(
+            response.modal_frf(f, wk, Vk, G, H, damping=0.0, n_rigid=1), Hd, away))
+        errors_order1.append(_worst_relative_error(
+            response.modal_frf(f, wk, Vk, G, H, damping=0.0, n_rigid=1, residual=R1), Hd, away))
+    errors, errors_plain, errors_order1 = map(np.array, (errors, errors_plain, errors_order1))
+    assert np.all(np.diff(errors, axis=0) < 0)  # every added mode helps, on both pairs
+    assert np.all(np.diff(errors_order1, axis=0) < 0)
+    assert np.all(errors[2:] < 0.1 * errors_plain[2:])  # the residual removes the truncation bias
+    assert np.all(errors_order1 < errors)
+
+
+def test_modal_frf_with_residual_is_within_1e_3_of_direct_solve_away_from_poles_and_zeros():
+    K, M, w, V, G, H, f, f_poles, away = _chain_frf_setup(nf=100)
+    # the same 0.25% on every mode, as a viscous damping matrix C = M Phi diag(2 zeta w) Phi^T M
+    Md = M.toarray()
+    C = Md @ V @ np.diag(2 * 0.0025 * np.sqrt(w)) @ V.T @ Md
+    Hd = response.direct_frf(f, K, M, G, H, damping_model=C)
+    kept = int(np.sum(f_poles < 3.0 * f[-1])) + 1  # modes up to three times the band
+    R = response.static_residual(K, M, G, H, V[:, :1], V[:, 1:kept], w[1:kept], order=1)
+    Hm = response.modal_frf(f, w[:kept], V[:, :kept], G, H, n_rigid=1, residual=R)
+    assert max(_worst_relative_error(Hm, Hd, away)) < 1e-3
+
+
+def test_static_residual_terms_equal_the_truncated_modes_series():
+    n = 40
+    K, M = chain(n)
+    w, V = all_modes(K, M)
+    G = np.column_stack([unit(n, 3), unit(n, 30)])
+    H = np.vstack([unit(n, 3), unit(n, 17)])
+    kept = 7
+    R = response.static_residual(K, M, sp.csr_matrix(G), sp.csr_matrix(H), V[:, :1],
+                                 V[:, 1:kept], w[1:kept], order=2)
+    Vt, wt = V[:, kept:], w[kept:]
+    Vf, wf = V[:, 1:], w[1:]
+    for q in range(3):
+        expected = H @ Vt @ np.diag(wt ** -(q + 1.0)) @ Vt.T @ G
+        # R_q is a difference of two sums over modes: round-off is relative to the larger one
+        whole = H @ Vf @ np.diag(wf ** -(q + 1.0)) @ Vf.T @ G
+        assert np.abs(R[q] - expected).max() < 1e-12 * np.abs(whole).max()
+    assert np.abs(R[0] - expected_0(H, Vt, wt, G)).max() < 1e-10 * np.abs(R[0]).max()
+
+
+def expected_0(H, Vt, wt, G):
+    return H @ Vt @ np.diag(1 / wt) @ Vt.T @ G
+
+
+# -- transmission zeros ------------------------------------------------------------------------
+def test_driving_point_zeros_are_the_frequencies_of_the_chain_clamped_there():
+    n, d, band = 120, 37, (0.0, 5.0)
+    K, M = chain(n)
+    keep = np.setdiff1d(np.arange(n), [d])
+    exact = eig_hz2(K.toarray()[np.ix_(keep, keep)], M.toarray()[np.ix_(keep, keep)], band)
+    assert len(exact) > 10
+    for method in ("sparse", "dense"):
+        z = response.transmission_zeros(K, M, unit(n, d), unit(n, d), band, method=method)
+        assert z.omega2.dtype.kind == "f" and not z.decoupled.any()
+        np.testing.assert_allclose(z.omega2, exact, rtol=1e-9)
+
+
+def test_cross_point_zeros_are_the_frequencies_of_the_two_end_pieces():
+    n, i, j, band = 120, 25, 70, (0.0, 5.0)
+    K, M = chain(n)
+    Kd, Md = K.toarray(), M.toarray()
+    exact = np.sort(np.r_[eig_hz2(Kd[:i, :i], Md[:i, :i], band),
+                          eig_hz2(Kd[j + 1:, j + 1:], Md[j + 1:, j + 1:], band)])
+    assert len(exact) > 5
+    for method in ("sparse", "dense"):
+        z = response.transmission_zeros(K, M, unit(n, i), unit(n, j), band, method=method)
+        np.testing.assert_allclose(np.abs(z.omega2.imag), 0.0, atol=1e-9 * exact.max())
+        np.testing.assert_allclose(z.omega2.real, exact, rtol=1e-9)
+
+
+def test_midpoint_of_symmetric_chain_flags_antisymmetric_modes_as_decoupled_zeros():
+    n, band = 41, (0.0, 10.0)
+    mid = n // 2
+    K, M = chain(n, masses=1.0)
+    w, V = all_modes(K, M)
+    lam_w = w[(w <= (2 * np.pi * band[1]) ** 2) & (np.abs(V[mid]) < 1e-8)]  # antisymmetric modes
+    lam_w = lam_w[lam_w > 0]
+    half = eig_hz2(K.toarray()[:mid, :mid], M.toarray()[:mid, :mid], band)  # one clamped half
+    assert len(half) >= 4
+    for method in ("sparse", "dense"):
+        z = response.transmission_zeros(K, M, unit(n, mid), unit(n, mid), band, method=method)
+        # every half-chain frequency twice: once a true zero, once a mode with a node at mid
+        np.testing.assert_allclose(z.omega2, np.repeat(half, 2), rtol=1e-9)
+        np.testing.assert_allclose(z.omega2[z.decoupled], lam_w, rtol=1e-9)
+        np.testing.assert_allclose(z.transmission, half, rtol=1e-9)
+
+
+def test_sparse_and_dense_zeros_agree_on_a_non_collocated_membrane():
+    K, M = membrane()
+    n = K.shape[0]
+    g, h = unit(n, 16), unit(n, 140)
+    band = (0.0, 20.0)
+    zs = response.transmission_zeros(K, M, g, h, band, method="sparse")
+    zd = response.transmission_zeros(K.toarray(), M.toarray(), g, h, band)  # dense: reduced path
+    assert zd.method == "dense" and len(zd.omega2) >= 5
+    np.testing.assert_allclose(np.sort_complex(zs.omega2), np.sort_complex(zd.omega2),
+                               rtol=1e-8, atol=1e-8 * np.abs(zd.omega2).max())
+    # each zero makes the bordered matrix singular
+    A = np.block([[K.toarray(), g[:, None]], [h[None], np.zeros((1, 1))]])
+    B = sla.block_diag(M.toarray(), 0.0)
+    for lam in zd.omega2:
+        s = np.linalg.svd(A - lam * B, compute_uv=False)
+        assert s[-1] < 1e-10 * s[0]
+
+
+def test_multi_input_output_returns_zeros_for_every_pair():
+    n = 30
+    K, M = chain(n)
+    G = np.column_stack([unit(n, 4), unit(n, 9)])
+    H = np.vstack([unit(n, 4), unit(n, 20), unit(n, 25)])
+    zz = response.transmission_zeros(K, M, G, H, (0.0, 2.0))
+    assert len(zz) == 3 and all(len(row) == 2 for row in zz)
+    single = response.transmission_zeros(K, M, G[:, 1], H[2], (0.0, 2.0))
+    np.testing.assert_allclose(zz[2][1].omega2, single.omega2)
+
+
+def test_rigid_body_modes_the_pair_does_not_see_are_decoupled_zeros_at_zero_frequency():
+    K, M = planar_truss()
+    n = K.shape[0]
+    band = (0.0, 60.0)
+    d = 2 * 7  # ux of node 7
+    keep = np.setdiff1d(np.arange(n), [d])
+    clamped = sla.eigh(K.toarray()[np.ix_(keep, keep)], M.toarray()[np.ix_(keep, keep)],
+                       eigvals_only=True)
+    lam_hi = (2 * np.pi * band[1]) ** 2
+    assert np.all(np.abs(clamped[:2]) < 1e-9 * lam_hi)  # the clamped ladder still turns and slides
+    clamped = np.r_[0.0, 0.0, clamped[2:][clamped[2:] <= lam_hi]]
+    assert len(clamped) > 6
+    pairs = {"collocated": (unit(n, d), unit(n, d)), "cross": (unit(n, d), unit(n, 2 * 30 + 1))}
+    for name, (g, h) in pairs.items():
+        found = {m: response.transmission_zeros(K, M, g, h, band, method=m)
+                 for m in ("sparse", "dense")}
+        for z in found.values():
+            # three rigid-body modes, one seen by the pair: two zeros at w = 0 cancel the others
+            assert np.count_nonzero(z.omega2 == 0) == 2, name
+            assert z.decoupled[z.omega2 == 0].all() and not z.decoupled[z.omega2 != 0].any()
+        np.testing.assert_allclose(np.sort_complex(found["sparse"].omega2),
+                                   np.sort_complex(found["dense"].omega2), rtol=1e-8)
+        if name == "collocated":
+            np.testing.assert_allclose(found["sparse"].omega2, clamped, rtol=1e-8)
