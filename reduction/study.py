@@ -17,7 +17,7 @@ from fe import ModelError
 
 from . import eigen, projection, selection, statics
 from .reassembly import ReducedComponent, reassemble, reduce_component
-from .system import System, assemble
+from .system import System, assemble, rigid_modes
 
 METHODS = ("pa", "epa-system", "epa-component")
 
@@ -93,6 +93,11 @@ def full_order(system: System, config: dict, s: dict, progress=None) -> FullOrde
     md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr)
     t["eigensolve"] = time.perf_counter() - t0
     t0 = time.perf_counter()
+    exact = rigid_modes(system, asm)
+    if exact is not None and exact.shape[1] == md.n_rigid:
+        # the eigensolver's near-zero cluster is accurate to its tolerance only; the geometric
+        # rigid-body modes are exact, and the static gains and residual vectors depend on them
+        md.Phi[:, : md.n_rigid] = exact
     Phi_r = md.Phi[:, : md.n_rigid]
     G = asm.G.toarray()
     F_e_G = statics.elastic_flexibility_apply(asm.K, asm.M, Phi_r, G)
@@ -148,12 +153,26 @@ def mac_matrix(X, Y, Mb) -> np.ndarray:
     return num / np.outer(np.einsum("ij,ij->j", X, Mb @ X), np.einsum("ij,ij->j", Y, MY))
 
 
+def rigid_threshold(w, rigid_ref: float) -> float:
+    """Largest ``omega^2`` counted as a rigid-body mode of a reduced model.
+
+    ``1e-6`` of the lowest full-order flexible ``omega^2``, or the round-off of the dense
+    eigensolver, ``10 n eps max|omega^2|``, if larger: a basis with very stiff extraneous
+    directions (the one-angle projection's connection-node kinks) leaves its rigid-body modes at
+    ``~ eps max|omega^2|`` instead of zero. By interlacing, the reduced model has no flexible mode
+    below the full order's lowest, so nothing that far below ``rigid_ref`` is flexible.
+    """
+    w = np.asarray(w, float)
+    floor = 10 * len(w) * np.finfo(float).eps * float(np.abs(w).max()) if len(w) else 0.0
+    return max(1e-6 * rigid_ref, floor)
+
+
 def compare(system, fo: FullOrder, reduced: dict[str, ReducedComponent], targets, s,
             Mb, rigid_ref: float) -> dict:
     """Reassemble at ``fo.config`` and compare with the full order: modes, MAC, gain."""
     rs = reassemble(system, reduced, fo.config)
     w, Z = sla.eigh(rs.K, rs.M)
-    nr = int(np.sum(w < 1e-6 * rigid_ref))
+    nr = int(np.sum(w < rigid_threshold(w, rigid_ref)))
     f = np.sqrt(np.clip(w, 0, None)) / (2 * np.pi)
     f[:nr] = 0.0
     # full-order shapes of the reduced modes on the stacked component DOFs
@@ -172,10 +191,44 @@ def compare(system, fo: FullOrder, reduced: dict[str, ReducedComponent], targets
         kept.append({"full_hz": ff, "reduced_hz": fr, "rel_error": abs(fr - ff) / ff,
                      "mac": float(mac[i, j])})
     extraneous = [float(f[nr + j]) for j in range(Xr.shape[1]) if j not in used]
-    gain = statics.modal_gain(w, Z, rs.G, rs.H, nr)
+    Zr = reduced_rigid_modes(system, reduced, rs)
+    if Zr is not None and Zr.shape[1] == nr:
+        gain = np.asarray(rs.H @ statics.elastic_flexibility_apply(rs.K, rs.M, Zr, rs.G))
+    else:
+        gain = statics.modal_gain(w, Z, rs.G, rs.H, nr)
     rel = np.abs(gain - fo.gain) / np.maximum(np.abs(fo.gain), 1e-300)
     return {"reduced": rs, "w": w, "Z": Z, "n_rigid": nr, "frequencies_hz": f,
             "kept": kept, "extraneous_hz": extraneous, "gain": gain, "gain_rel_error": rel}
+
+
+def reduced_rigid_modes(system, reduced, rs) -> np.ndarray | None:
+    """Exact rigid-body modes of a reduced system: the components' rigid motions it contains.
+
+    Each component's rigid motions in reduced coordinates are ``V_c^T M_c R_c`` (exact when the
+    basis spans them); those the joints allow are ``null(D Y)``; ``z = P_js^T Y``.
+    """
+    comps = system.components
+    if any(c.supported or c.bodies != 1 or reduced[n].V is None for n, c in comps.items()):
+        return None
+    Y = sla.block_diag(*[reduced[n].V.T @ (c.M @ c.rigid_body_vectors(c.nodes.mean(axis=0)))
+                         for n, c in comps.items()])
+    Vb = [reduced[n].V @ reduced[n].V.T @ (c.M @ c.rigid_body_vectors(c.nodes.mean(axis=0)))
+          for n, c in comps.items()]
+    # the basis must contain the rigid motions for them to be modes of the reduced model
+    if max(np.abs(v - c.rigid_body_vectors(c.nodes.mean(axis=0))).max()
+           for v, c in zip(Vb, comps.values(), strict=True)) > 1e-8 * max(
+               float(np.abs(c.nodes).max()) for c in comps.values()):
+        return None
+    from .reassembly import _ReducedRows
+    from .system import constraint_matrix
+
+    C, _, _ = constraint_matrix(system, rs.config, _ReducedRows(reduced))
+    D = C.toarray()
+    N = sla.null_space(D @ Y, rcond=1e-10) if D.shape[0] else np.eye(Y.shape[1])
+    Z = rs.P.T @ (Y @ N)
+    Mz = Z.T @ rs.M @ Z
+    L = np.linalg.cholesky(0.5 * (Mz + Mz.T))
+    return np.linalg.solve(L, Z.T).T
 
 
 def targets_at(fo: FullOrder) -> np.ndarray:

@@ -256,6 +256,7 @@ class Assembled:
     C: sp.csr_matrix  # l x p, C x_stacked = 0
     blocks: dict  # component -> slice of the stacked vector
     expected_rigid: int | None
+    masters: np.ndarray | None = None  # stacked DOFs that are the minimal coordinates x_n
 
     @property
     def n(self) -> int:
@@ -434,8 +435,32 @@ def assemble(system: System, config: dict | None = None) -> Assembled:
         blocks[name] = slice(off[name], off[name] + c.n)
     G = (P.T @ system.G()).tocsr()
     H = (system.H() @ P).tocsr()
+    slaves = np.concatenate([np.asarray(x, dtype=np.int64) for x in used]) if used else []
+    masters = np.setdiff1d(np.arange(system.p), slaves)
     return Assembled(dict(config or {}), K.tocsr(), M.tocsr(), G, H, P, C, blocks,
-                     system.expected_rigid())
+                     system.expected_rigid(), masters)
+
+
+def rigid_modes(system: System, asm: Assembled) -> np.ndarray | None:
+    """The system's rigid-body modes, exact: rigid motions of every component that the joints allow.
+
+    With ``R`` the stacked geometric rigid motions of the components (6 each),
+    ``X = R null(C R)`` spans every motion in which no component deforms; ``x_n = X[masters]``,
+    mass-orthonormalised. Exact to round-off (``K X = 0`` by construction), unlike an
+    eigensolver's near-zero cluster. ``None`` when a component is supported or is more than one
+    body (its own mechanisms are not geometric rigid motions): use the eigensolver's then.
+    """
+    comps = list(system.components.values())
+    if any(c.supported or c.bodies != 1 for c in comps):
+        return None
+    R = sp.block_diag([sp.csr_matrix(c.rigid_body_vectors(c.nodes.mean(axis=0)))
+                       for c in comps], format="csr")
+    CR = (asm.C @ R).toarray()
+    N = sla.null_space(CR, rcond=1e-10) if CR.shape[0] else np.eye(R.shape[1])
+    X = np.asarray(R @ N)[asm.masters]
+    Mx = X.T @ (asm.M @ X)
+    L = np.linalg.cholesky(0.5 * (Mx + Mx.T))
+    return np.linalg.solve(L, X.T).T
 
 
 def signal_terms(system_components: dict, spec_at: str, dof, value: float, src: str,
