@@ -13,16 +13,17 @@ about ``+z``; the stator's are those of its own frame (clock angle zero).
 
 Physical parameters (SI units), with the reasons they are plausible
 -------------------------------------------------------------------
-Galileo launched at 2,562 kg (orbiter with propellant and the 339 kg atmospheric probe); the model
-totals 2,505 kg.
+Galileo weighed about 2,560 kg at launch (the orbiter with its propellant, and the 340 kg
+atmospheric probe); the model totals 2,505 kg.
 
 Rotor (spun section), 1,481 kg:
 
 * **Bus**: a cylinder of radius 0.80 m, height 1.00 m (``z`` = 0..1), a 6 mm aluminium shell
   (E = 70 GPa, nu = 0.33), 550 kg: 80 kg of structure plus electronics and harness smeared as
-  non-structural mass (Galileo's ten-sided bus is about 1.6 m across).
-* **Retro-propulsion module**, 695 kg (tanks and propellant; Galileo's held 925 kg of propellant
-  at launch) at ``z`` = 0.45 m on the axis, inertia (90, 90, 120) kg m^2 about its centre, carried
+  non-structural mass (Galileo's electronics bays form a ten-sided ring; a cylinder of about
+  that size stands in for it).
+* **Retro-propulsion module**, 695 kg (tanks and propellant, partly spent in cruise; Galileo's
+  held about 925 kg of propellant at launch) at ``z`` = 0.45 m on the axis, inertia (90, 90, 120) kg m^2 about its centre, carried
   by a stiff 0.45 m strut (5 kg) standing on the bearing axis.
 * **High-gain antenna**: a paraboloid annulus of focal length 1.6 m (f/D = 0.33) from the bus top
   (radius 0.8 m) to the 2.4 m rim (Galileo's HGA is 4.8 m across), 45 kg. A honeycomb sandwich
@@ -30,8 +31,8 @@ Rotor (spun section), 1,481 kg:
   and bending stiffness: t = 35.5 mm, E = 1.97 GPa, nu = 0.3.
 * **Science (magnetometer) boom**: 11 m from the bus base at azimuth 0 deg, 5 deg above the
   horizontal; an equivalent CFRP tube (E = 100 GPa, radius 50 mm, wall 2 mm, EI = 7.9e4 N m^2,
-  11 kg), magnetometers of 5 kg at 7 m and 10 kg at the tip (Galileo's sensors sit at 7 m and
-  11 m on an 11 m Astromast). Its bending modes are near 0.7 and 4.4 Hz.
+  11 kg), magnetometers of 5 kg at 7 m and 10 kg at the tip (Galileo's magnetometer sensors sit
+  at about 7 m and 11 m on its 11 m lattice boom). Its bending modes are near 0.7 and 4.4 Hz.
 * **RTG booms**: two 5.0 m booms at azimuths 115 deg and 235 deg (not symmetric about the science
   boom), 12 deg below the horizontal; equivalent aluminium tubes (radius 0.1 m, wall 3 mm,
   EI = 6.6e5 N m^2, 24 kg each); an RTG of 56 kg at each tip (Galileo's GPHS-RTGs: 56 kg, 0.42 m
@@ -73,9 +74,10 @@ The rotor's booms (off-axis masses at three azimuths, two of them below the bear
 products of inertia, and the stator carries its platform, relay antenna and their supports on one
 side: the bearing torque then rocks the rotor and the coupling to the platform's rotation depends
 on the clock angle. Twelve flexible modes lie in the 0-10 Hz band (booms, scan support, relay
-mast, the rotor rocking on its booms); the antenna's first modes are near 16 Hz. The pseudo-static
-gain from bearing torque to gyro is 19.6, 12.0, 7.5, 11.7, 10.9, 14.5 x 1e-7 rad/N m at clock
-0, 60, ..., 300 deg (paper size; the paper's Galileo: 26.1, 14.6, -5.6, 14.9, 9.8, 1.7).
+mast, the rotor rocking on its booms); the antenna's first modes are near 16 Hz (above 30 Hz on
+the coarse ``paper`` mesh). The pseudo-static gain from bearing torque to gyro is 19.6, 12.0, 7.5,
+11.7, 10.9, 14.5 x 1e-7 rad/N m at clock 0, 60, ..., 300 deg (``paper`` size; ``small``: 19.4,
+12.1, 7.7, 11.7, 11.0, 14.5; the paper's Galileo: 26.1, 14.6, -5.6, 14.9, 9.8, 1.7).
 
 Refinement
 ----------

@@ -35,7 +35,7 @@ def test_eight_rigid_body_modes_with_null_strain_energy(systems, size, clock):
     Phi_r = md.Phi[:, :8]
     K_norm = spla.norm(asm.K, 1)
     # K Phi_r = 0 to round-off, relative to the size of K on the same vectors
-    assert np.linalg.norm(asm.K @ Phi_r) <= 1e-8 * K_norm * np.linalg.norm(Phi_r)
+    assert np.linalg.norm(asm.K @ Phi_r) <= 1e-10 * K_norm * np.linalg.norm(Phi_r)
     # the first flexible mode is far from the rigid ones (a science-boom bending mode)
     assert md.frequencies_hz[8] > 0.3
 
