@@ -262,7 +262,8 @@ class InertiaRelief:
 
 
 def elastic_flexibility_apply(K, M, Phi_r, F, support=None, factor=None, *, method="support",
-                              sigma=None, tol=1e-13, maxiter=None, backend="auto") -> np.ndarray:
+                              sigma=None, refine: int = 1, tol=1e-13, maxiter=2000,
+                              backend="auto") -> np.ndarray:
     """``X = F_e F``, the elastic (inertia-relief) flexibility applied to loads ``F`` (n, k).
 
         F_e F = P^T S P F = sum_{flexible i} phi_i phi_i^T F / omega_i^2,   P = I - M Phi_r Phi_r^T
@@ -273,7 +274,12 @@ def elastic_flexibility_apply(K, M, Phi_r, F, support=None, factor=None, *, meth
     ``method="support"``
         one sparse factorisation of ``K_ww`` on a determinate support (``factor``: a
         :class:`PseudoFlexibility` to reuse; ``support``: the DOFs ``c``; default
-        :func:`determinate_support`).
+        :func:`determinate_support`), then ``refine`` steps of iterative refinement
+        ``X += P^T S P (F - K X)``. The supported solution ``S P F`` carries a rigid-body part
+        that can be much larger than ``X`` (a load far from the support, a mechanism), and
+        ``P^T`` removes it by cancellation: the factorisation's error, relative to ``S P F``,
+        is then amplified by ``||S P F|| / ||X||``. The residual of the elastic part ``X``
+        carries no such rigid part, so one step restores full accuracy.
     ``method="shifted"``
         preconditioned conjugate gradients for ``K X = P F`` on the M-orthogonal complement of the
         rigid modes (``Phi_r^T M X = 0``), preconditioned by ``P^T (K - sigma M)^-1 P``
@@ -286,7 +292,9 @@ def elastic_flexibility_apply(K, M, Phi_r, F, support=None, factor=None, *, meth
     K, M : (n, n) sparse or dense; ``K`` positive semidefinite with ``null(K) = span(Phi_r)``.
     Phi_r : (n, r) rigid-body modes (made M-orthonormal here).
     F : (n,) or (n, k) loads, sparse or dense.
-    tol : relative residual (in the preconditioner's norm) at which CG stops.
+    refine : iterative-refinement steps of ``method="support"``.
+    tol, maxiter : relative residual (in the preconditioner's norm) at which CG stops, and its
+        iteration limit (``method="shifted"``).
     """
     relief = InertiaRelief.of(M, Phi_r)
     PF = relief.loads(F)
@@ -295,7 +303,10 @@ def elastic_flexibility_apply(K, M, Phi_r, F, support=None, factor=None, *, meth
             c = (determinate_support(relief.Phi_r) if support is None
                  else check_support(relief.Phi_r, support))
             factor = pseudo_flexibility(K, c, backend=backend)
-        return relief.displacements(factor.solve(PF))
+        X = relief.displacements(factor.solve(PF))
+        for _ in range(refine):
+            X = X + relief.displacements(factor.solve(relief.loads(PF - K @ X)))
+        return X
     if method == "shifted":
         if sigma is None:
             from .eigen import default_shift
@@ -304,7 +315,7 @@ def elastic_flexibility_apply(K, M, Phi_r, F, support=None, factor=None, *, meth
             factor = factorize(_csr(K - sigma * M), backend=backend, spd=sigma < 0)
         X = _pcg(lambda p: np.asarray(K @ p),
                  lambda r: relief.displacements(factor.solve(relief.loads(r))),
-                 PF, tol=tol, maxiter=maxiter or 20 * max(10, PF.shape[0] // 100 + 10))
+                 PF, tol=tol, maxiter=maxiter)
         return relief.displacements(X)
     raise ValueError(f"method={method!r}: expected 'support' or 'shifted'")
 
@@ -343,7 +354,7 @@ def _pcg(apply_A, apply_B, b: np.ndarray, tol: float, maxiter: int) -> np.ndarra
 
 # -- gains and residual vectors ----------------------------------------------------------------
 def pseudo_static_gain(K, M, G, H, Phi_r, support=None, factor=None, *, method="support",
-                       sigma=None, backend="auto") -> np.ndarray:
+                       sigma=None, refine: int = 1, backend="auto") -> np.ndarray:
     """Pseudo-static gain ``E = H F_e G`` (m x a) by one sparse solve (METHOD.md 5).
 
         E = H P^T S P G = H Phi_f Lambda_f^-1 Phi_f^T G
@@ -353,7 +364,7 @@ def pseudo_static_gain(K, M, G, H, Phi_r, support=None, factor=None, *, method="
     :func:`elastic_flexibility_apply`.
     """
     X = elastic_flexibility_apply(K, M, Phi_r, G, support=support, factor=factor, method=method,
-                                  sigma=sigma, backend=backend)
+                                  sigma=sigma, refine=refine, backend=backend)
     X = X.reshape(X.shape[0], -1)
     return np.asarray(H @ X)
 

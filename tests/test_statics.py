@@ -256,3 +256,21 @@ def test_residual_attachment_modes_of_ritz_vectors_are_stiffness_orthogonal():
     Fa = statics.unit_loads(comp.n, a).toarray()
     Pf = Fa - M @ Tr @ (Tr.T @ Fa)
     np.testing.assert_allclose(K @ Psi, Pf - K @ Tf @ ((Tf.T @ Fa) / wf[:, None]), atol=1e-9)
+
+
+def test_refinement_recovers_the_digits_the_rigid_part_cancels_on_the_galileo_model():
+    # bearing torque to scan-platform gyro through a chain of bodies and released joints: the
+    # supported solution S P G carries a large rigid-body part that P^T cancels
+    from reduction.eigen import modes
+    from reduction.galileo import galileo_system
+    from reduction.system import assemble
+
+    A = assemble(galileo_system("paper"), {"clock": 120})
+    md = modes(A.K, A.M, 12, expected_rigid=A.expected_rigid)
+    Phi_r = md.Phi[:, :md.n_rigid]
+    E_cg = statics.pseudo_static_gain(A.K, A.M, A.G, A.H, Phi_r, method="shifted",
+                                      sigma=-md.omega2[md.n_rigid])
+    E_0 = statics.pseudo_static_gain(A.K, A.M, A.G, A.H, Phi_r, refine=0)
+    E_1 = statics.pseudo_static_gain(A.K, A.M, A.G, A.H, Phi_r)
+    assert np.abs(E_1 - E_cg).max() < 1e-10 * np.abs(E_cg).max()
+    assert np.abs(E_0 - E_cg).max() > 100 * np.abs(E_1 - E_cg).max()
