@@ -284,3 +284,15 @@ def test_rigid_body_modes_the_pair_does_not_see_are_decoupled_zeros_at_zero_freq
                                    np.sort_complex(found["dense"].omega2), rtol=1e-8)
         if name == "collocated":
             np.testing.assert_allclose(found["sparse"].omega2, clamped, rtol=1e-8)
+
+
+def test_rayleigh_damped_direct_solve_equals_modal_sum_with_zeta_beta_omega_over_2():
+    n, beta = 30, 2e-4
+    K, M = chain(n)
+    w, V = all_modes(K, M)
+    G = np.column_stack([unit(n, 2), unit(n, 11)])
+    H = np.vstack([unit(n, 2), unit(n, 25)])
+    f = np.linspace(0.1, 20.0, 37)
+    Hd = response.direct_frf(f, K, M, G, H, damping_model=(0.0, beta))
+    Hm = response.modal_frf(f, w, V, G, H, damping=0.5 * beta * np.sqrt(w), n_rigid=1)
+    assert np.abs(Hd - Hm).max() < 1e-9 * np.abs(Hd).max()
