@@ -409,35 +409,36 @@ def cell_sets(mesh: meshio.Mesh) -> dict[str, list[tuple[str, np.ndarray]]]:
 
     From ``mesh.cell_sets`` (not meshio's internal ``gmsh:`` ones), Gmsh physical groups
     (``gmsh:physical`` with names from ``field_data``: ``{name: [tag, dim]}``) and Nastran
-    property ids (``nastran:ref`` as ``PID<n>``).
+    property ids (``nastran:ref`` as ``PID<n>``). A cell named twice (meshio's Gmsh 4 reader gives
+    both ``cell_sets`` and ``gmsh:physical``) is counted once.
     """
-    out: dict[str, list] = {}
+    found: dict[str, dict[int, list]] = {}
 
-    def add(name, block, idx):
-        idx = np.asarray(idx, dtype=np.int64).ravel()
-        if len(idx):
-            out.setdefault(str(name), []).append((block.type, np.asarray(block.data)[idx]))
+    def add(name, k, idx):
+        found.setdefault(str(name), {}).setdefault(k, []).append(np.asarray(idx, np.int64).ravel())
 
     for name, per_block in (mesh.cell_sets or {}).items():
-        if str(name).startswith("gmsh:"):
-            continue
-        for block, idx in zip(mesh.cells, per_block, strict=False):
-            if idx is not None:
-                add(name, block, idx)
-    phys = (mesh.cell_data or {}).get("gmsh:physical")
-    if phys is not None:
-        names = {(int(v[0]), int(v[1])): k for k, v in (mesh.field_data or {}).items()
-                 if np.size(v) >= 2}
-        for block, tags in zip(mesh.cells, phys, strict=False):
-            dim = _CELL_DIM.get(block.type, -1)
-            for tag in np.unique(tags):
-                name = names.get((int(tag), dim), str(int(tag)))
-                add(name, block, np.flatnonzero(tags == tag))
-    refs = (mesh.cell_data or {}).get("nastran:ref")
-    if refs is not None:
-        for block, pids in zip(mesh.cells, refs, strict=False):
-            for pid in np.unique(pids):
-                add(f"PID{int(pid)}", block, np.flatnonzero(pids == pid))
+        if not str(name).startswith("gmsh:"):
+            for k, idx in enumerate(per_block[: len(mesh.cells)]):
+                if idx is not None:
+                    add(name, k, idx)
+    data = mesh.cell_data or {}
+    names = {(int(v[0]), int(v[1])): str(k) for k, v in (mesh.field_data or {}).items()
+             if np.size(v) >= 2}
+    for k, tags in enumerate(data.get("gmsh:physical", [])[: len(mesh.cells)]):
+        dim = _CELL_DIM.get(mesh.cells[k].type, -1)
+        for tag in np.unique(tags):
+            add(names.get((int(tag), dim), str(int(tag))), k, np.flatnonzero(tags == tag))
+    for k, pids in enumerate(data.get("nastran:ref", [])[: len(mesh.cells)]):
+        for pid in np.unique(pids):
+            add(f"PID{int(pid)}", k, np.flatnonzero(pids == pid))
+    out = {}
+    for name, blocks in found.items():
+        pieces = [(mesh.cells[k].type, np.asarray(mesh.cells[k].data)[np.unique(np.concatenate(v))])
+                  for k, v in sorted(blocks.items())]
+        pieces = [(t, c) for t, c in pieces if len(c)]
+        if pieces:
+            out[name] = pieces
     return out
 
 

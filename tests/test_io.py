@@ -448,3 +448,17 @@ def test_abaqus_sets_are_cumulative_generated_and_nested(tmp_path):
     c = read_component(tmp_path / "plate.toml")
     assert math.isclose(c.mass_properties()["mass"], 2700 * 0.01 * 2.0, rel_tol=1e-12)
     assert np.all(c.dofs[[0, 3, 5]] == -1) and np.all(c.dofs[[1, 2, 4]] >= 0)
+
+
+def test_a_cell_named_by_both_cell_sets_and_gmsh_physical_counts_once():
+    """meshio's Gmsh 4 reader gives a physical group both as a cell set and as tags."""
+    m = example_mesh()
+    tags = {"hub": 1, "dish": 2, "booms": 3}
+    phys = [np.zeros(len(b.data), dtype=np.int32) for b in m.cells]
+    for name, per_block in m.cell_sets.items():
+        for k, idx in enumerate(per_block):
+            phys[k][idx] = tags[name]
+    m.cell_data = {"gmsh:physical": phys}
+    m.field_data = {"hub": np.array([1, 3]), "dish": np.array([2, 2]), "booms": np.array([3, 1])}
+    counts = {k: sum(len(c) for _, c in v) for k, v in cell_sets(m).items()}
+    assert counts == {"hub": 8, "dish": 65, "booms": 4}
