@@ -1,0 +1,208 @@
+"""``epa galileo``: the paper's experiment on the built-in Galileo-class model, at any size.
+
+Two studies on the same full-order results' settings: own-configuration projection (this
+project's default: every design angle's selected modes projected with that angle's ``P_c``) and
+the paper's variant (the whole composite set projected at clock = 300 deg). The report holds the
+analogue of the paper's Table 1 (pseudo-static gains), its Figs. 3-9 (Bode plots: P&A at 300 deg,
+EP&A at each design angle), the model sizes against the paper's 39 and 43 DOFs, kept-mode
+errors, zero mismatch, the errors at the in-between angles and the timings.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .galileo import galileo_system
+from .report import _atomic_write, _clean, _fmt, label
+from .study import reduce_job
+
+PAPER_TABLE1 = {0: (26.125, 26.084, 4.985), 60: (14.572, 14.718, 7.947),
+                120: (-5.564, -5.101, -3.162), 180: (14.928, 15.473, 4.011),
+                240: (9.849, 10.270, 4.769), 300: (1.746, 1.897, 6.712)}
+
+
+def galileo_job(size: str = "small", out="galileo-out", progress=None, paper_variant=True,
+                plots=True) -> dict:
+    """Build the model, run both studies, write ``out/report.md`` and ``out/summary.json``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    timings = {}
+    system = galileo_system(size, timings=timings) if _takes_timings() else galileo_system(size)
+    timings["build_s"] = time.perf_counter() - t0
+    if progress:
+        progress(f"galileo {size}: " + ", ".join(f"{n} {c.n} DOFs"
+                                                  for n, c in system.components.items()))
+    own = reduce_job(system, out / "own", None, progress, plots,
+                     title=f"Galileo-class model ({size}), own-configuration projection")
+    paper = None
+    if paper_variant:
+        paper = reduce_job(system, out / "paper-variant", {"projection": "clock=300"}, progress,
+                           plots, title=f"Galileo-class model ({size}), paper's variant "
+                                        "(projection at clock = 300 deg)")
+    figs = paper_figures(system, own, paper, out) if plots else []
+    summary = {"size": size, "components": {n: c.n for n, c in system.components.items()},
+               "timings_s": {**timings, "total": time.perf_counter() - t0},
+               "own": own.summary, "paper_variant": paper.summary if paper else None,
+               "figures": figs}
+    _atomic_write(out / "report.md", markdown(system, size, own, paper, figs, summary))
+    _atomic_write(out / "summary.json", json.dumps(_clean(summary), indent=1))
+    return summary
+
+
+def _takes_timings() -> bool:
+    import inspect
+
+    return "timings" in inspect.signature(galileo_system).parameters
+
+
+def _entry(study, clock):
+    for r in study.summary["results"]:
+        if abs(r["at"].get("clock", 0.0) - clock) < 1e-9:
+            return r
+    return None
+
+
+def paper_figures(system, own, paper, out: Path) -> list[str]:
+    """Fig. 3 analogue (full vs P&A at 300 deg) and Figs. 4-9 (full vs EP&A at each angle)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    freqs = np.asarray(own.summary["frf_hz"])
+    band = system.response.get("band_hz", [0.0, 10.0])
+    figs = []
+    jobs = [("fig3_pa_300", own, 300.0, ["pa"], "P&A"),
+            *[(f"fig{4 + i}_epa_{int(a)}", own, a, ["epa-system", "epa-component"], "EP&A")
+              for i, a in enumerate([0.0, 60.0, 120.0, 180.0, 240.0, 300.0])]]
+    if paper is not None:
+        jobs.append(("fig3_paper_variant_pa_300", paper, 300.0, ["pa", "epa-system"],
+                     "paper's variant"))
+    for name, study, clock, methods, what in jobs:
+        e = _entry(study, clock)
+        if e is None or "_frf" not in e:
+            continue
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True)
+        Hf = e["_frf"][:, 0, 0]
+        a1.semilogx(freqs, 20 * np.log10(np.abs(Hf)), "k-", lw=1.6, label="full order")
+        a2.semilogx(freqs, np.degrees(np.unwrap(np.angle(Hf))), "k-", lw=1.6)
+        for m, c in zip(methods, ["tab:red" if m == "pa" else "tab:green" for m in methods] if
+                        len(methods) == 1 else ["tab:green", "tab:blue"], strict=True):
+            me = e["methods"][m]
+            Hr = me["_frf"][:, 0, 0]
+            a1.semilogx(freqs, 20 * np.log10(np.abs(Hr)), color=c, ls="--", lw=1.2,
+                        label=f"{m} ({me['dofs']} DOFs)")
+            a2.semilogx(freqs, np.degrees(np.unwrap(np.angle(Hr))), color=c, ls="--", lw=1.2)
+        for ax in (a1, a2):
+            ax.axvspan(max(band[0], freqs[0]), band[1], color="0.92", zorder=0)
+            ax.grid(True, which="both", lw=0.3)
+        a1.set_title(f"{what}: {system.outputs[0].name} / {system.inputs[0].name}, "
+                     f"clock = {clock:g} deg")
+        a1.set_ylabel("magnitude [dB rad/Nm]")
+        a2.set_ylabel("phase [deg]")
+        a2.set_xlabel("frequency [Hz]")
+        a1.legend(fontsize=8)
+        fig.tight_layout()
+        path = out / f"{name}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        figs.append(str(path))
+    return figs
+
+
+def _gain(e, m=None):
+    src = e["full"] if m is None else e["methods"][m]
+    d = src["pseudo_static_gain"]
+    return next(iter(next(iter(d.values())).values()))
+
+
+def _gerr(e, m):
+    d = e["methods"][m]["pseudo_static_gain_rel_error"]
+    return next(iter(next(iter(d.values())).values()))
+
+
+def markdown(system, size, own, paper, figs, summary) -> str:
+    S = own.summary
+    methods = S["settings"]["methods"]
+    L = [f"# Galileo-class benchmark ({size})", ""]
+    L += [f"Full order: {S['results'][0]['full']['dofs']} DOFs ("
+          + ", ".join(f"{n} {v}" for n, v in summary["components"].items())
+          + f"); {S['results'][0]['full']['rigid_body_modes']} rigid-body modes. Composite set from "
+          f"clock = 0, 60, ..., 300 deg, {S['settings']['count']} flexible modes per angle by MIC; "
+          f"{system.response.get('damping', 0.0025) * 100:g}% modal damping; band "
+          f"{system.response.get('band_hz')} Hz.", ""]
+    L += ["## Table 1: pseudo-static gain x 1e7 (rad/Nm), own-configuration projection", "",
+          "| clock | full | " + " | ".join(f"{m} | rel. err." for m in methods)
+          + " | paper full | paper EP&A | paper P&A |",
+          "|---:|---:|" + "---:|---:|" * len(methods) + "---:|---:|---:|"]
+    for r in S["results"]:
+        if not r["design"]:
+            continue
+        a = r["at"]["clock"]
+        row = f"| {a:g} | {_gain(r) * 1e7:.4f} |"
+        for m in methods:
+            row += f" {_gain(r, m) * 1e7:.4f} | {_fmt(_gerr(r, m), '.1e')} |"
+        p = PAPER_TABLE1.get(int(round(a)))
+        row += " | ".join(f" {x:.3f}" for x in p) + " |" if p else " - | - | - |"
+        L.append(row)
+    L += ["", "## Model sizes (at clock = 0 deg)", "",
+          "| model | DOFs | rigid | selected | extraneous | component sizes |",
+          "|---|---:|---:|---:|---:|---|"]
+    for tag, st in [("own", own), ("paper variant", paper)]:
+        if st is None:
+            continue
+        r0 = st.summary["results"][0]
+        for m in methods:
+            me = r0["methods"][m]
+            comps = ", ".join(f"{n} {v['dofs']}" for n, v in st.summary["reduced_components"][m].items())
+            L.append(f"| {m} ({tag}) | {me['dofs']} | {me['rigid_body_modes']} | "
+                     f"{len(me['kept'])} | {len(me['extraneous_hz'])} | {comps} |")
+    L += ["| paper P&A | 39 | 8 | 20 | 11 | rotor 26, stator 19, platform 6 |",
+          "| paper EP&A (system) | 43 | 8 | 20 | 15 | rotor 28, stator 21, platform 6 |", ""]
+    L += ["Selected: the MIC selection at that angle (its exactness is what own-configuration "
+          "projection guarantees); extraneous: every other flexible mode of the reduced model.", ""]
+    L += ["## Errors at every angle", "",
+          "Kept: largest relative frequency error and smallest MAC of the angle's selected modes. "
+          "Gain: relative error of the pseudo-static gain. Band: relative RMS FRF error in the "
+          "band. Zeros: largest relative distance from a full-order zero in the band to the "
+          "nearest reduced zero.", ""]
+    for tag, st in [("own-configuration projection", own), ("paper's variant, projection at 300 deg", paper)]:
+        if st is None:
+            continue
+        L += [f"### {tag}", "", "| clock | design | " + " | ".join(
+            f"{m} kept err. | {m} MAC | {m} gain err. | {m} band | {m} zeros" for m in methods)
+            + " |", "|---:|---|" + "---:|" * (5 * len(methods))]
+        for r in st.summary["results"]:
+            row = f"| {r['at']['clock']:g} | {'yes' if r['design'] else 'no'} |"
+            for m in methods:
+                me = r["methods"][m]
+                band = _first(me.get("frf_band_rel_rms"))
+                zm = _first(me.get("zeros_max_rel_mismatch"))
+                row += (f" {_fmt(me['kept_max_rel_error'], '.1e')} | {_fmt(me['kept_min_mac'], '.6f')}"
+                        f" | {_fmt(_gerr(r, m), '.1e')} | {_fmt(band, '.1e')} | {_fmt(zm, '.1e')} |")
+            L.append(row)
+        L.append("")
+    L += ["## Timings (s)", ""]
+    L.append(f"- model build: {summary['timings_s'].get('build_s', 0):.1f}")
+    for tag, st in [("own", own), ("paper variant", paper)]:
+        if st is None:
+            continue
+        t = st.summary["timings_s"]
+        L.append(f"- {tag}: " + ", ".join(f"{k} {v:.1f}" for k, v in t.items()
+                                          if isinstance(v, float)))
+    L.append(f"- total: {summary['timings_s']['total']:.1f}")
+    if figs:
+        L += ["", "## Figures", ""] + [f"![{Path(f).stem}]({Path(f).name})" for f in figs]
+    L += ["", f"Per-angle Bode plots of every method: `own/bode_{label({'clock': 0})}.png` etc."]
+    return "\n".join(L) + "\n"
+
+
+def _first(d):
+    if not d:
+        return None
+    return next(iter(next(iter(d.values())).values()))
