@@ -21,36 +21,63 @@ def _node_blocked(dofs: np.ndarray) -> bool:
     return bool(np.all(d[:, :, :1] % 6 == 0) and np.all(d - d[:, :, :1] == np.arange(6)))
 
 
+def _sum_segments(blocks: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """Sums of consecutive runs of ``blocks`` (P, 6, 6) beginning at ``start``.
+
+    A CSR product with the 0/1 run-membership matrix (much faster than ``np.add.reduceat`` on
+    runs of one to four blocks).
+    """
+    P = len(blocks)
+    if len(start) == P:
+        return blocks
+    S = sp.csr_matrix((np.ones(P), np.arange(P), np.r_[start, P]), shape=(len(start), P))
+    return (S @ blocks.reshape(P, 36)).reshape(-1, 6, 6)
+
+
+def _merge_blocks(keys, data):
+    """Concatenate per-group (sorted, unique) block keys and blocks; sum the shared keys."""
+    key, blocks = np.concatenate(keys), np.concatenate(data)
+    if len(keys) > 1:
+        order = np.argsort(key, kind="stable")
+        key, blocks = key[order], blocks[order]
+        start = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+        key, blocks = key[start], _sum_segments(blocks, start)
+    return key, blocks
+
+
 def _assemble_blocks(items, n_nodes: int):
     """Sum node-blocked element matrices as 6 x 6 node blocks: BSR -> CSR, explicit zeros dropped.
 
-    ``items``: ``[(nodes (E, nn), A (E, 6nn, 6nn)), ...]``. Sorting ``E nn^2`` block keys instead
-    of ``36 E nn^2`` scalar triplets is what makes million-DOF assembly fast.
+    ``items``: ``[(nodes (E, nn), Ke | None, Me | None), ...]`` with ``A`` (E, 6nn, 6nn). Sorting
+    ``E nn^2`` block keys (once for both matrices) instead of ``36 E nn^2`` scalar triplets is what
+    makes million-DOF assembly fast. Returns ``K``, ``M`` (CSR or None).
     """
-    keys, data = [], []
-    for nodes, A in items:
+    parts = ([], []), ([], [])
+    for nodes, *mats in items:
         E, nn = nodes.shape
         a, b = np.meshgrid(np.arange(nn), np.arange(nn), indexing="ij")
         key = (nodes[:, a.ravel()] * n_nodes + nodes[:, b.ravel()]).ravel()  # row node, col node
         order = np.argsort(key, kind="stable")
-        e = order // (nn * nn)
-        p = order % (nn * nn)
-        blocks = A.reshape(E, nn, 6, nn, 6)[e, a.ravel()[p], :, b.ravel()[p], :]  # (P, 6, 6)
+        e, p = np.divmod(order, nn * nn)
+        a, b = a.ravel()[p], b.ravel()[p]
         key = key[order]
         start = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
-        keys.append(key[start])
-        data.append(np.add.reduceat(blocks, start, axis=0) if len(start) < len(key) else blocks)
-    key, blocks = np.concatenate(keys), np.concatenate(data)
-    if len(items) > 1:  # merge the groups' blocks
-        order = np.argsort(key, kind="stable")
-        key, blocks = key[order], blocks[order]
-        start = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
-        key, blocks = key[start], np.add.reduceat(blocks, start, axis=0)
-    row, col = np.divmod(key, n_nodes)
-    indptr = np.searchsorted(row, np.arange(n_nodes + 1))
-    A = sp.bsr_matrix((blocks, col, indptr), shape=(6 * n_nodes, 6 * n_nodes)).tocsr()
-    A.eliminate_zeros()
-    return A
+        for (keys, data), A in zip(parts, mats, strict=True):
+            if A is not None:
+                keys.append(key[start])
+                data.append(_sum_segments(A.reshape(E, nn, 6, nn, 6)[e, a, :, b, :], start))
+    out = []
+    for keys, data in parts:
+        if not keys:
+            out.append(None)
+            continue
+        key, blocks = _merge_blocks(keys, data)
+        row, col = np.divmod(key, n_nodes)
+        indptr = np.searchsorted(row, np.arange(n_nodes + 1))
+        A = sp.bsr_matrix((blocks, col, indptr), shape=(6 * n_nodes, 6 * n_nodes)).tocsr()
+        A.eliminate_zeros()
+        out.append(A)
+    return out
 
 
 def assemble_coo(groups, n: int):
@@ -64,7 +91,7 @@ def assemble_coo(groups, n: int):
     Returns ``K``, ``M`` (n x n CSR) and the sorted array of DOFs touched by any element.
     """
     parts = {"K": ([], [], []), "M": ([], [], [])}
-    blocked = {"K": [], "M": []}
+    blocked = []
     touched = []
     for group in groups:
         if isinstance(group[0], str):  # global sparse blocks already in raw numbering
@@ -78,9 +105,7 @@ def assemble_coo(groups, n: int):
         dofs, Ke, Me = group
         touched.append(dofs.ravel())
         if n % 6 == 0 and _node_blocked(dofs):
-            for key, A in (("K", Ke), ("M", Me)):
-                if A is not None:
-                    blocked[key].append((dofs[:, ::6] // 6, A))
+            blocked.append((dofs[:, ::6] // 6, Ke, Me))
             continue
         k = dofs.shape[1]
         r = np.repeat(dofs, k, axis=1).ravel()  # row index of entry (i, j) is dofs[i]
@@ -94,15 +119,15 @@ def assemble_coo(groups, n: int):
             parts[key][1].append(c[nz])
             parts[key][2].append(v[nz])
     out = []
-    for key in ("K", "M"):
+    from_blocks = _assemble_blocks(blocked, n // 6) if blocked else (None, None)
+    for key, B in zip(("K", "M"), from_blocks, strict=True):
         rr, cc, vv = parts[key]
         A = None
         if rr:
             A = sp.coo_matrix((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))),
                               shape=(n, n)).tocsr()
             A.sum_duplicates()
-        if blocked[key]:
-            B = _assemble_blocks(blocked[key], n // 6)
+        if B is not None:
             A = B if A is None else (A + B).tocsr()
         out.append(sp.csr_matrix((n, n)) if A is None else A)
     touched = np.unique(np.concatenate(touched)) if touched else np.zeros(0, np.int64)

@@ -128,41 +128,42 @@ _MEMBRANE_SLOTS = [0, 1, 5]  # local (u, v, theta_z)
 _PLATE_SLOTS = [2, 3, 4]  # local (w, theta_x, theta_y)
 
 
-def _to_global(Km: np.ndarray, Kp: np.ndarray, T: np.ndarray) -> np.ndarray:
+def _to_global(Km: np.ndarray, Kp: np.ndarray, T: np.ndarray, out: np.ndarray) -> None:
     """``K = sum_parts T_part^T K_part T_part`` (E, 6nn, 6nn), node block by node block.
 
     ``Km`` (E, 3nn, 3nn) on the local ``(u, v, theta_z)`` of each node, ``Kp`` on
     ``(w, theta_x, theta_y)``; ``T`` from :func:`_node_transforms`. Working on 3 x 6 node blocks
-    avoids multiplying the zeros of the full 6nn x 6nn transformation.
+    avoids multiplying the zeros of the full 6nn x 6nn transformation. Written into ``out``.
     """
     E, nn = T.shape[:2]
-    out = np.zeros((E, nn, nn, 6, 6))
+    acc = 0.0
     for Kl, slots in ((Km, _MEMBRANE_SLOTS), (Kp, _PLATE_SLOTS)):
         Tl = T[:, :, slots, :]  # (E, nn, 3, 6)
         K5 = Kl.reshape(E, nn, 3, nn, 3).transpose(0, 1, 3, 2, 4)  # (E, a, b, 3, 3)
-        out += np.swapaxes(Tl, 2, 3)[:, :, None] @ (K5 @ Tl[:, None])
-    return out.transpose(0, 1, 3, 2, 4).reshape(E, 6 * nn, 6 * nn)
+        acc = acc + np.swapaxes(Tl, 2, 3)[:, :, None] @ (K5 @ Tl[:, None])
+    out.reshape(E, nn, 6, nn, 6)[...] = acc.transpose(0, 1, 3, 2, 4)
 
 
-def _mass_global(S: np.ndarray, alpha: np.ndarray, beta: np.ndarray, d: np.ndarray | None):
+def _mass_global(S: np.ndarray, alpha: np.ndarray, beta: np.ndarray, d: np.ndarray | None,
+                 out: np.ndarray) -> None:
     """Consistent mass in the global frame, (E, 6nn, 6nn), in closed form.
 
     Local ``M_ab = S_ab diag(alpha I, beta I)`` is invariant to the facet rotation, so only the
     rigid link ``d`` acts: ``T_a^T M_ab T_b = S_ab [[alpha I, -alpha [d_b]x],
-    [alpha [d_a]x, beta I - alpha [d_a]x [d_b]x]]``.
+    [alpha [d_a]x, beta I - alpha [d_a]x [d_b]x]]``. Written into ``out`` (E, 6nn, 6nn).
     """
     E, nn = S.shape[:2]
-    eye = np.eye(3)
-    out = np.zeros((E, nn, nn, 6, 6))
-    out[..., :3, :3] = alpha[:, None, None, None, None] * eye
-    out[..., 3:, 3:] = beta[:, None, None, None, None] * eye
+    base = np.zeros((E, 1, 1, 6, 6))
+    base[:, 0, 0, [0, 1, 2], [0, 1, 2]] = alpha[:, None]
+    base[:, 0, 0, [3, 4, 5], [3, 4, 5]] = beta[:, None]
+    blk = S[..., None, None] * base
     if d is not None:
-        dx = alpha[:, None, None, None] * _skew(d)  # alpha [d]x, (E, nn, 3, 3)
-        out[..., :3, 3:] -= dx[:, None, :]
-        out[..., 3:, :3] += dx[:, :, None]
-        out[..., 3:, 3:] -= dx[:, :, None] @ _skew(d)[:, None, :]
-    out *= S[..., None, None]
-    return out.transpose(0, 1, 3, 2, 4).reshape(E, 6 * nn, 6 * nn)
+        Sa = S[..., None, None] * alpha[:, None, None, None, None]
+        dx = _skew(d)  # (E, nn, 3, 3)
+        blk[..., :3, 3:] -= Sa * dx[:, None, :]
+        blk[..., 3:, :3] += Sa * dx[:, :, None]
+        blk[..., 3:, 3:] -= Sa * (dx[:, :, None] @ dx[:, None, :])
+    out.reshape(E, nn, 6, nn, 6)[...] = blk.transpose(0, 1, 3, 2, 4)
 
 
 # -- quadrilateral -------------------------------------------------------------------------
@@ -394,20 +395,37 @@ def shell_matrices(X, *, E: float, nu: float, rho: float, thickness, drilling: f
     """
     X = np.asarray(X, float)
     n_el, nn = X.shape[:2]
-    t = np.broadcast_to(np.asarray(thickness, float), (n_el,)).copy()
+    t = np.broadcast_to(np.asarray(thickness, float), (n_el,))
+    Ke = np.empty((n_el, 6 * nn, 6 * nn))
+    Me = np.empty_like(Ke)
+    for i in range(0, n_el, CHUNK):  # chunks of elements keep the temporaries in cache
+        c = slice(i, i + CHUNK)
+        _shell_chunk(X[c], t[c], E, nu, rho, drilling, Ke[c], Me[c])
+    return Ke, Me
+
+
+CHUNK = 2048
+"""Elements per vectorised batch in :func:`shell_matrices`."""
+
+
+def _shell_chunk(X, t, E, nu, rho, drilling, Ke, Me) -> None:
+    """Element matrices of one batch, written into ``Ke``, ``Me``."""
     C = plane_stress(E, nu)
     G = E / (2.0 * (1.0 + nu))
     Lam, xy, h = facet_frames(X)
+    nn = X.shape[1]
     if nn == 4:
         Km, Kp = _quad_membrane(xy, t, C, drilling * G), _quad_plate(xy, t, C, G)
         S = _quad_mass_shape(xy)
-        d = -h[:, :, None] * Lam[:, None, 2, :]  # real node -> projected node
+        # rigid links from the real nodes to the facet (none where the quads are flat to round-off)
+        flat = np.abs(h).max() <= 1e-13 * np.abs(xy).max()
+        d = None if flat else -h[:, :, None] * Lam[:, None, 2, :]
     else:
         Km, Kp = _tri_local(xy, t, C, drilling * G)
         S = _tri_mass_shape(xy)
         d = None
-    K = _to_global(Km, Kp, _node_transforms(Lam, d, nn))
-    return K, _mass_global(S, rho * t, rho * t**3 / 12.0, d)
+    _to_global(Km, Kp, _node_transforms(Lam, d, nn), Ke)
+    _mass_global(S, rho * t, rho * t**3 / 12.0, d, Me)
 
 
 def check_shell_geometry(X, source: str, what: str) -> None:
