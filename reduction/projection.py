@@ -39,7 +39,16 @@ class Basis:
 
 
 def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "") -> tuple:
-    """``V`` with ``V^T M V = I`` spanning ``Psi`` up to ``rtol``; returns ``(V, dropped)``."""
+    """``V`` with ``V^T M V = I`` spanning ``Psi`` up to ``rtol``; returns ``(V, dropped)``.
+
+    The SVD of ``M^(1/2) Psi`` without ``M^(1/2)`` and without the Gram matrix
+    ``Psi^T M Psi``: an M-orthonormal QR by classical Gram-Schmidt twice (CGS2),
+    ``Psi = Q R``, then ``R = U S W^T`` and ``V = Q U_r`` over ``S_r > rtol S_max``. The Gram
+    matrix resolves singular values only down to ``sqrt(eps) ~ 1e-8`` of the largest: below that
+    its "directions" are rounding noise, and ``Psi W / s`` turns them into rough, very stiff
+    basis vectors (extraneous modes up to the mesh's highest frequency, which then cost the kept
+    modes their accuracy). CGS2 is backward stable, so ``S`` is accurate to ``eps S_max``.
+    """
     Psi = np.asarray(Psi, float)
     if Psi.shape[1] == 0:
         raise ModelError(f"component {name!r}: the projected basis is empty")
@@ -49,18 +58,47 @@ def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "") -> tu
     if not np.any(norms > 1e-300):
         raise ModelError(f"component {name!r}: every projected vector is zero")
     Psi = Psi[:, ok] / norms[ok]
-    Gm = Psi.T @ (M @ Psi)
-    Gm = 0.5 * (Gm + Gm.T)
-    s2, W = sla.eigh(Gm)
-    s2, W = s2[::-1], W[:, ::-1]
-    s = np.sqrt(np.clip(s2, 0.0, None))
+    Q, R = _m_qr(Psi, M)
+    U, s, _ = sla.svd(R)
     keep = s > rtol * s[0]
-    V = Psi @ (W[:, keep] / s[keep])
-    # one re-orthonormalisation pass: Gram matrices lose accuracy as s^2 (cheap at r columns)
+    V = Q @ U[:, keep]
+    # one re-orthonormalisation pass (cheap at r columns; V^T M V = I to round-off already)
     G2 = V.T @ (M @ V)
     L = np.linalg.cholesky(0.5 * (G2 + G2.T))
     V = np.linalg.solve(L, V.T).T
     return V, int(Psi.shape[1] + (~ok).sum() - keep.sum())
+
+
+def _m_qr(Psi: np.ndarray, M, dependent: float = 1e-14) -> tuple[np.ndarray, np.ndarray]:
+    """``Psi = Q R`` with ``Q^T M Q = I``: Gram-Schmidt in the M inner product, column by column.
+
+    Columns of ``Psi`` must have unit M-norm. Each column is orthogonalised again while a pass
+    shrinks it by more than ``1/sqrt(2)`` (Daniel-Gragg-Kaufman-Stewart), so ``Q`` stays
+    orthonormal to round-off; a column with less than ``dependent`` left is numerically in the
+    span of the previous ones and gets ``Q[:, j] = 0``, ``R[j, j] = 0``.
+    """
+    n, k = Psi.shape
+    Q = np.zeros((n, k))
+    MQ = np.zeros((n, k))
+    R = np.zeros((k, k))
+    for j in range(k):
+        v = Psi[:, j].copy()
+        nrm = 1.0
+        for _ in range(4):
+            h = MQ[:, :j].T @ v
+            v -= Q[:, :j] @ h
+            R[:j, j] += h
+            Mv = np.asarray(M @ v).ravel()
+            new = float(np.sqrt(max(v @ Mv, 0.0)))
+            shrunk = new < nrm / np.sqrt(2.0)
+            nrm = new
+            if not shrunk or nrm < dependent:
+                break
+        if nrm >= dependent:
+            R[j, j] = nrm
+            Q[:, j] = v / nrm
+            MQ[:, j] = Mv / nrm
+    return Q, R
 
 
 def project_sets(system, sets, projection_assembled=None) -> dict[str, np.ndarray]:

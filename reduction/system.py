@@ -29,7 +29,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from fe import Component, ModelError, dof_index
+from fe import DOF_NAMES, Component, ModelError, dof_index
 
 
 @dataclass
@@ -121,7 +121,8 @@ class System:
             if k not in params:
                 raise ModelError(f"{self.source}: configuration parameter {k!r} is not an "
                                  f"articulation of any joint (have: {', '.join(params) or 'none'})")
-            if not isinstance(v, (int, float, np.floating, np.integer)) or not np.isfinite(v):
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) \
+                    or not np.isfinite(v):
                 raise ModelError(f"{self.source}: configuration {k} = {v!r} is not a number")
         return {j.name: float(config.get(j.articulation, 0.0)) + j.angle0 if j.articulation
                 else j.angle0 for j in self.joints}
@@ -200,12 +201,17 @@ def check_system(system: System) -> None:
         raise ModelError(f"{src}: a system needs at least one component")
     scale = max(max(float(np.ptp(c.nodes, axis=0).max()) if len(c.nodes) else 0.0
                     for c in comps.values()), 1.0)
+    for name, c in comps.items():
+        _check_mass(c, src, name)
     for j in system.joints:
         for side in (j.a, j.b):
             if side[0] not in comps:
                 raise ModelError(f"{src}: joint {j.name!r} names component {side[0]!r}, which "
                                  f"does not exist (have: {', '.join(comps)})")
-            comps[side[0]].connection(side[1])
+            try:
+                comps[side[0]].connection(side[1])
+            except ModelError as e:
+                raise ModelError(f"{src}: joint {j.name!r}: {e}") from None
         if j.a[0] == j.b[0]:
             raise ModelError(f"{src}: joint {j.name!r} joins component {j.a[0]!r} to itself")
         ax = np.asarray(j.axis, float)
@@ -223,7 +229,17 @@ def check_system(system: System) -> None:
             if t.component not in comps:
                 raise ModelError(f"{src}: signal {s.name!r} names component {t.component!r}, "
                                  "which does not exist")
-            comps[t.component].dof_rows(t.node, [t.slot])
+            # a slot outside 0..5 would silently address the next node's DOFs
+            if isinstance(t.slot, bool) or not isinstance(t.slot, (int, np.integer)) \
+                    or not 0 <= t.slot < 6:
+                raise ModelError(f"{src}: signal {s.name!r}: DOF {t.slot!r} of {t.component}."
+                                 f"node {t.node} does not exist (valid: 0..5 for "
+                                 f"{', '.join(DOF_NAMES)})")
+            try:
+                comps[t.component].dof_rows(t.node, [t.slot])
+            except ModelError as e:
+                raise ModelError(f"{src}: signal {s.name!r}: {e}") from None
+    _check_configurations(system)
     # one connected system: union-find over components
     parent = {c: c for c in comps}
 
@@ -241,6 +257,38 @@ def check_system(system: System) -> None:
             groups.setdefault(find(c), []).append(c)
         raise ModelError(f"{src}: the system falls apart into {len(roots)} unconnected parts: "
                          + "; ".join(", ".join(g) for g in groups.values()))
+
+
+def _check_mass(c: Component, src: str, name: str) -> None:
+    """Every independent DOF carries mass: a zero diagonal of ``M`` makes ``M`` singular.
+
+    A DOF with stiffness and no mass has an infinite natural frequency; the eigensolvers need a
+    positive definite ``M`` and would fail with a factorisation error that names no DOF.
+    """
+    bad = np.flatnonzero(~(c.M.diagonal() > 0))
+    if not len(bad):
+        return
+    node, slot = np.nonzero(np.isin(c.dofs, bad))
+    where = ", ".join(f"node {n} {DOF_NAMES[k]}" for n, k in list(zip(node, slot, strict=True))[:6])
+    raise ModelError(f"{src}: component {name!r}: {len(bad)} DOF(s) have no mass (zero diagonal "
+                     f"of M, so M is singular): {where}{' ...' if len(bad) > 6 else ''}. Give "
+                     "them mass (a mass, inertia or consistent-mass element) or no stiffness")
+
+
+def _check_configurations(system: System) -> None:
+    """Configuration and evaluate tables: articulation parameters with lists of numbers."""
+    params = system.parameters
+    for table, values in (("configurations", system.configurations),
+                          ("evaluate", system.evaluate)):
+        for k, v in values.items():
+            if k not in params:
+                raise ModelError(f"{system.source}: {table}: {k!r} is not the articulation of "
+                                 f"any joint (have: {', '.join(params) or 'none'})")
+            for x in np.atleast_1d(np.asarray(v, dtype=object)):
+                if isinstance(x, bool) or not isinstance(x, (int, float, np.integer,
+                                                             np.floating)) or not np.isfinite(x):
+                    raise ModelError(f"{system.source}: {table}: {k} value {x!r} is not a "
+                                     "number (angles in degrees)")
 
 
 @dataclass
