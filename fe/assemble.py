@@ -36,13 +36,13 @@ def _sum_segments(blocks: np.ndarray, start: np.ndarray) -> np.ndarray:
 
 def _merge_blocks(keys, data):
     """Concatenate per-group (sorted, unique) block keys and blocks; sum the shared keys."""
+    if len(keys) == 1:
+        return keys[0], data[0]
     key, blocks = np.concatenate(keys), np.concatenate(data)
-    if len(keys) > 1:
-        order = np.argsort(key, kind="stable")
-        key, blocks = key[order], blocks[order]
-        start = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
-        key, blocks = key[start], _sum_segments(blocks, start)
-    return key, blocks
+    order = np.argsort(key, kind="stable")
+    key, blocks = key[order], blocks[order]
+    start = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    return key[start], _sum_segments(blocks, start)
 
 
 def _assemble_blocks(items, n_nodes: int):
@@ -130,8 +130,10 @@ def assemble_coo(groups, n: int):
         if B is not None:
             A = B if A is None else (A + B).tocsr()
         out.append(sp.csr_matrix((n, n)) if A is None else A)
-    touched = np.unique(np.concatenate(touched)) if touched else np.zeros(0, np.int64)
-    return out[0], out[1], touched
+    mask = np.zeros(n, bool)
+    for d in touched:
+        mask[d] = True
+    return out[0], out[1], np.flatnonzero(mask)
 
 
 def element_dofs(conn, slots=range(6)) -> np.ndarray:
