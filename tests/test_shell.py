@@ -154,6 +154,47 @@ def test_nafems_fv12_free_square_plate(cell):
     np.testing.assert_allclose(f[3:], NAFEMS_FV12_HZ, rtol=0.02)
 
 
+def in_plane_cantilever(nx, ny, cell):
+    """Lowest two in-plane bending frequencies (rad/s) of a clamped 10 x 0.5 x 0.05 m strip."""
+    m = meshes.plate(10.0, 0.5, nx, ny, cell=cell)
+    bld = shell_component(m, thickness=0.05, E=200e9, nu=0.0, rho=8000.0)
+    bld.fix(np.arange(len(m.points)), [2, 3, 4])  # out-of-plane DOFs: membrane alone
+    bld.fix(m.point_sets["xmin"], [0, 1, 5])
+    c = bld.build()
+    return np.sqrt(lowest(c.K, c.M, 2, sigma=-1.0)[0])
+
+
+def euler_bernoulli_cantilever(L, h, t, E, rho):
+    """``omega_k = (beta_k L)^2 sqrt(E I / (rho A L^4))``, ``beta_1 L = 1.8751``, ``4.6941``."""
+    I, A = t * h**3 / 12, t * h
+    return np.array([1.875104069, 4.694091133]) ** 2 * np.sqrt(E * I / (rho * A * L**4))
+
+
+def test_in_plane_bending_is_free_of_membrane_locking():
+    """QM6 quads with one element through the depth bend in plane like the Euler-Bernoulli beam
+    (L/h = 20; plain Q4 would be several times too stiff); Allman triangles converge to it."""
+    exact = euler_bernoulli_cantilever(10.0, 0.5, 0.05, 200e9, 8000.0)
+    np.testing.assert_allclose(in_plane_cantilever(20, 1, "quad"), exact, rtol=0.005)
+    err = np.array([in_plane_cantilever(20 * k, k, "triangle")[0] / exact[0] - 1
+                    for k in (1, 2, 4)])
+    assert np.all(err > 0) and err[-1] < 0.02
+    assert log_slope([1.0, 0.5, 0.25], err) > 1.5
+
+
+def test_frequencies_do_not_depend_on_the_drilling_penalty():
+    """The drilling penalty only removes the in-plane rotation's null space: on a curved faceted
+    shell (15 degree facets), the default gamma/G = 1e-4 is within 1e-4 of 1e-6 on the lowest
+    flexible modes, and even 1e-2 stiffens them by less than 0.2%."""
+    m = meshes.cylinder(0.5, 1.0, 24, 8)
+    f = []
+    for drilling in (1e-2, 1e-4, 1e-6):
+        c = shell_component(m, thickness=0.01, drilling=drilling, **ALU).build()
+        f.append(np.sqrt(lowest(c.K, c.M, 16, sigma=-100.0)[0][6:]))
+    assert np.all(f[0] >= f[1]) and np.all(f[1] >= f[2] * (1 - 1e-12))  # a penalty stiffens
+    np.testing.assert_allclose(f[0], f[2], rtol=2e-3)
+    np.testing.assert_allclose(f[1], f[2], rtol=1e-4)
+
+
 # -- cylinder ------------------------------------------------------------------------------
 def ring_mode_hz(n, R, t, E, rho):
     """Inextensional ring bending, per unit length: ``omega_n = sqrt(D/(rho t)) / R^2 n (n^2 - 1)

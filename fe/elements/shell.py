@@ -10,12 +10,13 @@ Quadrilateral (the workhorse)
     * drilling: the Hughes-Brezzi penalty ``gamma t int (theta_z - omega)^2 dA``,
       ``omega = (v_,x - u_,y) / 2`` (2x2 Gauss). A rigid rotation about the normal has
       ``theta_z = omega`` and costs nothing, so the six rigid-body modes stay exact, while every
-      other drilling motion has stiffness. ``gamma = drilling * G``; the default is small (1e-4)
-      because on a faceted curved surface the nodal bending rotation leaks into the neighbouring
-      facets' normal rotation by ``sin(angle between facets / 2)`` and a stiff penalty would then
-      stiffen bending (relative energy error about ``(gamma / E) (delta lambda / t)^2`` for facet
-      angle ``delta``, wavelength ``lambda``); 1e-4 keeps it below 1e-4 on meshes of interest and the
-      spurious drilling modes above 1 kHz for ordinary metal shells.
+      other drilling motion has stiffness. ``gamma = drilling * G``, default 1e-4. On a faceted
+      curved surface a nodal bending rotation has a component ``sin(facet angle / 2)`` along
+      each neighbouring facet's normal, which a stiff penalty would resist (a mild membrane-type
+      stiffening); measured on the ANCHORS cylinder (R 0.5 m, t 10 mm, 48 x 48 quads), the lowest
+      20 flexible modes move by at most 0.17% from gamma/G = 1e-1 to 1e-6, and by less than 0.02%
+      from 1e-4 to 1e-6. With 1e-4 the lowest drilling-dominated modes (``omega^2 ~ 12 gamma /
+      (rho t^2)``) of an aluminium plate lie at 1.7 kHz for t = 10 mm and rise as ``1/t``.
     * bending: MITC4 (Bathe-Dvorkin): bilinear rotations, curvatures at 2x2 Gauss points, and
       covariant transverse shear strains tied at the edge midpoints, ``gamma_xi`` interpolated
       linearly in ``eta`` from ``(0, -1)``, ``(0, 1)`` and ``gamma_eta`` in ``xi`` from ``(-1, 0)``,
