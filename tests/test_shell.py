@@ -307,6 +307,15 @@ def test_bad_thickness_and_material_name_file_item_and_value():
         assert "panel.toml" in msg and "[[shell]] cells='skin'" in msg and text in msg
 
 
+def test_per_element_thickness_is_checked_and_used():
+    m = meshes.plate(1.0, 1.0, 2, 1)
+    b = fe.ComponentBuilder("p", m.points, source="panel.toml")
+    with pytest.raises(fe.ModelError, match=r"thickness must be > 0, got -0\.01 \(element 1\)"):
+        add_shells(b, m.cells[0].data, thickness=[0.01, -0.01], **ALU)
+    add_shells(b, m.cells[0].data, thickness=[0.01, 0.03], **ALU)
+    assert b.build().mass_properties()["mass"] == pytest.approx(ALU["rho"] * 0.5 * 0.04)
+
+
 @pytest.mark.parametrize("conn, nodes", [
     ([[0, 1, 2, 3], [0, 1, 1, 3]], None),                      # repeated node
     ([[0, 1, 2], [0, 1, 4]], None),                            # collinear: zero area

@@ -496,9 +496,11 @@ def _check_scalars(src, what, E, nu, rho, t, drilling, n_el) -> None:
     if t.ndim > 1 or (t.ndim == 1 and len(t) != n_el):
         raise ModelError(f"{src}: {what}: thickness must be one value or one per element "
                          f"({n_el}), got shape {t.shape}")
-    if not np.all(np.isfinite(t)) or np.any(t <= 0):
-        bad = t[~(np.isfinite(t) & (t > 0))] if t.ndim else t
-        raise ModelError(f"{src}: {what}: thickness must be > 0, got {float(np.ravel(bad)[0])!r}")
+    bad = np.flatnonzero(~(np.isfinite(t) & (t > 0)).ravel())
+    if len(bad):
+        where = f" (element {bad[0]})" if t.ndim else ""
+        raise ModelError(f"{src}: {what}: thickness must be > 0, got "
+                         f"{float(np.ravel(t)[bad[0]])!r}{where}")
     if not (np.isfinite(E) and E > 0):
         raise ModelError(f"{src}: {what}: Young's modulus E must be > 0, got {float(E)!r}")
     if not (np.isfinite(nu) and 0 <= nu < 0.5):
