@@ -1,5 +1,9 @@
-"""The ``epa`` command line: ``epa modes MODEL.toml --count N [--json]`` (``reduce`` and
-``galileo`` to come).
+"""The ``epa`` command line.
+
+    epa modes MODEL.toml --count N [--json]                 a component's modes
+    epa modes SYSTEM.toml --at clock=60 --count N [--json]  a system's modes and gains at an angle
+    epa reduce SYSTEM.toml --out DIR [--methods pa,epa-system,epa-component] [--projection ...]
+    epa galileo [--size paper|small|medium|large] [--out DIR] [--write-model DIR]
 
 Bad input (a :class:`fe.ModelError` or ``ValueError``) prints ``epa: error: ...`` on stderr,
 nothing on stdout, and exits with code 2; warnings go to stderr as ``epa: warning: ...`` and, with
@@ -51,8 +55,79 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--frequency", type=float, default=None, metavar="HZ",
                    help="place the eigensolver's shift near this frequency (default: automatic)")
+    p.add_argument("--at", default=None, metavar="NAME=DEG[,NAME=DEG]",
+                   help="configuration of a system file, e.g. clock=60 (default: all zero)")
     p.set_defaults(run=_modes)
+
+    r = sub.add_parser("reduce", help="P&A / EP&A reduction of a system file",
+                       description="Full order at every design and evaluate configuration, "
+                                   "composite mode set, P&A and EP&A reductions, comparisons; "
+                                   "writes DIR/summary.json, DIR/report.md, Bode plots and the "
+                                   "exported models under DIR/reduced/<method>/.")
+    r.add_argument("system", metavar="SYSTEM.toml")
+    r.add_argument("--out", required=True, metavar="DIR")
+    _reduction_options(r)
+    r.set_defaults(run=_reduce)
+
+    g = sub.add_parser("galileo", help="the Galileo-class benchmark",
+                       description="Build the Galileo-class dual-spin spacecraft and run the "
+                                   "paper's experiment: own-configuration projection and the "
+                                   "paper's variant (projection at 300 deg).")
+    g.add_argument("--size", default="small",
+                   help="paper (~300 DOFs), small (~1e4), medium (~1e5), large (~1e6), or an "
+                        "integer refinement level (default small)")
+    g.add_argument("--out", default="galileo-out", metavar="DIR")
+    g.add_argument("--write-model", default=None, metavar="DIR",
+                   help="write the model as mesh + TOML files (DIR/system.toml) and stop")
+    g.add_argument("--no-paper-variant", action="store_true",
+                   help="skip the second study (projection at 300 deg)")
+    g.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    g.set_defaults(run=_galileo)
     return parser
+
+
+def _reduction_options(p) -> None:
+    p.add_argument("--methods", default=None,
+                   help="comma-separated: pa, epa-system, epa-component (default: the system "
+                        "file's [reduction] methods, else all three)")
+    p.add_argument("--projection", default=None,
+                   help="own (default) or a design configuration such as clock=300")
+    p.add_argument("--count", type=int, default=None,
+                   help="flexible modes kept per design configuration (by MIC)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+
+
+def _progress(msg: str) -> None:
+    print(f"epa: {msg}", file=sys.stderr, flush=True)
+
+
+# -- epa reduce / epa galileo --------------------------------------------------------------------
+def _reduce(args) -> int:
+    from .io import read_system
+    from .study import reduce_job
+
+    system = read_system(args.system)
+    overrides = {"projection": args.projection, "count": args.count}
+    if args.methods:
+        overrides["methods"] = [m.strip() for m in args.methods.split(",") if m.strip()]
+    study = reduce_job(system, args.out, overrides, _progress, plots=not args.no_plots)
+    _progress(f"wrote {Path(args.out) / 'summary.json'} and {Path(args.out) / 'report.md'} "
+              f"({study.summary['timings_s']['total_before_report']:.1f} s)")
+    return EXIT_OK
+
+
+def _galileo(args) -> int:
+    from .galileo import write_model
+    from .galileo_report import galileo_job
+
+    if args.write_model:
+        write_model(args.size, args.write_model)
+        _progress(f"wrote {Path(args.write_model) / 'system.toml'} and its components")
+        return EXIT_OK
+    summary = galileo_job(args.size, args.out, _progress,
+                          paper_variant=not args.no_paper_variant, plots=not args.no_plots)
+    _progress(f"wrote {Path(args.out) / 'report.md'} ({summary['timings_s']['total']:.1f} s)")
+    return EXIT_OK
 
 
 # -- epa modes -----------------------------------------------------------------------------------
@@ -126,27 +201,14 @@ def _component_modes(args) -> dict:
 
 
 def _system_modes(args) -> dict:
-    # ---- SYSTEM FILES: a file with a `components` table. The lead provides
-    # reduction.io.read_system(path) and reduction.system.system_modes(system, count, ...);
-    # until system_modes exists this branch reports "not supported yet" (exit code 2).
-    try:
-        from .io import read_system
-        from .system import system_modes
-    except ImportError:
-        raise _UnsupportedError("system files are not supported yet") from None
+    from .io import read_system
+    from .study import parse_config, system_modes
+
     system = read_system(args.model)
-    md = system_modes(system, args.count)
-    expected = system.expected_rigid()
-    warnings = []
-    if expected is not None and md.n_rigid != expected and md.n_rigid < len(md.omega2):
-        warnings.append(f"found {md.n_rigid} rigid-body modes where {expected} were expected")
-    return {
-        "model": str(args.model), "kind": "system",
-        "name": getattr(system, "name", Path(args.model).stem),
-        "dofs": int(md.Phi.shape[0]), "rigid_body_modes": int(md.n_rigid),
-        "frequencies_hz": [float(f) for f in md.frequencies_hz],
-        "expected_rigid_body_modes": expected, "warnings": warnings,
-    }
+    config = parse_config(args.at, system) if args.at else {}
+    r = system_modes(system, config, args.count)
+    return {"model": str(args.model), "kind": "system", "name": system.name, **r,
+            "warnings": []}
 
 
 def _table(r: dict) -> str:
@@ -156,11 +218,17 @@ def _table(r: dict) -> str:
         parts = f"{r['parts']} part" + ("s" if r["parts"] != 1 else "")
         state = "supported" if r["supported"] else "free"
         lines.append(f"mass {r['mass']:.6g}, centre of mass ({c}), {parts}, {state}")
+    if r["kind"] == "system":
+        at = ", ".join(f"{k} = {v:g} deg" for k, v in r["at"].items()) or "all angles zero"
+        lines.append(f"configuration: {at}")
     lines.append(f"rigid-body modes: {r['rigid_body_modes']}")
     lines.append(" mode  frequency [Hz]")
     for i, f in enumerate(r["frequencies_hz"], start=1):
         tag = "  (rigid)" if i <= r["rigid_body_modes"] else ""
         lines.append(f"{i:5d}  {f:14.6g}{tag}")
+    for out, row in r.get("pseudo_static_gain", {}).items():
+        for inp, v in row.items():
+            lines.append(f"pseudo-static gain {out} / {inp}: {v:.6e}")
     return "\n".join(lines)
 
 

@@ -438,7 +438,9 @@ def system_modes(system: System, config: dict | None, count: int) -> dict:
     asm = assemble(system, config)
     md = eigen.modes(asm.K, asm.M, min(count, asm.n - 1), expected_rigid=asm.expected_rigid)
     G = asm.G.toarray()
-    F_e_G = statics.elastic_flexibility_apply(asm.K, asm.M, md.Phi[:, : md.n_rigid], G)
+    exact = rigid_modes(system, asm)
+    Phi_r = exact if exact is not None and exact.shape[1] == md.n_rigid else md.Phi[:, : md.n_rigid]
+    F_e_G = statics.elastic_flexibility_apply(asm.K, asm.M, Phi_r, G)
     gain = np.asarray(asm.H @ F_e_G.reshape(asm.n, -1))
     return {"system": system.name, "at": dict(config or {}), "dofs": int(asm.n),
             "rigid_body_modes": int(md.n_rigid),

@@ -1,0 +1,75 @@
+"""Galileo-class benchmark at increasing size: DOFs, time per stage and peak memory.
+
+    python benchmarks/galileo_scaling.py                 # small, medium, large
+    python benchmarks/galileo_scaling.py --sizes small medium
+
+Each size runs ``epa galileo --size S`` in its own process (so the peak resident memory is that
+run's alone) and reads the stage timings back from its ``summary.json``. Prints a Markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def run(size: str, out: Path, extra: list[str]) -> dict:
+    t0 = time.perf_counter()
+    cmd = [sys.executable, "-m", "reduction.cli", "galileo", "--size", size, "--out", str(out),
+           *extra]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    peak_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stderr[-3000:]}")
+    s = json.loads((out / "summary.json").read_text())
+    own = s["own"]
+    per = own["timings_s"]["per_configuration"]
+    stage = lambda k: sum(p.get(k, 0.0) for p in per)  # noqa: E731
+    return {
+        "size": size, "dofs": own["results"][0]["full"]["dofs"],
+        "components": s["components"], "wall_s": wall,
+        "peak_gib": max(peak_kb, before) / 2**20,
+        "build_s": s["timings_s"].get("build_s", 0.0),
+        "assembly_s": stage("assembly"), "eigensolve_s": stage("eigensolve"),
+        "statics_s": stage("statics"), "zeros_s": stage("zeros"),
+        "configurations": len(per),
+        "reduce_s": sum(v for k, v in own["timings_s"].items() if k.startswith("reduce_")),
+        "compare_s": own["timings_s"].get("compare", 0.0),
+        "responses_s": own["timings_s"].get("responses", 0.0),
+    }
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", nargs="+", default=["small", "medium", "large"])
+    ap.add_argument("--out", default=None, help="keep the outputs under this folder")
+    ap.add_argument("--no-paper-variant", action="store_true",
+                    help="skip the second (paper-variant) study")
+    args = ap.parse_args(argv)
+    base = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="galileo-scaling-"))
+    extra = ["--no-paper-variant"] if args.no_paper_variant else []
+    rows = []
+    print("| size | DOFs | configs | build | assembly | eigensolve | statics | zeros | reduce | "
+          "compare | responses | wall | peak GiB |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for size in args.sizes:
+        r = run(size, base / size, extra)
+        rows.append(r)
+        print(f"| {r['size']} | {r['dofs']} | {r['configurations']} | {r['build_s']:.1f} | "
+              f"{r['assembly_s']:.1f} | {r['eigensolve_s']:.1f} | {r['statics_s']:.1f} | "
+              f"{r['zeros_s']:.1f} | {r['reduce_s']:.1f} | {r['compare_s']:.1f} | "
+              f"{r['responses_s']:.1f} | {r['wall_s']:.1f} | {r['peak_gib']:.2f} |", flush=True)
+    (base / "scaling.json").write_text(json.dumps(rows, indent=1))
+    print(f"\n(times in seconds, summed over configurations; outputs in {base})")
+
+
+if __name__ == "__main__":
+    main()
