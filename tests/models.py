@@ -25,7 +25,7 @@ from fe.elements.lumped import inertia_tensor
 from reduction.system import Joint, Signal, System, Term
 
 SECTION = dict(E=70e9, nu=0.3, rho=2700.0, A=1e-3, Iy=2e-7, Iz=3e-7, J=4e-7)
-RZ = 5  # slot of the rotation about the joint axis in the joint frame
+UZ, RZ = 2, 5  # slots of the slide along and the rotation about the axis, joint frame
 
 
 def _rot(R):
@@ -144,14 +144,14 @@ def _random_tree(rng, root, n_arms):
 
 
 def random_system(seed, *, n_components=3, nel=3, releases=None, slide=False, n_configs=2,
-                  count=3) -> System:
+                  count=3, evaluate=0) -> System:
     """A chain of ``n_components`` random beam trees joined end to end, from ``seed``.
 
     Component ``i + 1`` starts at the tip of an arm of component ``i``; joint ``i`` has a random
     axis and releases the rotation about it (``releases[i]`` overrides: a tuple of joint-frame
     slots; ``slide`` also releases the translation along the first joint's axis). The first joint
-    is articulated by ``clock`` with ``n_configs`` random design angles. Tip masses and inertias
-    are random. Input: a torque pair about z on the first joint; outputs: two rotations of the last
+    is articulated by ``clock`` with ``n_configs`` random design angles and ``evaluate`` random
+    angles to check at. Tip masses and inertias are random. Input: a torque pair about z on the first joint; outputs: two rotations of the last
     component.
     """
     rng = np.random.default_rng(seed)
@@ -184,5 +184,6 @@ def random_system(seed, *, n_components=3, nel=3, releases=None, slide=False, n_
     outputs = [Signal("tip_rx", [Term(prev, tip, 3, 1.0)]),
                Signal("tip_rz", [Term(prev, tip, 5, 1.0)])]
     angles = sorted(rng.uniform(0.0, 360.0, n_configs).round(3).tolist())
-    return System(f"random{seed}", comps, joints, [torque], outputs, {"clock": angles}, {},
+    checks = {"clock": rng.uniform(0.0, 360.0, evaluate).round(3).tolist()} if evaluate else {}
+    return System(f"random{seed}", comps, joints, [torque], outputs, {"clock": angles}, checks,
                   {}, {"count": count})

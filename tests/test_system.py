@@ -10,15 +10,13 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 import scipy.sparse as sp
-from models import RZ, SECTION, beam_component, random_system, rigid_body, spacecraft
+from models import RZ, SECTION, UZ, beam_component, random_system, rigid_body, spacecraft
 from scipy.spatial.transform import Rotation
 
 import fe
 from reduction import eigen, statics
 from reduction.eigen import RigidBodyCountError
 from reduction.system import Joint, Signal, System, Term, assemble
-
-UZ = 2
 
 
 # -- independent references --------------------------------------------------------------------

@@ -1,0 +1,261 @@
+"""P&A and EP&A reductions (METHOD.md sections 3-7) against the full-order models they reduce.
+
+The main model is the dual spinner of ``tests/models.py`` with components of 2400 (rotor) and
+1800 (stator) DOFs: the composite sets (tens of vectors) span a small part of each component, so
+exactness is a property of the method, not of a basis that holds everything. The claims:
+
+* every kept mode is reproduced exactly at every design angle when each angle's modes are
+  projected with that angle's own ``P_c(alpha)``, for all three methods;
+* with the paper's one-angle projection, only at the projection angle (shown on a test stand:
+  the base held, so that no rigid-body mode spans the connection-node kinks the one-angle
+  projection leaves at the other angles);
+* EP&A's pseudo-static gains equal the full order's at every design angle, P&A's do not; the
+  component-level variant's also at angles it never saw;
+* the rigid-body count survives reduction; exported components reassemble to the same model.
+"""
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from models import RZ, UZ, random_system, spacecraft
+
+import fe
+from reduction import projection, statics
+from reduction.export import load_component, save_component, state_space
+from reduction.reassembly import reassemble
+from reduction.study import METHODS, run_study, settings_of
+
+NEL = 100  # rotor 6 (4 NEL + 1) = 2406 DOFs, stator 6 (3 NEL + 1) = 1806 DOFs
+DESIGN = (0.0, 120.0, 240.0)
+UNSEEN = (60.0, 200.0)
+EXACT = 1e-8  # relative frequency error of a kept mode
+MAC = 0.99999
+GAIN = 1e-6  # relative pseudo-static gain error of a statically complete model
+
+
+def entries(study, design=True):
+    return [r for r in study.summary["results"] if r["design"] == design]
+
+
+def gain_error(method_entry) -> float:
+    return max(max(d.values()) for d in method_entry["pseudo_static_gain_rel_error"].values())
+
+
+def assert_kept_exact(entry, method):
+    me = entry["methods"][method]
+    assert len(me["kept"]) == len(entry["full"]["selected_hz"])
+    err = me["kept_max_rel_error"]
+    assert err < EXACT, f"{method} at {entry['at']}: kept modes off by {err:.2e}"
+    assert me["kept_min_mac"] > MAC, f"{method} at {entry['at']}: MAC {me['kept_min_mac']}"
+
+
+@pytest.fixture(scope="module")
+def free():
+    """The free-free spinner, composite set from three angles, checked at two more."""
+    system = spacecraft(NEL, clock=DESIGN, evaluate=UNSEEN, count=4)
+    return system, run_study(system)
+
+
+@pytest.fixture(scope="module")
+def stand():
+    """The spinner on a test stand, one flexible mode per angle: own and one-angle projection."""
+    out = {}
+    for proj in ("own", "clock=120"):
+        system = spacecraft(NEL, clock=(0.0, 60.0, 120.0), count=1, fixed_base=True)
+        out[proj] = (system, run_study(system, {"projection": proj}))
+    return out
+
+
+# -- the model is one where exactness means something ------------------------------------------
+def test_projected_sets_do_not_span_the_components(free):
+    system, study = free
+    for method in METHODS:
+        for name in ("rotor", "stator"):
+            n = system.components[name].n
+            r = study.summary["reduced_components"][method][name]["dofs"]
+            assert n > 1500 and r < n / 30, (method, name, r, n)
+
+
+# -- captured modes ------------------------------------------------------------------------------
+@pytest.mark.parametrize("method", METHODS)
+def test_kept_modes_exact_at_every_design_angle_with_own_projection(free, method):
+    _, study = free
+    for entry in entries(study):
+        assert_kept_exact(entry, method)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_own_projection_exact_at_every_design_angle_on_the_test_stand(stand, method):
+    _, study = stand["own"]
+    for entry in entries(study):
+        assert_kept_exact(entry, method)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_one_angle_projection_exact_at_the_projection_angle(stand, method):
+    _, study = stand["clock=120"]
+    (entry,) = [e for e in entries(study) if e["at"]["clock"] == 120.0]
+    assert_kept_exact(entry, method)
+
+
+@pytest.mark.parametrize("method", ["pa", "epa-system"])
+def test_one_angle_projection_not_exact_at_the_other_design_angles(stand, method):
+    _, study = stand["clock=120"]
+    for entry in entries(study):
+        if entry["at"]["clock"] != 120.0:
+            err = entry["methods"][method]["kept_max_rel_error"]
+            assert err > 100 * EXACT, f"{method} at {entry['at']}: {err:.2e}"
+
+
+def test_reduced_models_contain_the_full_order_rigid_body_count(free, stand):
+    for _, study in [free, stand["own"], stand["clock=120"]]:
+        for entry in study.summary["results"]:
+            nr = entry["full"]["rigid_body_modes"]
+            assert nr in (8, 2)
+            for method, me in entry["methods"].items():
+                assert me["rigid_body_modes"] == nr, (method, entry["at"])
+
+
+# -- pseudo-static gains -------------------------------------------------------------------------
+@pytest.mark.parametrize("method", ["epa-system", "epa-component"])
+def test_epa_pseudo_static_gain_exact_at_every_design_angle(free, stand, method):
+    for _, study in (free, stand["own"]):
+        for entry in entries(study):
+            err = gain_error(entry["methods"][method])
+            assert err < GAIN, f"{method} at {entry['at']}: {err:.2e}"
+
+
+def test_pa_does_not_preserve_the_pseudo_static_gain(free, stand):
+    for _, study in (free, stand["own"]):
+        for entry in entries(study):
+            assert gain_error(entry["methods"]["pa"]) > 1e-3
+
+
+def test_component_level_gain_exact_at_angles_it_never_saw(free):
+    _, study = free
+    unseen = entries(study, design=False)
+    assert sorted(e["at"]["clock"] for e in unseen) == sorted(UNSEEN)
+    for entry in unseen:
+        assert gain_error(entry["methods"]["epa-component"]) < GAIN
+    # the system-level residuals hold at their own angles only
+    assert max(gain_error(e["methods"]["epa-system"]) for e in unseen) > 10 * GAIN
+
+
+# -- random articulated models -------------------------------------------------------------------
+@st.composite
+def random_models(draw):
+    seed = draw(st.integers(0, 2**31 - 1))
+    n = draw(st.integers(2, 3))
+    releases = [draw(st.sampled_from([(RZ,), (UZ, RZ), ()])) for _ in range(n - 1)]
+    count = draw(st.integers(1, 3))
+    return random_system(seed, n_components=n, nel=3, releases=releases, n_configs=2,
+                         count=count, evaluate=1)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(system=random_models())
+def test_random_models_kept_modes_exact_and_epa_statically_complete(system):
+    study = run_study(system)
+    expected = system.expected_rigid()
+    for entry in study.summary["results"]:
+        assert entry["full"]["rigid_body_modes"] == expected
+        for method, me in entry["methods"].items():
+            assert me["rigid_body_modes"] == expected
+            if entry["design"]:
+                assert_kept_exact(entry, method)
+                if method != "pa":
+                    assert gain_error(me) < GAIN, (method, entry["at"], gain_error(me))
+        assert gain_error(entry["methods"]["epa-component"]) < GAIN
+
+
+# -- export --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("method", METHODS)
+def test_exported_components_reassemble_to_the_same_reduced_model(free, tmp_path, method):
+    system, study = free
+    reduced = study.reduced[method]
+    loaded = {}
+    for name, rc in reduced.items():
+        save_component(rc, tmp_path / f"{name}.npz")
+        loaded[name] = load_component(tmp_path / f"{name}.npz")
+        assert loaded[name].name == name
+        assert sorted(loaded[name].conn) == sorted(rc.conn)
+    for entry in study.summary["results"]:
+        a = reassemble(system, reduced, entry["at"])
+        b = reassemble(system, loaded, entry["at"])
+        wa = sla.eigh(a.K, a.M, eigvals_only=True)
+        wb = sla.eigh(b.K, b.M, eigvals_only=True)
+        nr = entry["methods"][method]["rigid_body_modes"]
+        np.testing.assert_allclose(wb[nr:], wa[nr:], rtol=1e-12)
+        for A, B in ((a.K, b.K), (a.M, b.M), (a.G, b.G), (a.H, b.H)):
+            np.testing.assert_allclose(B, A, rtol=0, atol=1e-12 * np.abs(A).max())
+
+
+def test_state_space_keeps_the_reduced_frequencies(stand):
+    """The one-angle projection's stiff kinks put ``max omega^2`` 1e9 above the lowest mode."""
+    system, study = stand["clock=120"]
+    for method in METHODS:
+        entry = entries(study)[0]
+        rs = entry["methods"][method]["_cmp"]["reduced"]
+        _, arrays = state_space(rs)
+        f = np.sort(arrays["omega"]) / (2 * np.pi)
+        nr = entry["methods"][method]["rigid_body_modes"]
+        np.testing.assert_array_equal(f[:nr], 0.0)
+        np.testing.assert_allclose(f[nr:], entry["methods"][method]["frequencies_hz"][nr:],
+                                   rtol=1e-10)
+
+
+# -- bad input -----------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def tiny():
+    return spacecraft(3, clock=(0.0, 90.0), count=2)
+
+
+@pytest.mark.parametrize("overrides", [{"count": 0}, {"threshold": 1.5},
+                                       {"selection_band_hz": [1e5, 2e5]}])
+def test_selection_that_keeps_nothing_is_an_error(tiny, overrides):
+    with pytest.raises(fe.ModelError, match=r"selection keeps no flexible mode"):
+        run_study(tiny, overrides)
+
+
+def test_unknown_method_is_an_error(tiny):
+    with pytest.raises(fe.ModelError, match=r"unknown method.*'pca'.*valid methods are pa, "
+                                            r"epa-system, epa-component"):
+        settings_of(tiny, {"methods": ["pa", "pca"]})
+
+
+@pytest.mark.parametrize("projection, message", [
+    ("clock=45", r"projection configuration 'clock=45' is not one of the design configurations"),
+    ("clock=north", r"'north' is not a number"),
+    ("cone=0", r"parameter 'cone' is not an articulation"),
+    ("300", r"expected name=value"),
+])
+def test_projection_configuration_that_is_not_a_design_one_is_an_error(tiny, projection,
+                                                                       message):
+    with pytest.raises(fe.ModelError, match=message):
+        run_study(tiny, {"projection": projection, "methods": ["pa"]})
+
+
+def test_component_whose_projected_basis_is_empty_is_an_error(tiny):
+    Psi = {n: np.ones((c.n, 2)) for n, c in tiny.components.items()}
+    Psi["stator"] = np.zeros((tiny.components["stator"].n, 0))
+    with pytest.raises(fe.ModelError, match=r"component 'stator'.*projected basis is empty"):
+        projection.pa_bases(tiny, Psi)
+    Psi["stator"] = np.zeros((tiny.components["stator"].n, 3))
+    with pytest.raises(fe.ModelError, match=r"component 'stator'.*every projected vector is zero"):
+        projection.pa_bases(tiny, Psi)
+
+
+def test_support_that_is_not_statically_determinate_is_an_error(tiny):
+    rotor = tiny.components["rotor"]
+    Phi_r = rotor.rigid_body_vectors()
+    shaft = [rotor.dofs[n] for n in range(len(rotor.nodes))
+             if np.allclose(rotor.nodes[n, :2], 0.0)]
+    # the translations of two nodes on the shaft axis cannot hold the spin about it
+    c = np.concatenate([shaft[0][:3], shaft[1][:3]])
+    with pytest.raises(statics.SupportError, match=r"not statically determinate"):
+        statics.check_support(Phi_r, c)
+    with pytest.raises(fe.ModelError, match=r"5 DOFs, but the model has 6 rigid-body modes"):
+        statics.check_support(Phi_r, shaft[0][:5])
+    statics.check_support(Phi_r, shaft[0])  # all six DOFs of one node: determinate
