@@ -61,12 +61,18 @@ def load_component(path) -> ReducedComponent:
     return ReducedComponent(str(z["name"]), z["M"], z["K"], conn, rows, None, names)
 
 
-def state_space(rs, damping: float = 0.0025, rigid_tol: float = 1e-8):
+def state_space(rs, damping: float = 0.0025, rigid_tol: float | None = None):
     """Modal state-space model of a reduced system (:class:`ReducedSystem`): ``scipy.signal`` object.
 
+    Modes with ``omega^2 < rigid_tol * max omega^2`` are rigid (``omega = 0``); by default the
+    dense eigensolver's round-off, ``rigid_tol = 10 k eps``: the rigid-body modes come out at that
+    level, and a fixed fraction of ``max omega^2`` would also zero the lowest flexible modes of a
+    stiff reduced model (the one-angle projection's: ``max omega^2`` 1e8-1e9 above them).
     Returns ``(StateSpace, arrays)`` with the arrays ``A, B, C, D`` and the modal frequencies.
     """
     w, Z = sla.eigh(rs.K, rs.M)
+    if rigid_tol is None:
+        rigid_tol = 10 * len(w) * np.finfo(float).eps
     w = np.where(w < rigid_tol * max(w.max(), 1.0), 0.0, w)
     Om = np.sqrt(w)
     k = len(w)
