@@ -1,33 +1,95 @@
-"""Lowest modes of a sparse pencil ``(K, M)`` by shift-invert Lanczos, safe for a singular ``K``.
+"""Lowest modes of a sparse pencil ``(K, M)``, safe for a singular ``K`` (free-free structures).
 
     K Phi = M Phi Lambda,   Phi^T M Phi = I,   Lambda = diag(omega_i^2)
 
-A negative shift ``sigma`` keeps ``K - sigma M`` positive definite when ``K`` has rigid-body modes.
+Shift-invert with a negative shift ``sigma``: ``A = K - sigma M`` is positive definite even when
+``K`` has rigid-body modes, and the modes are those of the ``M``-self-adjoint operator
+
+    OP = A^{-1} M,   OP phi = theta phi,   theta = 1 / (omega^2 - sigma),
+
+whose largest ``theta`` are the lowest ``omega^2``. Methods:
+
+``"lanczos"`` (default)
+    Block Lanczos in the ``M`` inner product with full reorthogonalisation and thick restarts:
+    each step is one block solve with ``A``'s factor (one pass over the factor for ``p``
+    right-hand sides), and a block of ``p >= 6`` captures the six-fold rigid-body eigenvalue
+    ``theta = 1/|sigma|`` and the double modes of axisymmetric shells at once.
+``"arpack"``
+    scipy's ``eigsh`` (implicitly restarted Lanczos) with ``OPinv`` from the same factor.
+``"dense"``
+    ``scipy.linalg.eigh`` for tiny models.
+``"lobpcg"``
+    For models too large to factorise: LOBPCG preconditioned by pyamg smoothed aggregation with
+    the rigid-body near-null space. It converges slowly on thin shells; its residuals are reported
+    and checked like every other method's.
+
+Every method ends the same way (:func:`_finish`): rigid-body modes are those with
+``|omega^2| < rigid_tol |sigma|``; the rigid block is refined by inverse iteration so it spans the
+null space of ``K`` to round-off; flexible modes are projected ``M``-orthogonal to it and
+Rayleigh-Ritz refined; every residual is measured and checked.
 """
 
 from __future__ import annotations
 
+import sys
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+
+from .factor import Factor, blas_threads, factorize
 
 
 class RigidBodyCountError(RuntimeError):
     """The number of rigid-body modes found differs from the number expected."""
 
 
+class ModeAccuracyError(RuntimeError):
+    """Modes whose residuals exceed the tolerance; ``.modes`` holds the (partial) result."""
+
+    def __init__(self, message: str, modes: Modes | None = None):
+        super().__init__(message)
+        self.modes = modes
+
+
+class ModeAccuracyWarning(RuntimeWarning):
+    """Modes whose residuals exceed the tolerance (``on_residual="warn"``)."""
+
+
 @dataclass
 class Modes:
-    """Mass-normalised modes, ascending: ``omega2`` (k,), ``Phi`` (n, k), ``n_rigid`` first ones rigid."""
+    """Mass-normalised modes, ascending: ``omega2`` (k,), ``Phi`` (n, k), ``n_rigid`` first ones rigid.
+
+    Attributes
+    ----------
+    residuals : ndarray (k,)
+        Flexible: ``||K phi - omega^2 M phi|| / ||K phi||``; rigid: ``||K phi|| / (||K|| ||phi||)``
+        with ``||K||`` the largest absolute row sum.
+    timings_s : dict
+        Seconds per stage (``factorisation``, ``eigensolve``, ``refine``, ``residuals``, ``total``).
+    sigma : float or None
+        The shift of the factor (``None`` for the dense and LOBPCG paths).
+    factor : Factor or None
+        The factorisation of ``K - sigma M``: pass it on to static solves to reuse it.
+    method : str
+    info : dict
+        Solver counters: ``solves`` (right-hand sides), ``block_solves``, ``basis``, ``restarts``,
+        ``iterations``.
+    """
 
     omega2: np.ndarray
-    Phi: np.ndarray
+    Phi: np.ndarray = field(repr=False)
     n_rigid: int
     residuals: np.ndarray
     timings_s: dict = field(default_factory=dict)
+    sigma: float | None = None
+    factor: Factor | None = field(default=None, repr=False)
+    method: str = ""
+    info: dict = field(default_factory=dict)
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -41,60 +103,471 @@ class Modes:
         return slice(self.n_rigid, None)
 
 
-def default_shift(K, M) -> float:
-    """A negative shift scaled to the pencil (about 1e-7 of its mean diagonal ratio).
+# -- shifts ------------------------------------------------------------------------------------------
+def max_eigenvalue_bound(K, M) -> float:
+    """Upper-bound-like estimate of ``omega^2_max``: the largest ``K_ii / M_ii``, times 2.
 
-    Far enough from zero that ``K - sigma M`` is well conditioned, close enough that the lowest
-    flexible modes stay well separated after the spectral transformation.
+    For any pencil ``omega^2_max >= max_i K_ii / M_ii`` (Rayleigh quotient of a unit vector), and
+    for element matrices it is within a small factor of it.
     """
     kd = np.abs(K.diagonal())
     md = np.abs(M.diagonal())
-    scale = kd[md > 0].mean() / md[md > 0].mean() if np.any(md > 0) else 1.0
-    return -max(1e-7 * scale, 1e-2)
+    ok = md > 0
+    return 2.0 * float(np.max(kd[ok] / md[ok])) if np.any(ok) else 1.0
 
 
-def modes(K, M, count: int, *, sigma: float | None = None, expected_rigid: int | None = None,
-          rigid_tol: float = 1e-6, tol: float = 0.0) -> Modes:
-    """The ``count`` lowest modes of ``(K, M)`` (rigid-body modes included).
+def default_shift(K, M) -> float:
+    """A negative shift ``sigma = -1e-9 * omega^2_max`` (estimate :func:`max_eigenvalue_bound`).
+
+    ``K - sigma M`` then has a condition number near ``1e9`` whatever the mesh: far enough from
+    singular for an accurate Cholesky factor, and (because rigid-body directions are deflated by
+    reorthogonalisation and the rigid block is refined) as close to zero as the method tolerates,
+    so the lowest flexible modes stay well separated after the spectral transformation. A shift
+    far *below* the lowest flexible eigenvalue costs little; one far above it slows convergence.
+    """
+    return -1e-9 * max_eigenvalue_bound(K, M)
+
+
+def shift_for_frequency(frequency_hz: float) -> float:
+    """``sigma = -(2 pi f)^2`` for a frequency of interest ``f`` (e.g. the lowest flexible mode)."""
+    return -float(2 * np.pi * frequency_hz) ** 2
+
+
+# -- small helpers -------------------------------------------------------------------------------------
+def _log(verbose: bool, msg: str) -> None:
+    if verbose:
+        print(f"[eigen] {msg}", file=sys.stderr, flush=True)
+
+
+def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passes: int = 2,
+                      MX=None, with_mx: bool = False):
+    """``M``-orthonormalise the columns of ``X`` (SVQB, twice): ``X = Q R``, ``Q^T M Q = I``.
+
+    ``MX`` (``M X``, if known) is carried along, so no product with ``M`` is needed; with
+    ``with_mx`` the result is ``(Q, R, M Q)``. Columns that are (numerically) dependent are
+    replaced by random vectors made ``M``-orthogonal to ``basis`` and ``Q`` (their row of ``R``
+    is zero): a block Krylov space that has found an invariant subspace goes on in a fresh
+    direction.
+    """
+    p = X.shape[1]
+    R = np.eye(p)
+    if MX is None:
+        MX = M @ X
+    if p == 0:
+        return (X, R, MX) if with_mx else (X, R)
+    for _ in range(passes):
+        G = X.T @ MX
+        G = 0.5 * (G + G.T)
+        d = np.sqrt(np.maximum(np.diag(G), 1e-300))
+        w, V = np.linalg.eigh(G / np.outer(d, d))
+        bad = w <= drop_tol * max(w.max(), 1e-300)
+        w = np.where(bad, 1.0, w)
+        # X D^-1 V w^-1/2 is M-orthonormal; R = w^1/2 V^T D
+        S = (V / np.sqrt(w)) / d[:, None]
+        Rk = (np.sqrt(w)[:, None] * V.T) * d[None, :]
+        Rk[bad] = 0.0
+        X = X @ S
+        MX = MX @ S
+        R = Rk @ R
+        if np.any(bad):
+            rng = rng or np.random.default_rng(12345)
+            Z = rng.standard_normal((X.shape[0], int(bad.sum())))
+            for B in (basis, X[:, ~bad]):
+                if B is not None and B.shape[1]:
+                    Z -= B @ (B.T @ (M @ Z))
+            X[:, bad] = _m_orthonormalize(Z, M, drop_tol, rng, passes=2)[0]
+            MX[:, bad] = M @ X[:, bad]
+    return (X, R, MX) if with_mx else (X, R)
+
+
+def _start_block(n: int, p: int, seed: int = 0) -> np.ndarray:
+    """A fixed (seeded) random start block: results are reproducible run to run."""
+    return np.random.default_rng(seed).standard_normal((n, p))
+
+
+# -- block Lanczos ------------------------------------------------------------------------------------
+def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max_basis: int,
+                   max_restarts: int, verbose: bool, seed: int = 0):
+    """Largest ``count`` eigenpairs of ``OP = A^{-1} M`` by thick-restart block Lanczos.
+
+    With ``Q^T M Q = I`` and ``W_j = OP Q_j`` the coefficients ``H = Q^T M W`` are kept in full,
+    so ``OP Q_m = Q_m T + Q_{m+1} E^T`` with ``T = H[:m, :m]``. A Ritz pair ``(theta, Q s)`` has
+    residual ``||OP y - theta y||_M = ||E^T s||`` and is converged when that is below
+    ``tol * theta``. Each step removes the two latest blocks (the three-term recurrence), then
+    reorthogonalises against the whole basis (again if the block lost more than half its norm:
+    DGKS). ``M Q_j`` is carried along, so a step costs one block solve and two products with
+    ``M``.
+
+    A restart keeps the wanted Ritz vectors (and ``block`` more) and the residual block, and
+    *locks* the converged ones: they stay in the basis (new blocks are orthogonalised against
+    them) but leave the projected problem. Locking the rigid-body cluster matters: its
+    ``theta = 1/|sigma|`` dwarfs the flexible ones when ``|sigma|`` is small, and its round-off
+    ``eps/|sigma|`` in ``T`` would otherwise cap the flexible modes' accuracy.
+    """
+    n = factor.n
+    p = block
+    max_basis = int(min(max_basis, n - p))
+    if max_basis < count + p:
+        raise ValueError(f"a Lanczos basis of {max_basis} columns cannot hold {count} modes "
+                         f"and a block of {p}: use a larger max_basis or the dense method")
+    Q = np.zeros((n, max_basis + p), order="F")
+    H = np.zeros((max_basis + p, max_basis + p))
+    rng = np.random.default_rng(seed + 1)
+    X0 = factor.solve(M @ _start_block(n, p, seed))  # one solve: start in the range of OP
+    Q[:, :p], _, MQj = _m_orthonormalize(X0, M, rng=rng, with_mx=True)
+    MQprev = None
+    theta_locked = np.zeros(0)
+    L = 0           # locked columns at the front of Q
+    m = 0           # columns of Q whose OP image is in H
+    restarts = 0
+    solves, block_solves = p, 1
+    while True:
+        W = factor.solve(MQj)
+        solves += p
+        block_solves += 1
+        MW = M @ W
+        lo = max(0, m - p) if MQprev is not None else m
+        Ql = Q[:, lo:m + p]
+        MQl = MQj if MQprev is None else np.hstack([MQprev, MQj])
+        coef = np.zeros((m + p, p))
+        h = Ql.T @ MW  # the three-term recurrence
+        W -= Ql @ h
+        MW -= MQl @ h
+        coef[lo:] = h
+        basis = Q[:, :m + p]
+        for _ in range(2):  # full reorthogonalisation, repeated only if it removed much
+            before = np.linalg.norm(W, axis=0)
+            h = basis.T @ MW
+            W -= basis @ h
+            coef += h
+            MW = M @ W
+            if np.all(np.linalg.norm(W, axis=0) > 0.5 * before):
+                break
+        Wq, R, MWq = _m_orthonormalize(W, M, rng=rng, basis=basis, MX=MW, with_mx=True)
+        coef[:L] = 0.0  # locked vectors are out of the projected problem
+        H[:m + p, m:m + p] = coef
+        H[m + p:m + 2 * p, m:m + p] = R
+        Q[:, m + p:m + 2 * p] = Wq
+        MQprev, MQj = MQj, MWq
+        m += p
+        if m < count + p and m + p <= max_basis:
+            continue
+        want = count - L
+        T = H[L:m, L:m]
+        theta, S = np.linalg.eigh(0.5 * (T + T.T))
+        theta, S = theta[::-1], S[:, ::-1]
+        res = np.linalg.norm(H[m:m + p, L:m] @ S[:, :want], axis=0)
+        ok = res <= tol * np.abs(theta[:want])
+        _log(verbose, f"basis {m}: {L + int(ok.sum())}/{count} converged ({L} locked, worst "
+                      f"residual {np.max(res / np.abs(theta[:want])):.2e}), {solves} solves")
+        stats = dict(solves=solves, block_solves=block_solves, basis=m, restarts=restarts,
+                     converged=L + int(ok.sum()))
+        if ok.all() or (m + p > max_basis and restarts >= max_restarts):
+            X = np.hstack([Q[:, :L], Q[:, L:m] @ S[:, :want]])
+            return np.concatenate([theta_locked, theta[:want]]), X, stats
+        if m + p <= max_basis:
+            continue
+        # thick restart: lock the converged wanted Ritz vectors, keep the others and a few more
+        n_keep = min(m - L, want + min(p, max(0, max_basis - count - 2 * p)))
+        lock = np.flatnonzero(ok)
+        rest = np.setdiff1d(np.arange(n_keep), lock)
+        Sk = S[:, np.concatenate([lock, rest])]
+        Y = Q[:, L:m] @ Sk
+        E = H[m:m + p, L:m] @ S[:, rest]
+        Qnext = Q[:, m:m + p].copy()
+        Q[:, L:L + n_keep] = Y
+        Q[:, L + n_keep:L + n_keep + p] = Qnext
+        Q[:, L + n_keep + p:] = 0.0
+        theta_locked = np.concatenate([theta_locked, theta[lock]])
+        L += len(lock)
+        m = L + len(rest)
+        H[:] = 0.0
+        H[L:m, L:m] = np.diag(theta[rest])
+        H[m:m + p, L:m] = E
+        MQprev = None  # the next block couples to every kept vector: no short recurrence
+        restarts += 1
+
+
+def _arpack(factor: Factor, K, M, count: int, sigma: float, tol: float, seed: int = 0):
+    """scipy ``eigsh`` in shift-invert mode with ``OPinv`` from ``factor``."""
+    n = factor.n
+    v0 = _start_block(n, 1, seed)[:, 0]
+    calls = [0]
+
+    def solve(b):
+        calls[0] += 1
+        return factor.solve(b)
+
+    op = spla.LinearOperator((n, n), matvec=solve, dtype=float)
+    w, V = spla.eigsh(K, k=count, M=M, sigma=sigma, OPinv=op, v0=v0, tol=tol, which="LM")
+    return 1.0 / (w - sigma), V, {"solves": calls[0]}
+
+
+# -- the end every method shares -----------------------------------------------------------------------
+def _rayleigh_ritz(K, M, X):
+    """``X`` rotated to the eigenvectors of the projected pencil ``(X^T K X, X^T M X)``.
+
+    Returns ``omega2``, ``X S``, ``K X S``, ``M X S``: the products serve the residuals too.
+    """
+    KX = K @ X
+    MX = M @ X
+    Kp = X.T @ KX
+    Mp = X.T @ MX
+    w, S = sla.eigh(0.5 * (Kp + Kp.T), 0.5 * (Mp + Mp.T))
+    return w, X @ S, KX @ S, MX @ S
+
+
+def _refine_rigid(factor: Factor | None, M, Xr, steps: int):
+    """Inverse iteration ``X <- A^{-1} M X`` on the rigid block, then ``M``-orthonormalise.
+
+    A flexible component ``phi_j`` of a rigid vector shrinks by ``|sigma| / (omega_j^2 - sigma)``
+    per step relative to the rigid part: the high-frequency round-off the solves leave is removed
+    at once.
+    """
+    if factor is not None and Xr.shape[1]:
+        for _ in range(steps):
+            Xr = factor.solve(M @ Xr)
+    return _m_orthonormalize(Xr, M, with_mx=True)
+
+
+def _finish(K, M, omega2, X, *, sigma_ref: float, rigid_tol: float, factor, refine_steps: int,
+            polish_steps: int):
+    """Sort, split rigid/flexible, refine both blocks, re-orthogonalise, Rayleigh-Ritz.
+
+    The rigid block gets ``refine_steps`` inverse iterations, the flexible block
+    ``polish_steps`` (one block solve each: the high-frequency error a Krylov method leaves in
+    its Ritz vectors shrinks by ``(omega_i^2 - sigma) / (omega_h^2 - sigma)`` per step).
+    Returns ``omega2``, ``Phi``, ``n_rigid``, the residuals (see :class:`Modes`) and their
+    round-off floor.
+    """
+    order = np.argsort(omega2)
+    omega2, X = omega2[order], X[:, order]
+    n_rigid = int(np.sum(np.abs(omega2) < rigid_tol * abs(sigma_ref)))
+    Xf = X[:, n_rigid:]
+    Xr, _, MXr = _refine_rigid(factor, M, X[:, :n_rigid], refine_steps)
+    for _ in range(polish_steps if factor is not None and Xf.shape[1] else 0):
+        Xf = factor.solve(M @ Xf)
+    if n_rigid:
+        Xf = Xf - Xr @ (MXr.T @ Xf)
+    wf, Xf, KXf, MXf = _rayleigh_ritz(K, M, Xf)
+    # flexible: ||K x - w M x|| / ||K x||; rigid: ||K x|| / (||K|| ||x||)
+    k_norm = float(abs(K).sum(axis=1).max())
+    kx = np.maximum(np.linalg.norm(KXf, axis=0), 1e-300)
+    res_f = np.linalg.norm(KXf - MXf * wf, axis=0) / kx
+    res_r = np.linalg.norm(K @ Xr, axis=0) / np.maximum(k_norm * np.linalg.norm(Xr, axis=0),
+                                                        1e-300)
+    # round-off floor of the flexible measure: eps ||K|| ||x|| / ||K x||
+    floor_f = np.finfo(float).eps * k_norm * np.linalg.norm(Xf, axis=0) / kx
+    return (np.concatenate([np.zeros(n_rigid), wf]), np.hstack([Xr, Xf]), n_rigid,
+            np.concatenate([res_r, res_f]), np.concatenate([np.zeros(n_rigid), floor_f]))
+
+
+def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | None = None,
+          expected_rigid: int | None = None, factor: Factor | None = None, backend: str = "auto",
+          method: str = "auto", rigid_tol: float = 1e-6, tol: float = 1e-10,
+          residual_tol: float = 1e-6, rigid_residual_tol: float = 1e-9,
+          on_residual: str = "raise", block: int | None = None, max_basis: int | None = None,
+          max_restarts: int = 20, refine_steps: int = 2, polish_steps: int = 1,
+          dense_below: int = 600,
+          near_null: np.ndarray | None = None, maxiter: int = 200, seed: int = 0,
+          verbose: bool = False) -> Modes:
+    """The ``count`` lowest modes of ``(K, M)``, rigid-body modes included.
+
+    Solves ``K phi = omega^2 M phi`` with ``Phi^T M Phi = I`` by shift-invert on
+    ``A = K - sigma M`` (see the module docstring), then refines and checks every mode.
 
     Parameters
     ----------
-    K, M : sparse (n, n), symmetric; M positive definite, K positive semidefinite.
-    count : number of modes.
-    sigma : shift (negative); default :func:`default_shift`.
-    expected_rigid : raise :class:`RigidBodyCountError` if the count of rigid modes differs.
-    rigid_tol : a mode is rigid if ``omega^2 < rigid_tol * |sigma|``.
+    K, M : sparse (n, n)
+        Symmetric; ``M`` positive definite, ``K`` positive semidefinite.
+    count : int
+        Number of modes (rigid ones included).
+    sigma : float, optional
+        Shift (negative). Default: ``-(2 pi frequency)^2`` if ``frequency`` is given, else
+        :func:`default_shift`. Ignored when ``factor`` is given with its own ``sigma`` attribute.
+    frequency : float, optional
+        A frequency of interest in Hz (e.g. near the lowest flexible mode) to place the shift.
+    expected_rigid : int, optional
+        Raise :class:`RigidBodyCountError` if the count of rigid-body modes differs.
+    factor : Factor, optional
+        A factorisation of ``K - sigma M`` to reuse (``sigma`` must then be given, or be the
+        factor's ``sigma`` attribute).
+    backend : str
+        Factorisation backend (:func:`reduction.factor.factorize`).
+    method : {"auto", "lanczos", "arpack", "dense", "lobpcg"}
+        ``"auto"``: dense below ``dense_below`` DOFs, block Lanczos above.
+    rigid_tol : float
+        A mode is rigid if ``|omega^2| < rigid_tol |sigma|``.
+    tol : float
+        Convergence of the shift-inverted problem: ``||OP y - theta y||_M <= tol theta``.
+    residual_tol, rigid_residual_tol : float
+        Largest accepted residual (see :class:`Modes`) of flexible and of rigid modes.
+    on_residual : {"raise", "warn", "ignore"}
+        What to do when a residual exceeds its tolerance (:class:`ModeAccuracyError` carries the
+        result).
+    block : int, optional
+        Block size of the Lanczos method (default 8, 16 above 128 modes).
+    max_basis : int, optional
+        Largest Lanczos basis before a thick restart (default ``2 count + 8 block``).
+    refine_steps, polish_steps : int
+        Inverse-iteration steps (with the factor) on the rigid block and on the flexible block
+        before the final Rayleigh-Ritz.
+    near_null : ndarray (n, r), optional
+        Rigid-body vectors for the LOBPCG path's smoothed aggregation.
+    maxiter : int
+        LOBPCG iterations.
+    seed : int
+        Seed of the fixed start block.
+    verbose : bool
+        Progress on stderr.
+
+    Returns
+    -------
+    Modes
     """
     t0 = time.perf_counter()
     n = K.shape[0]
-    K = sp.csc_matrix(K)
-    M = sp.csc_matrix(M)
+    if K.shape != (n, n) or M.shape != (n, n):
+        raise ValueError(f"K of shape {K.shape} and M of shape {M.shape}: both must be square "
+                         "and of the same size")
+    if count < 1 or count > n:
+        raise ValueError(f"count={count} modes requested from a model of {n} DOFs (1..{n})")
+    if on_residual not in ("raise", "warn", "ignore"):
+        raise ValueError(f"on_residual={on_residual!r}: expected 'raise', 'warn' or 'ignore'")
+    K = sp.csr_matrix(K)
+    M = sp.csr_matrix(M)
+    if factor is not None and sigma is None:
+        sigma = getattr(factor, "sigma", None)
+        if sigma is None:
+            raise ValueError("a factor was given without its shift: pass sigma= too")
+    user_shift = sigma is not None or frequency is not None
     if sigma is None:
-        sigma = default_shift(K, M)
-    count = min(count, n)
-    timings = {}
-    if n <= 400 or count >= n - 1:
-        import scipy.linalg as sla
-
-        w, V = sla.eigh(K.toarray(), M.toarray(), subset_by_index=[0, count - 1])
-        timings["eigensolve"] = time.perf_counter() - t0
-    else:
-        lu = spla.splu((K - sigma * M).tocsc())
-        timings["factorisation"] = time.perf_counter() - t0
-        op = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
-        v0 = np.random.default_rng(0).standard_normal(n)
-        w, V = spla.eigsh(K, k=count, M=M, sigma=sigma, OPinv=op, v0=v0, tol=tol)
-        timings["eigensolve"] = time.perf_counter() - t0 - timings["factorisation"]
-    order = np.argsort(w)
-    w, V = w[order], V[:, order]
-    n_rigid = int(np.sum(w < rigid_tol * abs(sigma)))
+        sigma = shift_for_frequency(frequency) if frequency is not None else default_shift(K, M)
+    if sigma >= 0:
+        raise ValueError(f"sigma={sigma:.6g}: the shift must be negative so that K - sigma M is "
+                         "positive definite")
+    if method == "auto":
+        method = "dense" if n <= dense_below or count >= n - 1 else "lanczos"
+    if method not in ("lanczos", "arpack", "dense", "lobpcg"):
+        raise ValueError(f"method={method!r}: expected auto, lanczos, arpack, dense or lobpcg")
+    timings: dict[str, float] = {}
+    info: dict = {}
+    with blas_threads(1):
+        if method in ("lanczos", "arpack"):
+            if factor is None:
+                _log(verbose, f"factorising K - sigma M, n = {n}, sigma = {sigma:.6g}")
+                t = time.perf_counter()
+                factor = factorize(K - sigma * M, backend=backend, spd=True)
+                factor.sigma = sigma
+                timings["factorisation"] = time.perf_counter() - t
+                _log(verbose, f"{factor.backend}: {timings['factorisation']:.2f} s, "
+                              f"{factor.nnz_factor} factor entries")
+            t = time.perf_counter()
+            if method == "lanczos":
+                p = block or (8 if count <= 128 else 16)
+                mb = max_basis or max(2 * count + 8 * p, count + 4 * p)
+                theta, X, info = _block_lanczos(factor, M, count, block=p, tol=tol, max_basis=mb,
+                                                max_restarts=max_restarts, verbose=verbose,
+                                                seed=seed)
+            else:
+                theta, X, info = _arpack(factor, K, M, count, sigma, tol=tol * 1e-2, seed=seed)
+            timings["eigensolve"] = time.perf_counter() - t
+            omega2 = sigma + 1.0 / theta
+        elif method == "dense":
+            t = time.perf_counter()
+            omega2, X = sla.eigh(K.toarray(), M.toarray(), subset_by_index=[0, count - 1])
+            timings["eigensolve"] = time.perf_counter() - t
+        else:
+            t = time.perf_counter()
+            if not user_shift:  # the factorisation's default is far too small a shift here
+                sigma = -1e-5 * max_eigenvalue_bound(K, M)
+            omega2, X, info = _lobpcg(K, M, count, sigma, near_null, maxiter,
+                                      0.1 * residual_tol, seed, verbose)
+            timings["eigensolve"] = time.perf_counter() - t
+        t = time.perf_counter()
+        omega2_raw = omega2
+        omega2, X, n_rigid, res, floor = _finish(K, M, omega2, X, sigma_ref=sigma,
+                                                 rigid_tol=rigid_tol, factor=factor,
+                                                 refine_steps=refine_steps,
+                                                 polish_steps=polish_steps)
+        timings["refine"] = time.perf_counter() - t
+        if factor is not None:
+            info["finish_solves"] = refine_steps * n_rigid + polish_steps * (count - n_rigid)
+        timings["total"] = time.perf_counter() - t0
+    out = Modes(omega2, X, n_rigid, res, timings, sigma=float(sigma), factor=factor,
+                method=method, info=info)
+    _log(verbose, f"{method}: {count} modes ({n_rigid} rigid) in {timings['total']:.2f} s")
     if expected_rigid is not None and n_rigid != expected_rigid:
-        raise RigidBodyCountError(f"found {n_rigid} rigid-body modes, expected {expected_rigid} "
-                                  f"(lowest eigenvalues {w[: max(n_rigid, expected_rigid) + 1]})")
-    w[:n_rigid] = 0.0
-    # M-normalise (eigsh already does up to round-off) and measure residuals
-    V = V / np.sqrt(np.einsum("ij,ij->j", V, M @ V))
-    KV = K @ V
-    res = np.linalg.norm(KV - (M @ V) * w, axis=0) / np.maximum(np.linalg.norm(KV, axis=0), 1e-300)
-    timings["total"] = time.perf_counter() - t0
-    return Modes(w, V, n_rigid, res, timings)
+        raise RigidBodyCountError(
+            f"found {n_rigid} rigid-body modes, expected {expected_rigid} (|omega^2| < "
+            f"{rigid_tol:g} |sigma| = {rigid_tol * abs(sigma):.3g}; lowest omega^2 before "
+            f"refinement {np.sort(omega2_raw)[: max(n_rigid, expected_rigid) + 1]})")
+    _check_residuals(out, residual_tol, rigid_residual_tol, floor, on_residual)
+    return out
+
+
+def _check_residuals(md: Modes, tol: float, rigid_tol: float, floor, action: str) -> None:
+    """Raise or warn when a residual exceeds its tolerance (or 100x its round-off floor)."""
+    limit = np.maximum(np.full(len(md.residuals), tol), 100.0 * floor)
+    limit[: md.n_rigid] = rigid_tol
+    bad = np.flatnonzero(~(md.residuals <= limit))
+    if not len(bad) or action == "ignore":
+        return
+    worst = bad[np.argmax(md.residuals[bad] / limit[bad])]
+    msg = (f"{len(bad)} of {len(md.residuals)} modes ({md.method}) have residuals above the "
+           f"tolerance ({tol:g} flexible, {rigid_tol:g} rigid): worst mode {worst} "
+           f"({md.frequencies_hz[worst]:.6g} Hz) with {md.residuals[worst]:.3g}; modes "
+           f"{bad.tolist()[:10]}{'...' if len(bad) > 10 else ''}")
+    if action == "raise":
+        raise ModeAccuracyError(msg, md)
+    warnings.warn(msg, ModeAccuracyWarning, stacklevel=3)
+
+
+def _lobpcg(K, M, count, sigma, near_null, maxiter, target, seed, verbose, chunk: int = 25):
+    """LOBPCG on ``(K, M)`` preconditioned by a smoothed-aggregation V-cycle on ``K - sigma M``.
+
+    ``sigma`` should be of the order of the wanted eigenvalues: the preconditioner amplifies the
+    rigid-body directions by ``1/|sigma|``, and a tiny shift makes LOBPCG's Gram matrices singular.
+
+    scipy's ``lobpcg`` stops on absolute residual norms, which mean nothing for a pencil scaled
+    like a stiffness matrix; it is run in chunks of ``chunk`` iterations instead, each restarted
+    from the last block, until every mode has ``||K x - w M x|| <= target * s`` with
+    ``s = max(||K x||, 1e-8 ||K|| ||x||)`` (the second for rigid-body modes) or ``maxiter`` is
+    spent. The block carries a few guard vectors (they converge last and are dropped).
+    """
+    import pyamg
+
+    A = (K - sigma * M).tocsr()
+    B = None if near_null is None else np.asarray(near_null, float)
+    _log(verbose, "lobpcg: building the smoothed-aggregation hierarchy"
+                  + ("" if B is not None else " (no near_null: constant vectors only)"))
+    ml = pyamg.smoothed_aggregation_solver(A, B=B, symmetry="hermitian", max_coarse=500)
+    prec = ml.aspreconditioner(cycle="V")
+    k_norm = float(abs(K).sum(axis=1).max())
+    guard = min(max(4, count // 5), K.shape[0] - count)
+    X = _start_block(K.shape[0], count + guard, seed)
+    done = 0
+    rel = np.full(count, np.inf)
+    while done < maxiter:
+        it = min(chunk, maxiter - done)
+        with warnings.catch_warnings():  # it "fails" to reach tol=0 by design: we judge below
+            warnings.simplefilter("ignore", UserWarning)
+            warnings.simplefilter("ignore", sla.LinAlgWarning)
+            try:
+                w, X = spla.lobpcg(K, X, B=M, M=prec, largest=False, tol=1e-300, maxiter=it)
+            except (ValueError, np.linalg.LinAlgError) as exc:
+                # its Gram matrices turn singular once the block has converged to round-off
+                if done == 0:
+                    raise
+                _log(verbose, f"lobpcg stopped after {done} iterations: {exc}")
+                break
+        done += it
+        KX, MX = K @ X[:, :count], M @ X[:, :count]
+        xn = np.linalg.norm(X[:, :count], axis=0)
+        scale = np.maximum(np.linalg.norm(KX, axis=0), 1e-8 * k_norm * xn)
+        rel = np.linalg.norm(KX - MX * w[:count], axis=0) / scale
+        _log(verbose, f"lobpcg: {done} iterations, worst relative residual {rel.max():.2e}")
+        if rel.max() <= target:
+            break
+    return np.asarray(w[:count]), X[:, :count], {"iterations": done, "amg_levels": len(ml.levels),
+                                                   "worst_residual": float(rel.max())}

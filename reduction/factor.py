@@ -1,0 +1,435 @@
+"""Sparse factorisation backends behind one interface, chosen here and nowhere else.
+
+    A = L D L^T (PARDISO, CHOLMOD) or P_r A P_c = L U (SuperLU),   x = A^{-1} b
+
+:func:`factorize` returns a :class:`Factor` with ``solve(b)`` for ``b`` of shape ``(n,)`` or
+``(n, k)``; a block of right-hand sides is solved in one call (one pass over the factor), which is
+what makes block eigensolvers cheap. Backends, probed once at import:
+
+``"pardiso"``
+    MKL PARDISO through ctypes on the ``libmkl_rt`` of the ``mkl`` wheel (``pip install
+    epa-reduction[fast]``): matrix type 2 (real SPD, Cholesky of the upper triangle) or -2
+    (symmetric indefinite, Bunch-Kaufman), METIS ordering, no iterative refinement.
+``"cholmod"``
+    scikit-sparse's CHOLMOD, if it imports.
+``"superlu"``
+    scipy's SuperLU with a symmetric ordering (minimum degree on ``A^T + A``) and diagonal
+    pivoting, so that the fill is that of a symmetric factorisation. Always available.
+
+``"auto"`` takes the first available in the order pardiso, cholmod, superlu; the environment
+variable ``EPA_FACTOR`` (``superlu``, ``pardiso``, ``cholmod``, ``auto``) overrides ``"auto"``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+import re
+import sys
+import weakref
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+BACKENDS = ("pardiso", "cholmod", "superlu")
+FAST_EXTRA = "pip install epa-reduction[fast]"
+
+
+class BackendUnavailableError(ImportError):
+    """A factorisation backend was requested that cannot be loaded here."""
+
+
+class FactorizationError(RuntimeError):
+    """The backend failed to factorise the matrix (e.g. not positive definite for ``spd=True``)."""
+
+
+# -- probing ---------------------------------------------------------------------------------------
+def _mkl_rt_candidates() -> list[Path]:
+    """Paths where the ``mkl`` wheel (or a conda MKL) may have put ``libmkl_rt``."""
+    names = ("libmkl_rt.so*", "libmkl_rt*.dylib", "mkl_rt*.dll")
+    found: list[Path] = []
+    if os.environ.get("EPA_MKL_RT"):
+        found.append(Path(os.environ["EPA_MKL_RT"]))
+    try:  # the wheel's own file list is the most reliable place
+        from importlib import metadata
+
+        for f in metadata.files("mkl") or []:
+            if "mkl_rt" in f.name:
+                found.append(Path(f.locate()).resolve())
+    except Exception:  # noqa: BLE001 - no mkl distribution, or an unusual installer
+        pass
+    dirs = {Path(sys.prefix) / "lib", Path(sys.prefix) / "Library" / "bin",
+            Path(sys.base_prefix) / "lib", Path(sys.exec_prefix) / "lib"}
+    for d in dirs:
+        for pat in names:
+            found.extend(sorted(d.glob(pat), reverse=True))
+    return [p for p in dict.fromkeys(found) if p.is_file()]
+
+
+def _load_mkl():
+    for path in _mkl_rt_candidates():
+        try:
+            lib = ctypes.CDLL(str(path))
+        except OSError:
+            continue
+        if hasattr(lib, "pardiso_64"):
+            return lib, path
+    return None, None
+
+
+def _probe_cholmod():
+    try:
+        from sksparse import cholmod  # noqa: F401
+    except Exception:  # noqa: BLE001 - any failure to import means "not available"
+        return None
+    return cholmod
+
+
+_MKL, MKL_PATH = _load_mkl()
+_CHOLMOD = _probe_cholmod()
+HAVE_PARDISO = _MKL is not None
+HAVE_CHOLMOD = _CHOLMOD is not None
+HAVE_SUPERLU = True
+
+
+def available() -> list[str]:
+    """Names of the backends that can be used here, fastest first."""
+    have = {"pardiso": HAVE_PARDISO, "cholmod": HAVE_CHOLMOD, "superlu": HAVE_SUPERLU}
+    return [b for b in BACKENDS if have[b]]
+
+
+def resolve_backend(backend: str = "auto") -> str:
+    """The backend that ``backend`` means here (``EPA_FACTOR`` overrides ``"auto"``)."""
+    name = (backend or "auto").lower()
+    if name == "auto":
+        name = os.environ.get("EPA_FACTOR", "auto").strip().lower() or "auto"
+    if name == "auto":
+        return available()[0]
+    if name not in BACKENDS:
+        raise ValueError(f"unknown factorisation backend {name!r}: expected one of "
+                         f"auto, {', '.join(BACKENDS)}")
+    if name not in available():
+        hint = (f"install it with `{FAST_EXTRA}` (MKL from the package index)" if name == "pardiso"
+                else "install scikit-sparse (needs SuiteSparse headers)")
+        raise BackendUnavailableError(f"factorisation backend {name!r} is not available here: "
+                                      f"{hint}; available: {', '.join(available())}")
+    return name
+
+
+# -- threads ---------------------------------------------------------------------------------------
+def _openblas_handles():
+    """ctypes handles of every OpenBLAS loaded in this process (numpy's and scipy's own)."""
+    handles = []
+    try:
+        maps = Path("/proc/self/maps").read_text()
+    except OSError:
+        return handles
+    for path in sorted(set(re.findall(r"(/\S*openblas\S*\.so\S*)", maps))):
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for suffix in ("64_", "_64_", ""):
+            get = getattr(lib, f"scipy_openblas_get_num_threads{suffix}", None)
+            put = getattr(lib, f"scipy_openblas_set_num_threads{suffix}", None)
+            if get is not None and put is not None:
+                handles.append((get, put))
+                break
+        else:
+            if hasattr(lib, "openblas_get_num_threads"):
+                handles.append((lib.openblas_get_num_threads, lib.openblas_set_num_threads))
+    return handles
+
+
+def cpu_count() -> int:
+    """Cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
+
+
+def set_mkl_threads(n: int | None = None) -> None:
+    """Set MKL's thread count (default: ``MKL_NUM_THREADS`` or every core this process has)."""
+    if _MKL is None:
+        return
+    if n is None:
+        n = int(os.environ.get("MKL_NUM_THREADS", cpu_count()))
+    _MKL.MKL_Set_Num_Threads(ctypes.c_int(max(1, int(n))))
+
+
+@contextlib.contextmanager
+def blas_threads(n: int = 1):
+    """Limit OpenBLAS to ``n`` threads inside the block, then restore.
+
+    Inside an eigensolver the factor's solves (MKL, multithreaded) alternate with small BLAS
+    kernels of the Krylov method: OpenBLAS threads spinning beside MKL's slow both down.
+    """
+    handles = _openblas_handles()
+    old = [get() for get, _ in handles]
+    try:
+        for _, put in handles:
+            put(ctypes.c_int(n))
+        yield
+    finally:
+        for (_, put), k in zip(handles, old, strict=True):
+            put(ctypes.c_int(k))
+
+
+# -- the common interface ----------------------------------------------------------------------------
+class Factor:
+    """A factorisation of a sparse symmetric ``A`` (n x n): ``solve(b)`` returns ``A^{-1} b``.
+
+    Attributes
+    ----------
+    backend : str
+    n : int
+    nnz_factor : int or None
+        Entries of the triangular factor(s), where the backend reports it.
+    spd : bool
+    """
+
+    backend = "none"
+
+    def __init__(self, n: int, spd: bool):
+        self.n = int(n)
+        self.spd = bool(spd)
+        self.nnz_factor: int | None = None
+
+    def solve(self, b) -> np.ndarray:
+        """``x = A^{-1} b`` for ``b`` of shape ``(n,)`` or ``(n, k)`` (one block solve)."""
+        b = np.asarray(b, dtype=float)
+        if b.shape[0] != self.n or b.ndim > 2:
+            raise ValueError(f"right-hand side of shape {b.shape}, should be ({self.n},) or "
+                             f"({self.n}, k)")
+        if b.ndim == 1:
+            return self._solve(b[:, None])[:, 0]
+        if b.shape[1] == 0:
+            return np.zeros_like(b)
+        return self._solve(b)
+
+    def _solve(self, b: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def as_operator(self) -> spla.LinearOperator:
+        """``A^{-1}`` as a :class:`scipy.sparse.linalg.LinearOperator` (block solves on matmat)."""
+        return spla.LinearOperator((self.n, self.n), matvec=self.solve, matmat=self.solve,
+                                   rmatvec=self.solve, dtype=float)
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} backend={self.backend} n={self.n} nnz_factor={self.nnz_factor}>"
+
+
+def _check_square(A) -> sp.csr_matrix:
+    if not sp.issparse(A):
+        raise TypeError(f"expected a scipy sparse matrix, got {type(A).__name__}")
+    if A.shape[0] != A.shape[1]:
+        raise ValueError(f"matrix of shape {A.shape} is not square")
+    return A.tocsr()
+
+
+# -- SuperLU -----------------------------------------------------------------------------------------
+class SuperLUFactor(Factor):
+    """scipy SuperLU with a symmetric ordering: ``P^T A P = L U`` with diagonal pivots.
+
+    ``permc_spec="MMD_AT_PLUS_A"`` orders by minimum degree on the pattern of ``A^T + A`` and
+    ``SymmetricMode`` with ``diag_pivot_thresh=0`` keeps the pivots on the diagonal, so the fill is
+    that of a Cholesky factorisation with a minimum-degree ordering (the default COLAMD orders
+    for an unsymmetric matrix and fills several times more).
+    """
+
+    backend = "superlu"
+
+    def __init__(self, A, spd: bool = True):
+        A = _check_square(A)
+        super().__init__(A.shape[0], spd)
+        # an indefinite matrix needs real pivoting; keep it mostly on the diagonal
+        thresh = 0.0 if spd else 0.01
+        try:
+            self._lu = spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=thresh,
+                                 options={"SymmetricMode": True})
+        except RuntimeError as exc:
+            raise FactorizationError(f"SuperLU could not factorise the {self.n} x {self.n} "
+                                     f"matrix: {exc}") from exc
+        self.nnz_factor = int(self._lu.L.nnz + self._lu.U.nnz - self.n)
+
+    def _solve(self, b):
+        return self._lu.solve(np.asfortranarray(b))
+
+
+# -- CHOLMOD -----------------------------------------------------------------------------------------
+class CholmodFactor(Factor):
+    """scikit-sparse CHOLMOD: supernodal ``P A P^T = L L^T`` (``spd=False``: ``L D L^T``)."""
+
+    backend = "cholmod"
+
+    def __init__(self, A, spd: bool = True):
+        A = _check_square(A)
+        super().__init__(A.shape[0], spd)
+        try:
+            self._f = _CHOLMOD.cholesky(A.tocsc(), mode="supernodal" if spd else "simplicial")
+        except Exception as exc:  # noqa: BLE001 - CholmodNotPositiveDefiniteError and friends
+            raise FactorizationError(f"CHOLMOD could not factorise the {self.n} x {self.n} "
+                                     f"matrix: {exc}") from exc
+        with contextlib.suppress(Exception):
+            self.nnz_factor = int(self._f.L().nnz)
+
+    def _solve(self, b):
+        return np.asarray(self._f(np.asfortranarray(b)))
+
+
+# -- PARDISO -----------------------------------------------------------------------------------------
+_I64P = ctypes.POINTER(ctypes.c_int64)
+_F64P = ctypes.POINTER(ctypes.c_double)
+if _MKL is not None:
+    _MKL.pardiso_64.restype = None
+    _MKL.pardiso_64.argtypes = [ctypes.c_void_p] + [_I64P] * 5 + [ctypes.c_void_p, _I64P, _I64P,
+                                                                   _I64P, _I64P, _I64P, _I64P,
+                                                                   ctypes.c_void_p, ctypes.c_void_p,
+                                                                   _I64P]
+
+_PARDISO_ERRORS = {
+    -1: "input inconsistent", -2: "not enough memory", -3: "reordering problem",
+    -4: "zero pivot, numerical factorisation or iterative refinement problem",
+    -5: "unclassified (internal) error", -6: "reordering failed", -7: "diagonal matrix is singular",
+    -8: "32-bit integer overflow problem", -9: "not enough memory for out-of-core",
+    -10: "error opening out-of-core files", -11: "read/write error with out-of-core files",
+    -12: "wrong pardiso_64 call", -13: "interrupted by the mkl_progress function",
+    -15: "internal error at the reordering step",
+}
+
+
+def _ptr(a: np.ndarray, kind=_I64P):
+    return a.ctypes.data_as(kind)
+
+
+def _pardiso_call(pt, mtype, phase, n, a, ia, ja, iparm, nrhs=0, b=None, x=None) -> int:
+    one = np.ones(1, np.int64)
+    err = np.zeros(1, np.int64)
+    perm = np.zeros(1, np.int64)
+    scalars = [np.array([v], np.int64) for v in (mtype, phase, n, nrhs)]
+    msglvl = np.zeros(1, np.int64)
+    dummy = np.zeros(1)
+    _MKL.pardiso_64(pt.ctypes.data, _ptr(one), _ptr(one), _ptr(scalars[0]), _ptr(scalars[1]),
+                    _ptr(scalars[2]), (dummy if a is None else a).ctypes.data,
+                    _ptr(one if ia is None else ia), _ptr(one if ja is None else ja), _ptr(perm),
+                    _ptr(scalars[3]), _ptr(iparm), _ptr(msglvl),
+                    (dummy if b is None else b).ctypes.data,
+                    (dummy if x is None else x).ctypes.data, _ptr(err))
+    return int(err[0])
+
+
+def _pardiso_release(pt, mtype, iparm) -> None:
+    if _MKL is not None and np.any(pt):
+        _pardiso_call(pt, mtype, -1, 0, None, None, None, iparm)
+        pt[:] = 0
+
+
+class PardisoFactor(Factor):
+    """MKL PARDISO: ``A = L L^T`` (mtype 2, SPD) or ``A = L D L^T`` (mtype -2, indefinite).
+
+    The upper triangle is passed as 0-based CSR with 64-bit indices (``pardiso_64``);
+    ``iparm[1] = 2`` (METIS nested dissection), ``iparm[7] = 0`` (no iterative refinement: each
+    solve is one forward and one backward substitution, so solves are exactly symmetric and a
+    block of right-hand sides costs one pass over the factor). Memory is released (phase -1) when
+    the object is collected.
+    """
+
+    backend = "pardiso"
+
+    def __init__(self, A, spd: bool = True, threads: int | None = None):
+        A = _check_square(A)
+        super().__init__(A.shape[0], spd)
+        set_mkl_threads(threads)
+        U = sp.triu(A, format="coo")
+        # PARDISO needs every diagonal entry stored, even a zero one
+        n = self.n
+        U = sp.coo_matrix((np.concatenate([U.data, np.zeros(n)]),
+                           (np.concatenate([U.row, np.arange(n)]),
+                            np.concatenate([U.col, np.arange(n)]))), shape=(n, n)).tocsr()
+        U.sum_duplicates()
+        U.sort_indices()
+        self._a = np.ascontiguousarray(U.data, dtype=np.float64)
+        self._ia = np.ascontiguousarray(U.indptr, dtype=np.int64)
+        self._ja = np.ascontiguousarray(U.indices, dtype=np.int64)
+        self._mtype = 2 if spd else -2
+        self._pt = np.zeros(64, np.int64)
+        self._iparm = self._default_iparm(spd)
+        self._finalizer = weakref.finalize(self, _pardiso_release, self._pt, self._mtype,
+                                           self._iparm)
+        for phase, what in ((11, "analysis"), (22, "numerical factorisation")):
+            err = _pardiso_call(self._pt, self._mtype, phase, n, self._a, self._ia, self._ja,
+                                self._iparm)
+            if err:
+                self._finalizer()
+                why = _PARDISO_ERRORS.get(err, "unknown error")
+                if spd and err == -4:
+                    why += " (the matrix is not positive definite: use spd=False?)"
+                raise FactorizationError(f"PARDISO {what} failed on the {n} x {n} matrix: "
+                                         f"error {err}, {why}")
+        self.nnz_factor = int(self._iparm[17])
+        self.peak_memory_kb = int(max(self._iparm[14], self._iparm[15] + self._iparm[16]))
+        self.perturbed_pivots = int(self._iparm[13])
+        self.inertia = (int(self._iparm[21]), int(self._iparm[22]))
+
+    @staticmethod
+    def _default_iparm(spd: bool) -> np.ndarray:
+        iparm = np.zeros(64, np.int64)
+        iparm[0] = 1        # use the values below, not the defaults
+        iparm[1] = 2        # METIS nested dissection
+        iparm[7] = 0        # no iterative refinement (SPD: no perturbed pivots to refine)
+        iparm[9] = 13 if spd else 8   # pivot perturbation 1e-13 / 1e-8
+        iparm[10] = 0       # no scaling (symmetric)
+        iparm[12] = 0       # no weighted matching
+        iparm[17] = -1      # report the factor's nonzeros
+        iparm[20] = 1       # Bunch-Kaufman 1x1/2x2 pivots (indefinite)
+        iparm[26] = 0       # no matrix checker (the CSR is built here, sorted)
+        iparm[34] = 1       # 0-based indices
+        return iparm
+
+    def _solve(self, b):
+        b = np.array(b, dtype=np.float64, order="F")  # a copy: PARDISO may write to b
+        x = np.zeros_like(b, order="F")
+        err = _pardiso_call(self._pt, self._mtype, 33, self.n, self._a, self._ia, self._ja,
+                            self._iparm, nrhs=b.shape[1], b=b, x=x)
+        if err:
+            raise FactorizationError(f"PARDISO solve failed: error {err}, "
+                                     f"{_PARDISO_ERRORS.get(err, 'unknown error')}")
+        return x
+
+    def free(self) -> None:
+        """Release PARDISO's memory now (it is released on collection otherwise)."""
+        self._finalizer()
+
+
+_CLASSES = {"superlu": SuperLUFactor, "pardiso": PardisoFactor, "cholmod": CholmodFactor}
+
+
+def factorize(A, backend: str = "auto", spd: bool = True) -> Factor:
+    """Factorise a sparse symmetric matrix ``A`` for repeated solves ``x = A^{-1} b``.
+
+    Parameters
+    ----------
+    A : scipy sparse (n, n)
+        Symmetric; both triangles stored (only the upper one is read by PARDISO).
+    backend : {"auto", "pardiso", "cholmod", "superlu"}
+        ``"auto"`` (or ``EPA_FACTOR``) picks the fastest available.
+    spd : bool
+        ``A`` is positive definite (Cholesky); ``False`` for a symmetric indefinite ``A``.
+
+    Returns
+    -------
+    Factor
+        With ``solve(b)``, ``backend``, ``n``, ``nnz_factor``.
+
+    Raises
+    ------
+    BackendUnavailableError
+        The requested backend cannot be loaded; the message names the extra to install.
+    FactorizationError
+        The backend failed (e.g. ``A`` is not positive definite and ``spd=True``).
+    """
+    return _CLASSES[resolve_backend(backend)](A, spd=spd)

@@ -1,0 +1,246 @@
+"""Full-order modes: agreement with dense eigh, rigid-body handling, determinism, reuse, honesty."""
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+import fe
+from fe.elements.solid import add_solids
+from reduction import eigen
+from reduction import factor as fac
+from reduction.eigen import ModeAccuracyError, Modes, RigidBodyCountError, modes
+
+BACKENDS = [pytest.param(b, marks=pytest.mark.skipif(b not in fac.available(),
+                                                     reason=f"{b} not installed"))
+            for b in fac.BACKENDS]
+COUNT = 26  # 6 rigid + 20 flexible, with several double (axisymmetric) pairs
+
+
+def hexes_of_grid(shape, periodic_j=False):
+    """VTK-ordered hexahedra of a structured (ni, nj, nk) node grid (C order)."""
+    ni, nj, nk = shape
+    idx = np.arange(ni * nj * nk).reshape(shape)
+    i, j, k = (a.ravel() for a in np.meshgrid(range(ni - 1), range(nj if periodic_j else nj - 1),
+                                              range(nk - 1), indexing="ij"))
+    jn = (j + 1) % nj
+    return np.column_stack([idx[i, j, k], idx[i + 1, j, k], idx[i + 1, jn, k], idx[i, jn, k],
+                            idx[i, j, k + 1], idx[i + 1, j, k + 1], idx[i + 1, jn, k + 1],
+                            idx[i, jn, k + 1]])
+
+
+def solid(X, hexes, name="solid", fixed=None):
+    b = fe.ComponentBuilder(name, X)
+    add_solids(b, None, hexes, "hexahedron", E=70e9, nu=0.33, rho=2700.0)
+    if fixed is not None:
+        b.fix(fixed, [0, 1, 2])
+    return b.build()
+
+
+@pytest.fixture(scope="module")
+def cyl():
+    """Free-free aluminium tube (R 0.5 m, wall 0.1 m, L 1 m), two hex layers: 864 DOFs.
+
+    Axisymmetric, so most flexible modes come in exactly double pairs; chunky enough that dense
+    ``eigh`` is accurate to about 1e-13 (a thin shell's condition number would spoil the dense
+    reference at the 1e-8 level).
+    """
+    n_circ, n_len = 16, 5
+    r = np.linspace(0.45, 0.55, 3)
+    th = np.arange(n_circ) * 2 * np.pi / n_circ
+    rr, tt, zz = np.meshgrid(r, th, np.linspace(0.0, 1.0, n_len + 1), indexing="ij")
+    X = np.column_stack([(rr * np.cos(tt)).ravel(), (rr * np.sin(tt)).ravel(), zz.ravel()])
+    return solid(X, hexes_of_grid(rr.shape, periodic_j=True), "tube")
+
+
+@pytest.fixture(scope="module")
+def reference(cyl):
+    """Dense generalized eigh: the independent result every sparse path must reproduce."""
+    w, V = sla.eigh(cyl.K.toarray(), cyl.M.toarray(), subset_by_index=[0, COUNT + 5])
+    return w, V
+
+
+def clusters(w, rtol=1e-6):
+    """Index groups of (numerically) repeated eigenvalues; the rigid ones form one group."""
+    scale = max(abs(w[-1]), 1e-300)
+    groups, start = [], 0
+    for i in range(1, len(w) + 1):
+        if i == len(w) or abs(w[i] - w[i - 1]) > rtol * max(abs(w[i]), 1e-6 * scale):
+            groups.append(np.arange(start, i))
+            start = i
+    return groups
+
+
+def subspace_mac(M, Phi_ref, Phi):
+    """Generalised MAC of each computed mode with the reference eigenspace it belongs to.
+
+    ``|| Phi_ref^T M phi ||^2 / (phi^T M phi)`` with ``Phi_ref`` M-orthonormal: 1 when ``phi`` lies
+    in the reference eigenspace (the ordinary MAC for a simple eigenvalue).
+    """
+    P = Phi_ref.T @ (M @ Phi)
+    return np.sum(P**2, axis=0) / np.einsum("ij,ij->j", Phi, M @ Phi)
+
+
+def assert_matches_reference(md: Modes, M, reference, count=COUNT):
+    w_ref, V_ref = reference
+    assert md.n_rigid == 6
+    f_ref = np.sqrt(np.clip(w_ref[:count], 0, None)) / (2 * np.pi)
+    f = md.frequencies_hz
+    assert np.allclose(f[6:], f_ref[6:count], rtol=1e-8, atol=0)
+    # the reference clusters are taken over all computed reference modes, so that a pair split
+    # by the cut at ``count`` is compared with its whole eigenspace
+    for g in clusters(w_ref):
+        g_in = g[g < count]
+        if len(g_in):
+            assert subspace_mac(M, V_ref[:, g], md.Phi[:, g_in]).min() > 0.9999
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("method", ["lanczos", "arpack"])
+def test_sparse_modes_match_dense_eigh(cyl, reference, backend, method):
+    """Frequencies to 1e-8 relative and MAC > 0.9999 (per eigenspace) against dense eigh."""
+    md = modes(cyl.K, cyl.M, COUNT, method=method, backend=backend, expected_rigid=6)
+    assert md.method == method and md.factor.backend == backend
+    assert_matches_reference(md, cyl.M, reference)
+    assert md.residuals[6:].max() < 1e-6
+
+
+def test_dense_path_matches_and_is_chosen_for_tiny_models(cyl, reference):
+    md = modes(cyl.K, cyl.M, COUNT, dense_below=10_000)
+    assert md.method == "dense"
+    assert_matches_reference(md, cyl.M, reference)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_modes_are_mass_orthonormal_and_stiffness_diagonal(cyl, backend):
+    """Phi^T M Phi = I and Phi^T K Phi = diag(omega^2), rigid block included."""
+    md = modes(cyl.K, cyl.M, COUNT, method="lanczos", backend=backend)
+    P = md.Phi
+    assert np.abs(P.T @ (cyl.M @ P) - np.eye(COUNT)).max() < 1e-10
+    Kp = P.T @ (cyl.K @ P)
+    scale = md.omega2.max()
+    assert np.abs(Kp - np.diag(md.omega2)).max() < 1e-9 * scale
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_rigid_block_spans_the_geometric_rigid_body_motions(cyl, backend):
+    """Free-free: exactly 6 zero modes whose span holds the six rigid motions to round-off.
+
+    With ``R`` the geometric rigid-body vectors, ``R - Phi_r Phi_r^T M R`` vanishes, and
+    ``K Phi_r`` is at the round-off of ``||K|| ||phi||``.
+    """
+    md = modes(cyl.K, cyl.M, COUNT, method="lanczos", backend=backend, expected_rigid=6)
+    assert md.n_rigid == 6
+    assert np.all(md.omega2[:6] == 0.0) and np.all(md.frequencies_hz[:6] == 0.0)
+    R = cyl.rigid_body_vectors(origin=cyl.nodes.mean(axis=0))
+    Pr = md.Phi[:, :6]
+    E = R - Pr @ (Pr.T @ (cyl.M @ R))
+    assert np.linalg.norm(E, axis=0).max() < 1e-9 * np.linalg.norm(R, axis=0).min()
+    assert md.residuals[:6].max() < 1e-13
+    # the first flexible mode is far from the rigid cluster
+    assert md.omega2[6] > 1e6 * abs(md.omega2[:6]).max() + 1.0
+
+
+def test_wrong_expected_rigid_count_raises_with_the_counts(cyl):
+    with pytest.raises(RigidBodyCountError, match=r"found 6 rigid-body modes, expected 5"):
+        modes(cyl.K, cyl.M, COUNT, method="lanczos", backend="superlu", expected_rigid=5)
+
+
+def test_supported_model_has_no_rigid_modes():
+    """A clamped solid bar: no rigid-body modes; the count check passes with 0 expected."""
+    X = np.stack(np.meshgrid(np.linspace(0, 1.0, 9), np.linspace(0, 0.1, 3),
+                             np.linspace(0, 0.1, 3), indexing="ij"), axis=-1)
+    c = solid(X.reshape(-1, 3), hexes_of_grid(X.shape[:3]), "bar",
+              fixed=np.flatnonzero(X.reshape(-1, 3)[:, 0] == 0.0))
+    md = modes(c.K, c.M, 10, method="lanczos", backend="superlu", expected_rigid=0)
+    w = sla.eigh(c.K.toarray(), c.M.toarray(), eigvals_only=True, subset_by_index=[0, 9])
+    assert md.n_rigid == 0
+    assert np.allclose(md.omega2, w, rtol=1e-9)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("method", ["lanczos", "arpack"])
+def test_two_runs_are_identical(cyl, backend, method):
+    """A fixed start block: the same model gives bit-identical modes twice."""
+    a = modes(cyl.K, cyl.M, COUNT, method=method, backend=backend)
+    b = modes(cyl.K, cyl.M, COUNT, method=method, backend=backend)
+    assert np.array_equal(a.omega2, b.omega2)
+    assert np.array_equal(a.Phi, b.Phi)
+
+
+def test_returned_factor_is_that_of_the_shifted_pencil_and_is_reused(cyl):
+    """Modes.factor solves (K - sigma M) x = b; passing it back skips the factorisation."""
+    md = modes(cyl.K, cyl.M, COUNT, method="lanczos", backend="superlu")
+    A = (cyl.K - md.sigma * cyl.M).tocsr()
+    b = np.random.default_rng(1).standard_normal(A.shape[0])
+    x = md.factor.solve(b)
+    # backward error of a stable factorisation: ||A x - b|| <~ eps ||A|| ||x||
+    assert np.linalg.norm(A @ x - b) < 1e-12 * abs(A).sum(axis=1).max() * np.linalg.norm(x)
+    again = modes(cyl.K, cyl.M, COUNT, factor=md.factor)
+    assert "factorisation" not in again.timings_s and again.sigma == md.sigma
+    assert np.array_equal(again.omega2, md.omega2)
+
+
+def test_shift_follows_a_frequency_of_interest(cyl, reference):
+    """frequency=f puts the shift at -(2 pi f)^2 and the modes do not depend on it."""
+    md = modes(cyl.K, cyl.M, COUNT, frequency=20.0, method="lanczos", backend="superlu")
+    assert md.sigma == pytest.approx(-(2 * np.pi * 20.0) ** 2, rel=1e-15)
+    assert_matches_reference(md, cyl.M, reference)
+
+
+def test_default_shift_scales_with_the_pencil(cyl):
+    """sigma = -1e-9 omega^2_max: scaling K by s scales sigma by s; cond(K - sigma M) ~ 1e9."""
+    s0 = eigen.default_shift(cyl.K, cyl.M)
+    assert s0 < 0
+    assert eigen.default_shift(7.0 * cyl.K, cyl.M) == pytest.approx(7.0 * s0, rel=1e-12)
+    w_max = sla.eigh(cyl.K.toarray(), cyl.M.toarray(), eigvals_only=True)[-1]
+    assert 1e-10 * w_max < -s0 < 1e-8 * w_max
+
+
+def test_a_poor_shift_still_gives_accurate_modes(cyl, reference):
+    """ANCHORS: sigma = -1 (rad/s)^2 (here cond(K - sigma M) ~ 1e13) once cost residuals of 1e-4
+    on a thin wall; rigid refinement and reorthogonalisation keep the modes exact."""
+    md = modes(cyl.K, cyl.M, COUNT, sigma=-1.0, method="lanczos", backend="superlu")
+    assert_matches_reference(md, cyl.M, reference)
+    assert md.residuals[6:].max() < 1e-6
+
+
+def test_unconverged_run_raises_with_the_numbers(cyl):
+    """No restarts and a tiny basis: the result is not returned silently."""
+    with pytest.raises(ModeAccuracyError, match=r"residuals above the tolerance.*worst mode") as e:
+        modes(cyl.K, cyl.M, COUNT, method="lanczos", backend="superlu", max_basis=COUNT + 8,
+              max_restarts=0)
+    assert isinstance(e.value.modes, Modes) and e.value.modes.residuals.max() > 1e-6
+    with pytest.warns(eigen.ModeAccuracyWarning):
+        modes(cyl.K, cyl.M, COUNT, method="lanczos", backend="superlu", max_basis=COUNT + 8,
+              max_restarts=0, on_residual="warn")
+
+
+def test_lobpcg_with_rigid_near_null_space_on_a_chunky_solid():
+    """LOBPCG + smoothed aggregation converges on a compact solid (not on thin shells, ANCHORS)."""
+    X = np.stack(np.meshgrid(*[np.linspace(0, 1.0, 7)] * 3, indexing="ij"), axis=-1)
+    c = solid(X.reshape(-1, 3), hexes_of_grid(X.shape[:3]), "cube")  # 1029 DOFs
+    w_ref = sla.eigh(c.K.toarray(), c.M.toarray(), eigvals_only=True, subset_by_index=[0, 11])
+    md = modes(c.K, c.M, 12, method="lobpcg", near_null=c.rigid_body_vectors(), maxiter=300,
+               expected_rigid=6)
+    assert md.method == "lobpcg" and md.factor is None and md.info["amg_levels"] > 1
+    assert np.allclose(md.omega2[6:], w_ref[6:], rtol=1e-8)
+    # honest about failure: a few iterations are not enough, and it says so
+    with pytest.raises(ModeAccuracyError, match="lobpcg"):
+        modes(c.K, c.M, 12, method="lobpcg", near_null=c.rigid_body_vectors(), maxiter=5)
+
+
+def test_bad_arguments_are_rejected(cyl):
+    with pytest.raises(ValueError, match="must be negative"):
+        modes(cyl.K, cyl.M, 5, sigma=10.0)
+    with pytest.raises(ValueError, match=r"count=0 modes"):
+        modes(cyl.K, cyl.M, 0)
+    with pytest.raises(ValueError, match="method='qr'"):
+        modes(cyl.K, cyl.M, 5, method="qr")
+
+
+def test_verbose_reports_progress_on_stderr_only(cyl, capsys):
+    modes(cyl.K, cyl.M, COUNT, method="lanczos", backend="superlu", verbose=True)
+    out, err = capsys.readouterr()
+    assert out == "" and "converged" in err
+    modes(cyl.K, cyl.M, COUNT, method="lanczos", backend="superlu")
+    assert capsys.readouterr() == ("", "")

@@ -1,0 +1,161 @@
+"""Factorisation backends: exact solves, block solves, indefinite matrices, selection and errors."""
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+import fe
+from fe.elements.shell import add_shells
+from fe.meshes import cylinder
+from reduction import factor as fac
+from reduction.factor import BackendUnavailableError, FactorizationError, factorize
+
+BACKENDS = [pytest.param(b, marks=pytest.mark.skipif(b not in fac.available(),
+                                                     reason=f"{b} not installed"))
+            for b in fac.BACKENDS]
+
+
+@pytest.fixture(scope="module")
+def pencil():
+    """A free-free aluminium shell cylinder (singular K, SPD M), 1080 DOFs."""
+    mesh = cylinder(0.5, 1.0, 20, 8)
+    b = fe.ComponentBuilder("cyl", mesh.points)
+    add_shells(b, mesh.cells[0].data, E=70e9, nu=0.33, rho=2700.0, thickness=0.005)
+    c = b.build()
+    return c.K, c.M
+
+
+@pytest.fixture(scope="module")
+def inside(pencil):
+    """A shift in the first wide gap above the 10th eigenvalue, and the eigenvalues below it."""
+    K, M = pencil
+    w = sla.eigh(K.toarray(), M.toarray(), eigvals_only=True, subset_by_index=[0, 30])
+    i = 10 + int(np.argmax(w[11:] > 1.2 * w[10:-1]))  # w[i + 1] > 1.2 w[i]: well inside a gap
+    return float(np.sqrt(w[i] * w[i + 1])), i + 1
+
+
+def shifted(K, M, sigma):
+    return (K - sigma * M).tocsr()
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_solve_reproduces_a_known_solution(pencil, backend):
+    """A x = b with x chosen: the backend returns x to round-off (the matrix is SPD, cond ~1e9)."""
+    K, M = pencil
+    A = shifted(K, M, -1e4)
+    x = np.random.default_rng(3).standard_normal(A.shape[0])
+    F = factorize(A, backend=backend)
+    assert F.backend == backend and F.n == A.shape[0]
+    y = F.solve(A @ x)
+    assert y.shape == x.shape
+    # backward error of a stable factorisation: ||A y - b|| <~ eps ||A|| ||y||
+    Anorm = abs(A).sum(axis=1).max()
+    assert np.linalg.norm(A @ y - A @ x) <= 1e-12 * Anorm * np.linalg.norm(y)
+    dense = np.linalg.solve(A.toarray(), A @ x)
+    assert np.linalg.norm(y - dense) <= 1e-8 * np.linalg.norm(dense)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_block_solve_equals_column_by_column(pencil, backend):
+    """One call with 9 right-hand sides gives what 9 single solves give."""
+    K, M = pencil
+    F = factorize(shifted(K, M, -1e4), backend=backend)
+    B = np.random.default_rng(4).standard_normal((K.shape[0], 9))
+    X = F.solve(B)
+    cols = np.column_stack([F.solve(B[:, j]) for j in range(9)])
+    assert X.shape == B.shape
+    assert np.allclose(X, cols, rtol=0, atol=1e-13 * np.abs(cols).max())
+    # a C-ordered or a sliced block is read correctly too
+    assert np.allclose(F.solve(np.ascontiguousarray(B[:, ::2])), cols[:, ::2], rtol=0,
+                       atol=1e-13 * np.abs(cols).max())
+    assert F.solve(B[:, :0]).shape == (K.shape[0], 0)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_indefinite_matrix_with_spd_false(pencil, inside, backend):
+    """K - sigma M with sigma inside the spectrum (indefinite): spd=False solves it exactly."""
+    K, M = pencil
+    A = shifted(K, M, inside[0])
+    x = np.random.default_rng(5).standard_normal(A.shape[0])
+    F = factorize(A, backend=backend, spd=False)
+    y = F.solve(A @ x)
+    dense = np.linalg.solve(A.toarray(), A @ x)
+    assert np.linalg.norm(y - dense) <= 1e-7 * np.linalg.norm(dense)
+
+
+@pytest.mark.skipif(not fac.HAVE_PARDISO, reason="MKL PARDISO not installed")
+def test_pardiso_spd_refuses_an_indefinite_matrix(pencil, inside):
+    """Cholesky (matrix type 2) of an indefinite matrix fails loudly instead of returning garbage."""
+    K, M = pencil
+    with pytest.raises(FactorizationError, match="not positive definite"):
+        factorize(shifted(K, M, inside[0]), backend="pardiso", spd=True)
+
+
+@pytest.mark.skipif(not fac.HAVE_PARDISO, reason="MKL PARDISO not installed")
+def test_pardiso_reports_inertia_of_indefinite_matrix(pencil, inside):
+    """Sylvester: the negative eigenvalues of K - sigma M are the modes below sigma (dense count)."""
+    K, M = pencil
+    sigma, below = inside
+    F = factorize(shifted(K, M, sigma), backend="pardiso", spd=False)
+    assert F.inertia == (K.shape[0] - below, below)
+    F.free()
+    F.free()  # idempotent
+
+
+def test_superlu_symmetric_ordering_fills_less_than_default(pencil):
+    """Minimum degree on A^T + A with diagonal pivots fills less than scipy's default COLAMD."""
+    K, M = pencil
+    A = shifted(K, M, -1e4)
+    F = factorize(A, backend="superlu")
+    lu = spla.splu(A.tocsc())
+    assert F.nnz_factor < 0.8 * (lu.L.nnz + lu.U.nnz - A.shape[0])
+
+
+def test_as_operator_applies_the_inverse(pencil):
+    K, M = pencil
+    A = shifted(K, M, -1e4)
+    op = factorize(A, backend="superlu").as_operator()
+    B = np.random.default_rng(6).standard_normal((A.shape[0], 3))
+    assert np.allclose(A @ (op @ B), B, atol=1e-8 * np.abs(B).max())
+
+
+def test_environment_variable_overrides_auto(monkeypatch):
+    monkeypatch.setenv("EPA_FACTOR", "superlu")
+    assert fac.resolve_backend("auto") == "superlu"
+    monkeypatch.delenv("EPA_FACTOR")
+    assert fac.resolve_backend("auto") == fac.available()[0]
+
+
+def test_auto_prefers_pardiso_when_available(monkeypatch):
+    monkeypatch.delenv("EPA_FACTOR", raising=False)
+    expected = "pardiso" if fac.HAVE_PARDISO else ("cholmod" if fac.HAVE_CHOLMOD else "superlu")
+    assert fac.resolve_backend() == expected
+
+
+def test_missing_backend_names_the_extra(monkeypatch):
+    monkeypatch.setattr(fac, "HAVE_PARDISO", False)
+    with pytest.raises(BackendUnavailableError, match=r"epa-reduction\[fast\]"):
+        factorize(sp.identity(3, format="csr"), backend="pardiso")
+    monkeypatch.setenv("EPA_FACTOR", "pardiso")
+    with pytest.raises(BackendUnavailableError, match="pardiso"):
+        fac.resolve_backend("auto")
+
+
+def test_unknown_backend_and_bad_shapes_are_rejected():
+    with pytest.raises(ValueError, match="unknown factorisation backend 'umfpack'"):
+        factorize(sp.identity(3, format="csr"), backend="umfpack")
+    with pytest.raises(ValueError, match=r"not square"):
+        factorize(sp.csr_matrix(np.ones((2, 3))), backend="superlu")
+    F = factorize(sp.identity(3, format="csr") * 2.0, backend="superlu")
+    with pytest.raises(ValueError, match=r"should be \(3,\)"):
+        F.solve(np.ones(4))
+
+
+def test_blas_threads_restores_the_thread_count():
+    handles = fac._openblas_handles()
+    before = [get() for get, _ in handles]
+    with fac.blas_threads(1):
+        assert all(get() == 1 for get, _ in handles)
+    assert [get() for get, _ in handles] == before
