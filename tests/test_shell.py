@@ -87,6 +87,35 @@ def test_free_free_curved_shell_has_exactly_six_rigid_modes(make):
     assert w[6] > 1e3 * np.abs(w[:6]).max()
 
 
+# -- patch tests ---------------------------------------------------------------------------
+@pytest.mark.parametrize("cell", ["quad", "triangle"])
+def test_distorted_patch_reproduces_constant_strain_and_curvature(cell):
+    """Patch test in a tilted plane: boundary nodes follow a linear membrane field (with its
+    rotation theta_z = (v_,x - u_,y)/2) plus constant curvatures (w quadratic, Kirchhoff
+    rotations); the free interior node of a distorted patch must follow it exactly."""
+    m = meshes.plate(1.0, 1.0, 2, 2, cell=cell)
+    m.points[4] = [0.62, 0.43, 0.0]  # the interior node, off centre
+    x, y = m.points[:, 0], m.points[:, 1]
+    a = np.array([1.0, 0.5, 0.3, -1.0]) * 1e-3  # u = a0 x + a1 y, v = a2 x + a3 y
+    k = np.array([2.0, -1.0, 0.7]) * 1e-3  # w = (k0 x^2 + k1 y^2)/2 + k2 x y
+    u_loc = np.column_stack([a[0] * x + a[1] * y, a[2] * x + a[3] * y,
+                             0.5 * (k[0] * x**2 + k[1] * y**2) + k[2] * x * y])
+    th_loc = np.column_stack([k[1] * y + k[2] * x, -(k[0] * x + k[2] * y),
+                              np.full(len(x), 0.5 * (a[2] - a[1]))])
+    Q = np.linalg.qr(np.random.default_rng(3).standard_normal((3, 3)))[0]
+    b = fe.ComponentBuilder("patch", m.points @ Q.T, source="test.toml")
+    add_shells(b, m.cells[0].data, thickness=0.01, **ALU)
+    c = b.build()
+    exact = np.zeros(c.n)
+    exact[c.dofs[:, :3].ravel()] = (u_loc @ Q.T).ravel()
+    exact[c.dofs[:, 3:].ravel()] = (th_loc @ Q.T).ravel()
+    free = c.dofs[4]
+    fixed = np.setdiff1d(np.arange(c.n), free)
+    K = c.K.tocsr()
+    u_free = np.linalg.solve(K[free][:, free].toarray(), -K[free][:, fixed] @ exact[fixed])
+    np.testing.assert_allclose(u_free, exact[free], rtol=0, atol=1e-10 * np.abs(exact).max())
+
+
 # -- plates --------------------------------------------------------------------------------
 def simply_supported_plate(n, a, b, t, cell="quad"):
     """Lowest bending eigenvalues of a simply supported (hard: w = 0 and the edge-tangent
