@@ -77,10 +77,21 @@ class FullOrder:
     score: np.ndarray
     F_e_G: np.ndarray  # n x a inertia-relief static response
     timings_s: dict = field(default_factory=dict)
+    X_targets: np.ndarray | None = None  # selected modes on the stacked component DOFs
+    frf: np.ndarray | None = None  # (nf, m, a) modal + residual FRF
+    zeros: dict | None = None
+    zeros_error: str | None = None
 
 
 def full_order(system: System, config: dict, s: dict, progress=None) -> FullOrder:
-    """Assemble, solve modes, pseudo-static gain and MIC selection at one configuration."""
+    """Assemble, solve modes, pseudo-static gain, MIC selection, FRF and zeros at one angle.
+
+    Everything the comparisons need later is computed here, so that the large operators (``K``,
+    ``M``, the factorisation) can be dropped at once: a sweep keeps one configuration's
+    factorisation in memory at a time.
+    """
+    from . import response
+
     t = {}
     t0 = time.perf_counter()
     asm = assemble(system, config)
@@ -100,8 +111,7 @@ def full_order(system: System, config: dict, s: dict, progress=None) -> FullOrde
         md.Phi[:, : md.n_rigid] = exact
     Phi_r = md.Phi[:, : md.n_rigid]
     G = asm.G.toarray()
-    F_e_G = statics.elastic_flexibility_apply(asm.K, asm.M, Phi_r, G)
-    F_e_G = F_e_G.reshape(asm.n, -1)
+    F_e_G = _elastic(asm, md, Phi_r, G)
     gain = np.asarray(asm.H @ F_e_G)
     t["statics"] = time.perf_counter() - t0
     mic = selection.modal_influence(md.omega2, md.Phi, G, asm.H, md.n_rigid)
@@ -109,10 +119,44 @@ def full_order(system: System, config: dict, s: dict, progress=None) -> FullOrde
     band = s["selection_band_hz"] or system.response.get("band_hz")
     sel = selection.select(md.frequencies_hz, score, md.n_rigid, count=s["count"],
                            threshold=s["threshold"], band_hz=band)
+    fo = FullOrder(config, asm, md, gain, sel, score, F_e_G, t)
+    fo.X_targets = np.asarray(asm.P @ md.Phi[:, sel])
+    if s.get("responses", True):
+        t0 = time.perf_counter()
+        rband = system.response.get("band_hz", [0.0, 10.0])
+        fl = slice(md.n_rigid, None)
+        R = F_e_G - md.Phi[:, fl] @ ((md.Phi[:, fl].T @ G) / md.omega2[fl][:, None])
+        fo.frf = response.modal_frf(frf_grid(s, rband), md.omega2, md.Phi, G, asm.H,
+                                    float(system.response.get("damping", 0.0025)), md.n_rigid,
+                                    residual=np.asarray(asm.H @ R))
+        t["frf"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        try:
+            fo.zeros = _zeros(system, response, asm.K, asm.M, G, asm.H, rband)
+        except Exception as e:  # noqa: BLE001 - a failed zero solve must not lose the study
+            fo.zeros, fo.zeros_error = None, f"{type(e).__name__}: {e}"
+        t["zeros"] = time.perf_counter() - t0
+    # drop the large operators: K, M and the factorisation are not needed any more
+    asm.K = asm.M = None
+    md.factor = None
     if progress:
         progress(f"full order at {config}: {asm.n} DOFs, {md.n_rigid} rigid, "
                  f"{len(sel)} selected, {sum(t.values()):.1f} s")
-    return FullOrder(config, asm, md, gain, sel, score, F_e_G, t)
+    return fo
+
+
+def _elastic(asm, md, Phi_r, G) -> np.ndarray:
+    """``F_e G``, reusing the eigensolve's factorisation of ``K - sigma M`` when there is one."""
+    factor = getattr(md, "factor", None)
+    sigma = getattr(md, "sigma", None)
+    if factor is not None and sigma is not None and sigma < 0:
+        try:
+            X = statics.elastic_flexibility_apply(asm.K, asm.M, Phi_r, G, factor=factor,
+                                                  method="shifted", sigma=sigma)
+            return X.reshape(asm.n, -1)
+        except statics.ConvergenceError:
+            pass  # fall back to the support method's own factorisation
+    return statics.elastic_flexibility_apply(asm.K, asm.M, Phi_r, G).reshape(asm.n, -1)
 
 
 def design_sets(fulls: list[FullOrder], method: str, s: dict):
@@ -178,7 +222,8 @@ def compare(system, fo: FullOrder, reduced: dict[str, ReducedComponent], targets
     # full-order shapes of the reduced modes on the stacked component DOFs
     Vb = sla.block_diag(*[reduced[n].V for n in system.components])
     Xr = Vb @ (rs.P @ Z[:, nr:])
-    Xf = np.asarray(fo.asm.P @ fo.modes.Phi[:, targets])
+    Xf = fo.X_targets if np.array_equal(targets, fo.selected) else \
+        np.asarray(fo.asm.P @ fo.modes.Phi[:, targets])
     mac = mac_matrix(Xf, Xr, Mb) if len(targets) and Xr.shape[1] else np.zeros((len(targets), 0))
     kept, used = [], set()
     for i, ti in enumerate(targets):
@@ -364,20 +409,12 @@ def responses(system: System, study: Study, progress=None) -> None:
     fos = {json_key(fo.config): fo for fo in study.fulls}
     for entry in study.summary["results"]:
         fo = fos[json_key(entry["at"])]
-        md = fo.modes
-        G = fo.asm.G.toarray()
-        fl = slice(md.n_rigid, None)
-        R = fo.F_e_G - md.Phi[:, fl] @ ((md.Phi[:, fl].T @ G) / md.omega2[fl][:, None])
-        Hf = response.modal_frf(freqs, md.omega2, md.Phi, G, fo.asm.H, damping, md.n_rigid,
-                                residual=np.asarray(fo.asm.H @ R))
+        Hf = fo.frf
         entry["_frf"] = Hf
-        t0 = time.perf_counter()
-        try:
-            zf = _zeros(system, response, fo.asm.K, fo.asm.M, G, fo.asm.H, band)
-        except Exception as e:  # a zero solve must not lose the rest of the study
-            zf, entry["full"]["zeros_error"] = None, str(e)
+        zf = fo.zeros
         entry["full"]["zeros_hz"] = zf
-        fo.timings_s["zeros"] = time.perf_counter() - t0
+        if fo.zeros_error:
+            entry["full"]["zeros_error"] = fo.zeros_error
         for me in entry["methods"].values():
             c = me["_cmp"]
             rs = c["reduced"]

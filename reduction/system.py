@@ -308,7 +308,7 @@ class Assembled:
 
     @property
     def n(self) -> int:
-        return self.K.shape[0]
+        return self.P.shape[1]
 
     def P_c(self, name: str) -> sp.csr_matrix:
         """``P_c(alpha)``: component DOFs from system DOFs."""
