@@ -34,6 +34,26 @@ def _sum_segments(blocks: np.ndarray, start: np.ndarray) -> np.ndarray:
     return (S @ blocks.reshape(P, 36)).reshape(-1, 6, 6)
 
 
+BLOCK_CHUNK = 1 << 18
+"""Node blocks gathered at a time by :func:`_gather_sum` (bounds the temporary memory)."""
+
+
+def _gather_sum(A5, e, a, b, start) -> np.ndarray:
+    """Blocks ``A5[e, a, :, b, :]`` (in sorted key order) summed over runs beginning at ``start``.
+
+    Done in chunks of about :data:`BLOCK_CHUNK` blocks cut at run boundaries, so that the
+    gathered copy never holds all the element matrices at once.
+    """
+    P, U = len(e), len(start)
+    out = np.empty((U, 6, 6))
+    cuts = np.unique(np.r_[np.searchsorted(start, np.arange(0, P, BLOCK_CHUNK)), U])
+    ends = np.r_[start, P]
+    for g0, g1 in zip(cuts[:-1], cuts[1:], strict=True):
+        r = slice(ends[g0], ends[g1])
+        out[g0:g1] = _sum_segments(A5[e[r], a[r], :, b[r], :], start[g0:g1] - ends[g0])
+    return out
+
+
 def _merge_blocks(keys, data):
     """Concatenate per-group (sorted, unique) block keys and blocks; sum the shared keys."""
     if len(keys) == 1:
@@ -65,7 +85,7 @@ def _assemble_blocks(items, n_nodes: int):
         for (keys, data), A in zip(parts, mats, strict=True):
             if A is not None:
                 keys.append(key[start])
-                data.append(_sum_segments(A.reshape(E, nn, 6, nn, 6)[e, a, :, b, :], start))
+                data.append(_gather_sum(A.reshape(E, nn, 6, nn, 6), e, a, b, start))
     out = []
     for keys, data in parts:
         if not keys:
