@@ -31,6 +31,7 @@ Rayleigh-Ritz refined; every residual is measured and checked.
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import time
 import warnings
@@ -221,8 +222,11 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
     m = 0           # columns of Q whose OP image is in H
     restarts = 0
     solves, block_solves = p, 1
+    t_solve = 0.0
     while True:
+        t = time.perf_counter()
         W = factor.solve(MQj)
+        t_solve += time.perf_counter() - t
         solves += p
         block_solves += 1
         MW = M @ W
@@ -261,7 +265,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
         _log(verbose, f"basis {m}: {L + int(ok.sum())}/{count} converged ({L} locked, worst "
                       f"residual {np.max(res / np.abs(theta[:want])):.2e}), {solves} solves")
         stats = dict(solves=solves, block_solves=block_solves, basis=m, restarts=restarts,
-                     converged=L + int(ok.sum()))
+                     converged=L + int(ok.sum()), solve_s=t_solve)
         if ok.all() or (m + p > max_basis and restarts >= max_restarts):
             X = np.hstack([Q[:, :L], Q[:, L:m] @ S[:, :want]])
             return np.concatenate([theta_locked, theta[:want]]), X, stats
@@ -406,7 +410,8 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
         What to do when a residual exceeds its tolerance (:class:`ModeAccuracyError` carries the
         result).
     block : int, optional
-        Block size of the Lanczos method (default 8, 16 above 128 modes).
+        Block size of the Lanczos method (default 8, 16 from 40 modes: a block solve of 16
+        right-hand sides costs about 5 single solves at 1e6 DOFs).
     max_basis : int, optional
         Largest Lanczos basis before a thick restart (default ``2 count + 8 block``).
     refine_steps, polish_steps : int
@@ -452,7 +457,11 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
         raise ValueError(f"method={method!r}: expected auto, lanczos, arpack, dense or lobpcg")
     timings: dict[str, float] = {}
     info: dict = {}
-    with blas_threads(1):
+    sigma_ref = sigma  # the scale of the rigid-body test
+    # MKL's threads and OpenBLAS's fight over the cores between solves (ANCHORS): one BLAS
+    # thread beside the factor's solves; dense LAPACK keeps them all
+    threads = blas_threads(1) if method in ("lanczos", "arpack") else contextlib.nullcontext()
+    with threads:
         if method in ("lanczos", "arpack"):
             if factor is None:
                 _log(verbose, f"factorising K - sigma M, n = {n}, sigma = {sigma:.6g}")
@@ -464,8 +473,8 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
                               f"{factor.nnz_factor} factor entries")
             t = time.perf_counter()
             if method == "lanczos":
-                p = block or (8 if count <= 128 else 16)
-                mb = max_basis or max(2 * count + 8 * p, count + 4 * p)
+                p = block or (8 if count < 40 else 16)
+                mb = max_basis or 2 * count + 8 * p
                 theta, X, info = _block_lanczos(factor, M, count, block=p, tol=tol, max_basis=mb,
                                                 max_restarts=max_restarts, verbose=verbose,
                                                 seed=seed)
@@ -477,16 +486,18 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
             t = time.perf_counter()
             omega2, X = sla.eigh(K.toarray(), M.toarray(), subset_by_index=[0, count - 1])
             timings["eigensolve"] = time.perf_counter() - t
+            # dense round-off puts rigid-body eigenvalues near eps * omega^2_max, not near zero
+            sigma_ref = max(abs(sigma), 1e-12 * max_eigenvalue_bound(K, M) / rigid_tol)
         else:
             t = time.perf_counter()
             if not user_shift:  # the factorisation's default is far too small a shift here
-                sigma = -1e-5 * max_eigenvalue_bound(K, M)
+                sigma = sigma_ref = -1e-5 * max_eigenvalue_bound(K, M)
             omega2, X, info = _lobpcg(K, M, count, sigma, near_null, maxiter,
                                       0.1 * residual_tol, seed, verbose)
             timings["eigensolve"] = time.perf_counter() - t
         t = time.perf_counter()
         omega2_raw = omega2
-        omega2, X, n_rigid, res, floor = _finish(K, M, omega2, X, sigma_ref=sigma,
+        omega2, X, n_rigid, res, floor = _finish(K, M, omega2, X, sigma_ref=sigma_ref,
                                                  rigid_tol=rigid_tol, factor=factor,
                                                  refine_steps=refine_steps,
                                                  polish_steps=polish_steps)
@@ -494,13 +505,14 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
         if factor is not None:
             info["finish_solves"] = refine_steps * n_rigid + polish_steps * (count - n_rigid)
         timings["total"] = time.perf_counter() - t0
-    out = Modes(omega2, X, n_rigid, res, timings, sigma=float(sigma), factor=factor,
-                method=method, info=info)
+    out = Modes(omega2, X, n_rigid, res, timings,
+                sigma=None if factor is None else float(sigma), factor=factor, method=method,
+                info=info)
     _log(verbose, f"{method}: {count} modes ({n_rigid} rigid) in {timings['total']:.2f} s")
     if expected_rigid is not None and n_rigid != expected_rigid:
         raise RigidBodyCountError(
             f"found {n_rigid} rigid-body modes, expected {expected_rigid} (|omega^2| < "
-            f"{rigid_tol:g} |sigma| = {rigid_tol * abs(sigma):.3g}; lowest omega^2 before "
+            f"{rigid_tol:g} |sigma|, sigma = {sigma:.6g}; lowest omega^2 before "
             f"refinement {np.sort(omega2_raw)[: max(n_rigid, expected_rigid) + 1]})")
     _check_residuals(out, residual_tol, rigid_residual_tol, floor, on_residual)
     return out

@@ -27,6 +27,7 @@ import ctypes
 import os
 import re
 import sys
+import time
 import weakref
 from pathlib import Path
 
@@ -360,9 +361,12 @@ class PardisoFactor(Factor):
         self._iparm = self._default_iparm(spd)
         self._finalizer = weakref.finalize(self, _pardiso_release, self._pt, self._mtype,
                                            self._iparm)
+        self.timings_s = {}
         for phase, what in ((11, "analysis"), (22, "numerical factorisation")):
+            t = time.perf_counter()
             err = _pardiso_call(self._pt, self._mtype, phase, n, self._a, self._ia, self._ja,
                                 self._iparm)
+            self.timings_s[what] = time.perf_counter() - t
             if err:
                 self._finalizer()
                 why = _PARDISO_ERRORS.get(err, "unknown error")
