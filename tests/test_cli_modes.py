@@ -199,18 +199,22 @@ def test_missing_file_and_bad_count_exit_2(tmp_path, capsys):
     assert code == 2 and out == "" and "--count must be >= 1" in err
 
 
-def test_system_file_branch(tmp_path, capsys):
-    """A TOML with ``components`` is a system file: modes of the assembly, or a clear refusal."""
+def test_system_file_of_one_component_has_the_component_modes(tmp_path, capsys):
+    """A TOML with ``components`` is a system file; one free component: the same modes."""
     write_example(tmp_path, "inp")
     sys_path = tmp_path / "system.toml"
     sys_path.write_text('name = "one"\ncomponents = { rotor = "rotor.toml" }\n')
-    code, out, err = run(capsys, "modes", sys_path, "--count", 4, "--json")
-    import reduction.system
-
-    if hasattr(reduction.system, "system_modes"):
-        assert code == 0 and json.loads(out)["kind"] == "system"
-    else:
-        assert code == 2 and out == "" and "system files are not supported yet" in err
+    code, out, err = run(capsys, "modes", sys_path, "--count", 10, "--json")
+    assert code == 0, err
+    r = json.loads(out)
+    assert r["kind"] == "system"
+    code, out_c, err = run(capsys, "modes", tmp_path / "rotor.toml", "--count", 10, "--json")
+    assert code == 0, err
+    c = json.loads(out_c)
+    assert r["dofs"] == c["dofs"] and r["rigid_body_modes"] == c["rigid_body_modes"]
+    fs, fc = np.array(r["frequencies_hz"]), np.array(c["frequencies_hz"])
+    flex = fc > 0
+    np.testing.assert_allclose(fs[flex], fc[flex], rtol=1e-8)
 
 
 @pytest.mark.skipif(shutil.which("epa") is None, reason="console script not installed")
