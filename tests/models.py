@@ -9,10 +9,11 @@ orientations, mass inertia tensors, mass offsets and joint axes pass through an 
     A Galileo-like dual spinner: a rotor "star" (a spin shaft and three unequal booms with tip
     masses), a stator (a shaft down from the bearing, two arms with offset masses) and a rigid scan
     platform. The spin bearing releases the rotation about the shaft and is articulated by
-    ``clock``; the scan joint releases one rotation. Free-free: 6 + 2 = 8 rigid-body modes.
+    ``clock``; the scan joint releases one rotation. Free-free: 6 + 2 = 8 rigid-body modes;
+    ``fixed_base`` holds the stator (a test stand: 2 mechanism modes).
 ``random_system``
-    A chain of 2-3 random beam trees with random tip masses, joint axes, releases (a rotation
-    about the axis, optionally the slide along it) and design angles, from a seed.
+    A chain of 2-3 random beam trees with random tip masses, joint axes, releases (none, the
+    rotation about the axis, or also the slide along it), design and check angles, from a seed.
 """
 
 from __future__ import annotations
@@ -37,8 +38,8 @@ def beam_component(name, segments, nel, *, masses=(), connections=None, R=None, 
     """A frame component: straight segments ``[(p0, p1), ...]`` of ``nel`` elements each.
 
     Nodes of different segments that coincide are fused; the nodes at the points ``fixed`` are
-    held in all six DOFs. ``masses``: ``(point, mass, inertia,
-    offset)`` with the inertia (6 entries or 3x3) about the centre of mass at ``point + offset``.
+    held in all six DOFs. ``masses``: ``(point, mass, inertia, offset)`` with the inertia (6
+    entries or 3x3) about the centre of mass at ``point + offset``.
     Beam orientation vectors are chosen in the unrotated frame (global z, or y for elements along
     z) and rotated with the geometry, so the model is rotation covariant.
     """
