@@ -41,9 +41,10 @@ def galileo_job(size: str = "small", out="galileo-out", progress=None, paper_var
                      title=f"Galileo-class model ({size}), own-configuration projection")
     paper = None
     if paper_variant:
+        # same full-order results, projected the paper's way
         paper = reduce_job(system, out / "paper-variant", {"projection": "clock=300"}, progress,
                            plots, title=f"Galileo-class model ({size}), paper's variant "
-                                        "(projection at clock = 300 deg)")
+                                        "(projection at clock = 300 deg)", full=own.full)
     figs = paper_figures(system, own, paper, out) if plots else []
     summary = {"size": size, "components": {n: c.n for n, c in system.components.items()},
                "timings_s": {**timings, "total": time.perf_counter() - t0},

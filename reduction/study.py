@@ -288,18 +288,26 @@ class Study:
     summary: dict
     reduced: dict  # method -> {component: ReducedComponent}
     fulls: list
-    evaluations: dict = field(default_factory=dict)
+    full: tuple = ()  # (design FullOrders, evaluate FullOrders), to reuse in another study
 
 
-def run_study(system: System, overrides: dict | None = None, progress=None) -> Study:
-    """Full order at every design and evaluate configuration, then every method's reduction."""
+def run_study(system: System, overrides: dict | None = None, progress=None,
+              full: tuple | None = None) -> Study:
+    """Full order at every design and evaluate configuration, then every method's reduction.
+
+    ``full`` = ``(design FullOrders, evaluate FullOrders)`` of an earlier study with the same
+    selection settings reuses its full-order results (a second projection variant, say).
+    """
     s = settings_of(system, overrides)
     timings = {}
     t0 = time.perf_counter()
     designs = system.design_configurations() or [{}]
     evals = system.evaluate_configurations()
-    fulls = [full_order(system, c, s, progress) for c in designs]
-    evfulls = [full_order(system, c, s, progress) for c in evals]
+    if full is None:
+        fulls = [full_order(system, c, s, progress) for c in designs]
+        evfulls = [full_order(system, c, s, progress) for c in evals]
+    else:
+        fulls, evfulls = full
     timings["full_order"] = time.perf_counter() - t0
     proj = s["projection"]
     proj_fo = None
@@ -345,7 +353,9 @@ def run_study(system: System, overrides: dict | None = None, progress=None) -> S
         "timings_s": {**timings, "per_configuration": [
             {"at": fo.config, **fo.timings_s} for fo in fulls + evfulls]},
     }
-    return Study(summary, reduced_all, fulls + evfulls)
+    study = Study(summary, reduced_all, fulls + evfulls)
+    study.full = (fulls, evfulls)
+    return study
 
 
 def _stacked_mass(system):
@@ -489,12 +499,12 @@ def system_modes(system: System, config: dict | None, count: int) -> dict:
 
 
 def reduce_job(system: System, out, overrides: dict | None = None, progress=None,
-               plots: bool = True, title: str | None = None) -> Study:
+               plots: bool = True, title: str | None = None, full: tuple | None = None) -> Study:
     """``epa reduce``: the study, its responses and every output file."""
     from .report import write_outputs
 
     t0 = time.perf_counter()
-    study = run_study(system, overrides, progress)
+    study = run_study(system, overrides, progress, full)
     t1 = time.perf_counter()
     responses(system, study, progress)
     study.summary["timings_s"]["responses"] = time.perf_counter() - t1
