@@ -1,0 +1,111 @@
+"""`epa reduce` and `epa galileo` end to end through the files a user sees."""
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from reduction.cli import main
+from reduction.export import load_component
+from reduction.io import read_system
+from reduction.reassembly import reassemble
+
+
+@pytest.fixture(scope="module")
+def model_dir(tmp_path_factory):
+    """The paper-size Galileo model written as files, cut to two design angles and one between."""
+    d = tmp_path_factory.mktemp("galileo-paper")
+    assert main(["galileo", "--size", "paper", "--write-model", str(d)]) == 0
+    text = (d / "system.toml").read_text()
+    text = re.sub(r"clock = \[[^\]]*\]", "clock = [0.0, 120.0]", text, count=1)
+    text = re.sub(r"evaluate = \[[^\]]*\]", "evaluate = [60.0]", text, count=1)
+    (d / "system.toml").write_text(text)
+    return d
+
+
+@pytest.fixture(scope="module")
+def reduced_run(model_dir, tmp_path_factory):
+    out = tmp_path_factory.mktemp("out")
+    code = main(["reduce", str(model_dir / "system.toml"), "--out", str(out), "--no-plots"])
+    assert code == 0
+    return out, json.loads((out / "summary.json").read_text())
+
+
+def test_summary_has_the_documented_schema(reduced_run):
+    out, s = reduced_run
+    assert [r["at"] for r in s["results"]] == [{"clock": 0.0}, {"clock": 120.0}, {"clock": 60.0}]
+    assert [r["design"] for r in s["results"]] == [True, True, False]
+    for r in s["results"]:
+        full = r["full"]
+        assert {"dofs", "rigid_body_modes", "frequencies_hz", "pseudo_static_gain"} <= set(full)
+        assert full["rigid_body_modes"] == 8
+        assert set(r["methods"]) == {"pa", "epa-system", "epa-component"}
+        for me in r["methods"].values():
+            assert {"dofs", "rigid_body_modes", "frequencies_hz", "kept", "extraneous_hz",
+                    "pseudo_static_gain", "pseudo_static_gain_rel_error"} <= set(me)
+            assert all(set(k) == {"full_hz", "reduced_hz", "rel_error", "mac"} for k in me["kept"])
+            assert me["rigid_body_modes"] == 8
+    assert "timings_s" in s and (out / "report.md").is_file()
+
+
+def test_design_angles_kept_modes_exact_and_epa_gains_exact_pa_not(reduced_run):
+    _, s = reduced_run
+    for r in s["results"]:
+        if not r["design"]:
+            continue
+        for name, me in r["methods"].items():
+            assert me["kept_max_rel_error"] < 1e-8, (name, r["at"])
+            assert me["kept_min_mac"] > 0.99999, (name, r["at"])
+            err = me["pseudo_static_gain_rel_error"]["gyro_z"]["bearing_torque"]
+            if name == "pa":
+                assert err > 1e-5, (name, r["at"], err)  # P&A does not preserve the gain
+            else:
+                assert err < 1e-6, (name, r["at"], err)
+    # the component-level model is statically complete at an angle it never saw
+    between = s["results"][2]["methods"]["epa-component"]
+    assert between["pseudo_static_gain_rel_error"]["gyro_z"]["bearing_torque"] < 1e-6
+
+
+def test_exported_models_reassemble_to_the_same_frequencies(reduced_run, model_dir):
+    out, s = reduced_run
+    system = read_system(model_dir / "system.toml")
+    for method in ("pa", "epa-system", "epa-component"):
+        reduced = {n: load_component(out / "reduced" / method / f"{n}.npz")
+                   for n in system.components}
+        rs = reassemble(system, reduced, {"clock": 120.0})
+        w = np.linalg.eigvalsh(np.linalg.solve(np.linalg.cholesky(rs.M),
+                                               np.linalg.solve(np.linalg.cholesky(rs.M), rs.K).T))
+        f = np.sqrt(np.clip(np.sort(w), 0, None)) / (2 * np.pi)
+        ref = np.array(s["results"][1]["methods"][method]["frequencies_hz"])
+        flex = ref > 1e-3
+        np.testing.assert_allclose(f[flex], ref[flex], rtol=1e-9)
+        z = np.load(out / "reduced" / method / "statespace_clock=120.npz")
+        assert z["A"].shape[0] == 2 * rs.n and z["B"].shape == (2 * rs.n, 1)
+
+
+def test_unknown_method_is_exit_2_and_writes_nothing(model_dir, tmp_path, capsys):
+    out = tmp_path / "bad"
+    code = main(["reduce", str(model_dir / "system.toml"), "--out", str(out),
+                 "--methods", "pa,epa-sytem"])
+    err = capsys.readouterr().err
+    assert code == 2 and "epa-sytem" in err and "valid methods" in err
+    assert not (out / "summary.json").exists()
+
+
+def test_projection_not_a_design_angle_is_exit_2(model_dir, tmp_path, capsys):
+    code = main(["reduce", str(model_dir / "system.toml"), "--out", str(tmp_path / "x"),
+                 "--projection", "clock=45"])
+    assert code == 2 and "clock=45" in capsys.readouterr().err
+
+
+def test_joint_to_a_missing_connection_is_exit_2(model_dir, tmp_path, capsys):
+    d = tmp_path / "m"
+    d.mkdir()
+    for f in model_dir.iterdir():
+        (d / f.name).write_bytes(f.read_bytes())
+    text = (d / "system.toml").read_text().replace('"platform.mount"', '"platform.mont"', 1)
+    (d / "system.toml").write_text(text)
+    code = main(["modes", str(d / "system.toml"), "--count", "10"])
+    err = capsys.readouterr().err
+    assert code == 2 and "mont" in err and "mount" in err
