@@ -220,8 +220,9 @@ def compare(system, fo: FullOrder, reduced: dict[str, ReducedComponent], targets
     f = np.sqrt(np.clip(w, 0, None)) / (2 * np.pi)
     f[:nr] = 0.0
     # full-order shapes of the reduced modes on the stacked component DOFs
-    Vb = sla.block_diag(*[reduced[n].V for n in system.components])
-    Xr = Vb @ (rs.P @ Z[:, nr:])
+    Q = rs.P @ Z[:, nr:]
+    # V_c times its block of the reduced coordinates, stacked (no dense block-diagonal of V)
+    Xr = np.vstack([reduced[n].V @ Q[rs.blocks[n]] for n in system.components])
     Xf = fo.X_targets if np.array_equal(targets, fo.selected) else \
         np.asarray(fo.asm.P @ fo.modes.Phi[:, targets])
     mac = mac_matrix(Xf, Xr, Mb) if len(targets) and Xr.shape[1] else np.zeros((len(targets), 0))
@@ -255,15 +256,15 @@ def reduced_rigid_modes(system, reduced, rs) -> np.ndarray | None:
     comps = system.components
     if any(c.supported or c.bodies != 1 or reduced[n].V is None for n, c in comps.items()):
         return None
-    Y = sla.block_diag(*[reduced[n].V.T @ (c.M @ c.rigid_body_vectors(c.nodes.mean(axis=0)))
-                         for n, c in comps.items()])
-    Vb = [reduced[n].V @ reduced[n].V.T @ (c.M @ c.rigid_body_vectors(c.nodes.mean(axis=0)))
-          for n, c in comps.items()]
-    # the basis must contain the rigid motions for them to be modes of the reduced model
-    if max(np.abs(v - c.rigid_body_vectors(c.nodes.mean(axis=0))).max()
-           for v, c in zip(Vb, comps.values(), strict=True)) > 1e-8 * max(
-               float(np.abs(c.nodes).max()) for c in comps.values()):
-        return None
+    blocks, scale = [], max(float(np.abs(c.nodes).max()) for c in comps.values())
+    for n, c in comps.items():
+        R = c.rigid_body_vectors(c.nodes.mean(axis=0))
+        y = reduced[n].V.T @ (c.M @ R)  # V^T M V = I: the coefficients of R's projection
+        # the basis must contain the rigid motions for them to be modes of the reduced model
+        if np.abs(reduced[n].V @ y - R).max() > 1e-8 * max(scale, 1.0):
+            return None
+        blocks.append(y)
+    Y = sla.block_diag(*blocks)
     from .reassembly import _ReducedRows
     from .system import constraint_matrix
 
