@@ -167,10 +167,12 @@ def run_case(dofs: float, method: str, cache: Path, backend: str) -> dict:
         v0 = np.random.default_rng(0).standard_normal(K.shape[0])
         w, V = spla.eigsh(K.tocsc(), k=count, M=M.tocsc(), sigma=sigma, v0=v0)
         out.update(total_s=time.perf_counter() - t, backend="superlu (scipy default)")
-        KV = K @ V
-        res = np.linalg.norm(KV - (M @ V) * w, axis=0) / np.linalg.norm(KV, axis=0)
-        out["worst_flex_residual"] = float(np.sort(res)[N_RIGID:].max())
-        out["f_hz"] = (np.sqrt(np.clip(np.sort(w), 0, None)) / (2 * np.pi)).tolist()
+        order = np.argsort(w)
+        w, V = w[order], V[:, order]
+        KV = K @ V[:, N_RIGID:]
+        res = np.linalg.norm(KV - (M @ V[:, N_RIGID:]) * w[N_RIGID:], axis=0)
+        out["worst_flex_residual"] = float(np.max(res / np.linalg.norm(KV, axis=0)))
+        out["f_hz"] = (np.sqrt(np.clip(w, 0, None)) / (2 * np.pi)).tolist()
     else:
         md = eigen.modes(K, M, count, sigma=sigma, expected_rigid=N_RIGID, method=method,
                          backend=backend, on_residual="warn")

@@ -321,36 +321,26 @@ def _rayleigh_ritz(K, M, X):
     return w, X @ S, KX @ S, MX @ S
 
 
-def _refine_rigid(factor: Factor | None, M, Xr, steps: int):
-    """Inverse iteration ``X <- A^{-1} M X`` on the rigid block, then ``M``-orthonormalise.
+def _finish(K, M, omega2, X, *, sigma_ref: float, rigid_tol: float, factor, refine_steps: int):
+    """Sort, split rigid/flexible, refine, re-orthogonalise, Rayleigh-Ritz.
 
-    A flexible component ``phi_j`` of a rigid vector shrinks by ``|sigma| / (omega_j^2 - sigma)``
-    per step relative to the rigid part: the high-frequency round-off the solves leave is removed
-    at once.
-    """
-    if factor is not None and Xr.shape[1]:
-        for _ in range(steps):
-            Xr = factor.solve(M @ Xr)
-    return _m_orthonormalize(Xr, M, with_mx=True)
+    ``refine_steps`` inverse iterations ``X <- A^{-1} M X`` on the whole block (one block solve
+    each, when a factor is at hand): a component ``phi_h`` of a high mode shrinks by
+    ``(omega_i^2 - sigma) / (omega_h^2 - sigma)`` relative to the wanted ``phi_i``, which removes
+    the high-frequency error a Krylov method leaves in its Ritz vectors, and makes the rigid block
+    span the null space of ``K`` to round-off. The rigid block is then ``M``-orthonormalised, the
+    flexible block made ``M``-orthogonal to it and Rayleigh-Ritz refined.
 
-
-def _finish(K, M, omega2, X, *, sigma_ref: float, rigid_tol: float, factor, refine_steps: int,
-            polish_steps: int):
-    """Sort, split rigid/flexible, refine both blocks, re-orthogonalise, Rayleigh-Ritz.
-
-    The rigid block gets ``refine_steps`` inverse iterations, the flexible block
-    ``polish_steps`` (one block solve each: the high-frequency error a Krylov method leaves in
-    its Ritz vectors shrinks by ``(omega_i^2 - sigma) / (omega_h^2 - sigma)`` per step).
     Returns ``omega2``, ``Phi``, ``n_rigid``, the residuals (see :class:`Modes`) and their
     round-off floor.
     """
     order = np.argsort(omega2)
     omega2, X = omega2[order], X[:, order]
     n_rigid = int(np.sum(np.abs(omega2) < rigid_tol * abs(sigma_ref)))
+    for _ in range(refine_steps if factor is not None else 0):
+        X = factor.solve(M @ X)
+    Xr, _, MXr = _m_orthonormalize(X[:, :n_rigid], M, with_mx=True)
     Xf = X[:, n_rigid:]
-    Xr, _, MXr = _refine_rigid(factor, M, X[:, :n_rigid], refine_steps)
-    for _ in range(polish_steps if factor is not None and Xf.shape[1] else 0):
-        Xf = factor.solve(M @ Xf)
     if n_rigid:
         Xf = Xf - Xr @ (MXr.T @ Xf)
     wf, Xf, KXf, MXf = _rayleigh_ritz(K, M, Xf)
@@ -371,8 +361,7 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
           method: str = "auto", rigid_tol: float = 1e-6, tol: float = 1e-10,
           residual_tol: float = 1e-6, rigid_residual_tol: float = 1e-9,
           on_residual: str = "raise", block: int | None = None, max_basis: int | None = None,
-          max_restarts: int = 20, refine_steps: int = 2, polish_steps: int = 1,
-          dense_below: int = 600,
+          max_restarts: int = 20, refine_steps: int = 1, dense_below: int = 600,
           near_null: np.ndarray | None = None, maxiter: int = 200, seed: int = 0,
           verbose: bool = False) -> Modes:
     """The ``count`` lowest modes of ``(K, M)``, rigid-body modes included.
@@ -414,9 +403,9 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
         right-hand sides costs about 5 single solves at 1e6 DOFs).
     max_basis : int, optional
         Largest Lanczos basis before a thick restart (default ``2 count + 8 block``).
-    refine_steps, polish_steps : int
-        Inverse-iteration steps (with the factor) on the rigid block and on the flexible block
-        before the final Rayleigh-Ritz.
+    refine_steps : int
+        Inverse-iteration steps with the factor on the whole block (one block solve each) before
+        the final Rayleigh-Ritz.
     near_null : ndarray (n, r), optional
         Rigid-body vectors for the LOBPCG path's smoothed aggregation.
     maxiter : int
@@ -499,11 +488,10 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
         omega2_raw = omega2
         omega2, X, n_rigid, res, floor = _finish(K, M, omega2, X, sigma_ref=sigma_ref,
                                                  rigid_tol=rigid_tol, factor=factor,
-                                                 refine_steps=refine_steps,
-                                                 polish_steps=polish_steps)
+                                                 refine_steps=refine_steps)
         timings["refine"] = time.perf_counter() - t
         if factor is not None:
-            info["finish_solves"] = refine_steps * n_rigid + polish_steps * (count - n_rigid)
+            info["finish_solves"] = refine_steps * count
         timings["total"] = time.perf_counter() - t0
     out = Modes(omega2, X, n_rigid, res, timings,
                 sigma=None if factor is None else float(sigma), factor=factor, method=method,

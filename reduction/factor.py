@@ -191,9 +191,13 @@ class Factor:
     nnz_factor : int or None
         Entries of the triangular factor(s), where the backend reports it.
     spd : bool
+    sigma : float or None
+        The shift when this is a factor of ``K - sigma M`` (set by :mod:`reduction.eigen`, so that
+        a factor handed on to static solves or to another eigensolve carries its shift).
     """
 
     backend = "none"
+    sigma: float | None = None
 
     def __init__(self, n: int, spd: bool):
         self.n = int(n)
@@ -345,14 +349,16 @@ class PardisoFactor(Factor):
         A = _check_square(A)
         super().__init__(A.shape[0], spd)
         set_mkl_threads(threads)
-        U = sp.triu(A, format="coo")
-        # PARDISO needs every diagonal entry stored, even a zero one
         n = self.n
-        U = sp.coo_matrix((np.concatenate([U.data, np.zeros(n)]),
-                           (np.concatenate([U.row, np.arange(n)]),
-                            np.concatenate([U.col, np.arange(n)]))), shape=(n, n)).tocsr()
-        U.sum_duplicates()
-        U.sort_indices()
+        U = sp.triu(A, format="csr")
+        U.sum_duplicates()  # also sorts the column indices
+        first = U.indices[np.minimum(U.indptr[:-1], max(U.nnz - 1, 0))] if U.nnz else U.indptr[:-1]
+        if not np.all((U.indptr[1:] > U.indptr[:-1]) & (first == np.arange(n))):
+            # PARDISO needs every diagonal entry stored, even a zero one
+            U = sp.coo_matrix((np.concatenate([U.data, np.zeros(n)]),
+                               (np.concatenate([U.tocoo().row, np.arange(n)]),
+                                np.concatenate([U.indices, np.arange(n)]))), shape=(n, n)).tocsr()
+            U.sum_duplicates()
         self._a = np.ascontiguousarray(U.data, dtype=np.float64)
         self._ia = np.ascontiguousarray(U.indptr, dtype=np.int64)
         self._ja = np.ascontiguousarray(U.indices, dtype=np.int64)

@@ -85,6 +85,17 @@ def test_indefinite_matrix_with_spd_false(pencil, inside, backend):
     assert np.linalg.norm(y - dense) <= 1e-7 * np.linalg.norm(dense)
 
 
+@pytest.mark.parametrize("backend", [b for b in BACKENDS if b.values[0] != "cholmod"])
+def test_unstored_zero_diagonal_of_an_indefinite_matrix(backend):
+    """A saddle-point matrix whose zero diagonal entries are not stored is solved exactly
+    (pivoting backends; CHOLMOD's LDL^T does not pivot)."""
+    A = sp.csr_matrix(np.array([[4.0, 1.0, 0.0, 2.0], [1.0, 0.0, 1.0, 0.0],
+                                [0.0, 1.0, 3.0, 0.0], [2.0, 0.0, 0.0, 0.0]]))
+    A.eliminate_zeros()
+    x = np.array([1.0, -2.0, 0.5, 3.0])
+    assert np.allclose(factorize(A, backend=backend, spd=False).solve(A @ x), x, atol=1e-12)
+
+
 @pytest.mark.skipif(not fac.HAVE_PARDISO, reason="MKL PARDISO not installed")
 def test_pardiso_spd_refuses_an_indefinite_matrix(pencil, inside):
     """Cholesky (matrix type 2) of an indefinite matrix fails loudly instead of returning garbage."""
