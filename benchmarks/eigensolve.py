@@ -180,11 +180,14 @@ def run_case(dofs: float, method: str, cache: Path, backend: str) -> dict:
                    factorisation_s=md.timings_s.get("factorisation"),
                    eigensolve_s=md.timings_s.get("eigensolve"),
                    nnz_factor=md.factor.nnz_factor, solves=md.info.get("solves"),
+                   solve_s=md.info.get("solve_s"),
                    block_solves=md.info.get("block_solves"),
                    worst_flex_residual=float(md.residuals[md.n_rigid:].max()),
                    worst_rigid_residual=float(md.residuals[:md.n_rigid].max()),
                    f_hz=md.frequencies_hz.tolist())
-    out["peak_gib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
+    ru = resource.getrusage(resource.RUSAGE_SELF)
+    out["peak_gib"] = ru.ru_maxrss / 2**20
+    out["cpu_s"] = ru.ru_utime + ru.ru_stime  # model loading included
     return out
 
 
@@ -199,12 +202,12 @@ def spawn(dofs: float, method: str, cache: Path, backend: str) -> dict:
 
 def table(rows: list[dict]) -> str:
     head = ("| DOFs | model | method | backend | factor (s) | eigensolve (s) | total (s) | "
-            "peak (GiB) | solves | worst flex residual | vs plain |")
-    lines = [head, "|" + "---|" * 11]
+            "process CPU (s) | peak (GiB) | solves | worst flex residual | vs plain |")
+    lines = [head, "|" + "---|" * 12]
     plain = {r["n"]: r["total_s"] for r in rows if r.get("method") == "plain" and "total_s" in r}
     for r in rows:
         if "error" in r:
-            lines.append(f"| {r.get('n', '')} | | {r['method']} | failed: {r['error']} |||||||")
+            lines.append(f"| {r.get('n', '')} | | {r['method']} | failed: {r['error']} ||||||||")
             continue
 
         def fmt(key, spec=".1f", r=r):
@@ -214,7 +217,7 @@ def table(rows: list[dict]) -> str:
         ratio = plain.get(r["n"])
         lines.append(f"| {r['n']} | {r['model']} | {r['method']} | {r['backend']} | "
                      f"{fmt('factorisation_s')} | {fmt('eigensolve_s')} | {fmt('total_s')} | "
-                     f"{fmt('peak_gib', '.2f')} | {r.get('solves') or ''} | "
+                     f"{fmt('cpu_s')} | {fmt('peak_gib', '.2f')} | {r.get('solves') or ''} | "
                      f"{fmt('worst_flex_residual', '.1e')} | "
                      f"{'' if ratio is None else format(ratio / r['total_s'], '.1f') + 'x'} |")
     return "\n".join(lines)
