@@ -24,8 +24,9 @@ whose largest ``theta`` are the lowest ``omega^2``. Methods:
     and checked like every other method's.
 
 Every method ends the same way (:func:`_finish`): rigid-body modes are those with
-``|omega^2| < rigid_tol |sigma|``; the rigid block is refined by inverse iteration so it spans the
-null space of ``K`` to round-off; flexible modes are projected ``M``-orthogonal to it and
+``|omega^2| < rigid_tol |sigma|``; one inverse iteration with the factor on the whole block makes
+the rigid block span the null space of ``K`` to round-off and removes high-frequency error from
+the flexible modes, which are then projected ``M``-orthogonal to the rigid block and
 Rayleigh-Ritz refined; every residual is measured and checked.
 """
 
@@ -71,15 +72,17 @@ class Modes:
         Flexible: ``||K phi - omega^2 M phi|| / ||K phi||``; rigid: ``||K phi|| / (||K|| ||phi||)``
         with ``||K||`` the largest absolute row sum.
     timings_s : dict
-        Seconds per stage (``factorisation``, ``eigensolve``, ``refine``, ``residuals``, ``total``).
+        Seconds per stage: ``factorisation`` (absent when a factor was passed in), ``eigensolve``,
+        ``refine`` (refinement, Rayleigh-Ritz and residuals), ``total``.
     sigma : float or None
         The shift of the factor (``None`` for the dense and LOBPCG paths).
     factor : Factor or None
         The factorisation of ``K - sigma M``: pass it on to static solves to reuse it.
     method : str
     info : dict
-        Solver counters: ``solves`` (right-hand sides), ``block_solves``, ``basis``, ``restarts``,
-        ``iterations``.
+        Solver counters: ``solves`` (right-hand sides), ``block_solves``, ``solve_s`` (time in
+        them), ``basis``, ``restarts``, ``converged`` (Lanczos); ``iterations`` (LOBPCG);
+        ``finish_solves`` (right-hand sides of the refinement).
     """
 
     omega2: np.ndarray
@@ -120,11 +123,15 @@ def max_eigenvalue_bound(K, M) -> float:
 def default_shift(K, M) -> float:
     """A negative shift ``sigma = -1e-9 * omega^2_max`` (estimate :func:`max_eigenvalue_bound`).
 
-    ``K - sigma M`` then has a condition number near ``1e9`` whatever the mesh: far enough from
-    singular for an accurate Cholesky factor, and (because rigid-body directions are deflated by
-    reorthogonalisation and the rigid block is refined) as close to zero as the method tolerates,
-    so the lowest flexible modes stay well separated after the spectral transformation. A shift
-    far *below* the lowest flexible eigenvalue costs little; one far above it slows convergence.
+    ``K - sigma M`` then has a condition number near ``1e9`` whatever the mesh. Without a
+    factorisation the lowest flexible eigenvalue is unknown; erring small is the safe side: a
+    shift far above the wanted eigenvalues bunches their ``theta = 1/(omega^2 - sigma)`` together
+    and convergence slows, while one far below them costs accuracy (round-off ``eps/|sigma|`` in
+    the rigid-body cluster), which locking and the final inverse iteration recover: residuals
+    stay near 1e-7 even at ``omega_1^2 / |sigma| = 5e6``, and near 1e-10 when ``|sigma|`` is
+    within a few decades of ``omega_1^2``. This default lands about one decade below the first
+    flexible mode of the benchmark shell cylinders and five below that of a chunky solid tube;
+    pass ``frequency=`` (or ``sigma=``) when the first flexible frequency is known.
     """
     return -1e-9 * max_eigenvalue_bound(K, M)
 
