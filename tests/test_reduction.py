@@ -26,6 +26,7 @@ from reduction import projection, statics
 from reduction.export import load_component, save_component, state_space
 from reduction.reassembly import reassemble
 from reduction.study import METHODS, run_study, settings_of
+from reduction.system import assemble
 
 NEL = 100  # rotor 6 (4 NEL + 1) = 2406 DOFs, stator 6 (3 NEL + 1) = 1806 DOFs
 DESIGN = (0.0, 120.0, 240.0)
@@ -51,21 +52,23 @@ def assert_kept_exact(entry, method):
     assert me["kept_min_mac"] > MAC, f"{method} at {entry['at']}: MAC {me['kept_min_mac']}"
 
 
+QUICK = {"responses": False}  # no FRFs and transmission zeros: not what these tests check
+
+
 @pytest.fixture(scope="module")
 def free():
     """The free-free spinner, composite set from three angles, checked at two more."""
     system = spacecraft(NEL, clock=DESIGN, evaluate=UNSEEN, count=4)
-    return system, run_study(system)
+    return system, run_study(system, QUICK)
 
 
 @pytest.fixture(scope="module")
 def stand():
     """The spinner on a test stand, one flexible mode per angle: own and one-angle projection."""
-    out = {}
-    for proj in ("own", "clock=120"):
-        system = spacecraft(NEL, clock=(0.0, 60.0, 120.0), count=1, fixed_base=True)
-        out[proj] = (system, run_study(system, {"projection": proj}))
-    return out
+    system = spacecraft(NEL, clock=(0.0, 60.0, 120.0), count=1, fixed_base=True)
+    own = run_study(system, QUICK)
+    paper = run_study(system, {**QUICK, "projection": "clock=120"}, full=own.full)
+    return {"own": (system, own), "clock=120": (system, paper)}
 
 
 # -- the model is one where exactness means something ------------------------------------------
@@ -154,20 +157,46 @@ def random_models(draw):
                          count=count, evaluate=1)
 
 
+def gain_matrix(system, gains) -> np.ndarray:
+    return np.array([[gains[o.name][i.name] for i in system.inputs] for o in system.outputs])
+
+
+def scaled_gain_errors(system, entry, fo) -> dict:
+    """``|E_r - E| / sqrt((H F_e H^T)_ii (G^T F_e G)_jj)`` per method, ``F_e`` from dense modes.
+
+    The denominator bounds ``|E_ij| = |h_i^T F_e g_j|`` (Cauchy-Schwarz, ``F_e`` semidefinite):
+    a pair whose gain happens to nearly vanish at an angle (-1e-8 against 2e-5 for the other
+    output) is measured on the scale of its output and input, not on its own near-zero value.
+    """
+    asm = assemble(system, fo.config)  # the study drops the full-order matrices after use
+    w, Phi = sla.eigh(asm.K.toarray(), asm.M.toarray())
+    nr = system.expected_rigid()
+    G, H = asm.G.toarray(), asm.H.toarray()
+    hf = H @ Phi[:, nr:] / np.sqrt(w[nr:])
+    gf = G.T @ Phi[:, nr:] / np.sqrt(w[nr:])
+    scale = np.sqrt(np.outer(np.sum(hf**2, axis=1), np.sum(gf**2, axis=1)))
+    E = gain_matrix(system, entry["full"]["pseudo_static_gain"])
+    assert np.all(np.abs(E) <= scale * (1 + 1e-9))
+    return {m: float(np.max(np.abs(gain_matrix(system, me["pseudo_static_gain"]) - E) / scale))
+            for m, me in entry["methods"].items()}
+
+
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(system=random_models())
 def test_random_models_kept_modes_exact_and_epa_statically_complete(system):
-    study = run_study(system)
+    study = run_study(system, QUICK)
     expected = system.expected_rigid()
-    for entry in study.summary["results"]:
+    for entry, fo in zip(study.summary["results"], study.fulls, strict=True):
+        assert entry["at"] == fo.config
         assert entry["full"]["rigid_body_modes"] == expected
+        err = scaled_gain_errors(system, entry, fo)
         for method, me in entry["methods"].items():
             assert me["rigid_body_modes"] == expected
             if entry["design"]:
                 assert_kept_exact(entry, method)
                 if method != "pa":
-                    assert gain_error(me) < GAIN, (method, entry["at"], gain_error(me))
-        assert gain_error(entry["methods"]["epa-component"]) < GAIN
+                    assert err[method] < GAIN, (method, entry["at"], err)
+        assert err["epa-component"] < GAIN, (entry["at"], err)
 
 
 # -- export --------------------------------------------------------------------------------------
@@ -216,7 +245,7 @@ def tiny():
                                        {"selection_band_hz": [1e5, 2e5]}])
 def test_selection_that_keeps_nothing_is_an_error(tiny, overrides):
     with pytest.raises(fe.ModelError, match=r"selection keeps no flexible mode"):
-        run_study(tiny, overrides)
+        run_study(tiny, {**QUICK, **overrides})
 
 
 def test_unknown_method_is_an_error(tiny):
@@ -234,7 +263,7 @@ def test_unknown_method_is_an_error(tiny):
 def test_projection_configuration_that_is_not_a_design_one_is_an_error(tiny, projection,
                                                                        message):
     with pytest.raises(fe.ModelError, match=message):
-        run_study(tiny, {"projection": projection, "methods": ["pa"]})
+        run_study(tiny, {**QUICK, "projection": projection, "methods": ["pa"]})
 
 
 def test_component_whose_projected_basis_is_empty_is_an_error(tiny):
