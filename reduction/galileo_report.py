@@ -137,6 +137,11 @@ def markdown(system, size, own, paper, figs, summary) -> str:
           f"clock = 0, 60, ..., 300 deg, {S['settings']['count']} flexible modes per angle by MIC; "
           f"{system.response.get('damping', 0.0025) * 100:g}% modal damping; band "
           f"{system.response.get('band_hz')} Hz.", ""]
+    cs = S.get("composite_set", {})
+    if cs:
+        L += [f"Composite set: {cs['rigid']} rigid-body modes + {cs['selected_total']} selected "
+              f"flexible modes ({', '.join(map(str, cs['selected_per_configuration']))} per design "
+              "angle), each projected with its own angle's P_c (the paper: 8 + 20).", ""]
     L += ["## Table 1: pseudo-static gain x 1e7 (rad/Nm), own-configuration projection", "",
           "| clock | full | " + " | ".join(f"{m} | rel. err." for m in methods)
           + " | paper full | paper EP&A | paper P&A |",

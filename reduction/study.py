@@ -350,6 +350,11 @@ def run_study(system: System, overrides: dict | None = None, progress=None,
                                        "parts": b.parts}
                                    for n, b in per_method[m]["bases"].items()}
                                for m in s["methods"]},
+        "composite_set": {
+            "rigid": int(fulls[0].modes.n_rigid) if fulls else 0,
+            "selected_per_configuration": [int(len(fo.selected)) for fo in fulls],
+            "selected_total": int(sum(len(fo.selected) for fo in fulls)),
+        },
         "results": results,
         "timings_s": {**timings, "per_configuration": [
             {"at": fo.config, **fo.timings_s} for fo in fulls + evfulls]},
