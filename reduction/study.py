@@ -30,6 +30,7 @@ DEFAULTS = {
     "projection": "own",  # or "clock=300": the paper's one-angle variant
     "svd_rtol": 1e-8,
     "residual_at": "all",  # EP&A system level: residual vectors at all design configurations
+    "responses": True,  # full-order FRF and zeros at every configuration
     "frf_points": 400,
     "frf_range_hz": [0.1, 100.0],
 }
@@ -121,7 +122,7 @@ def full_order(system: System, config: dict, s: dict, progress=None) -> FullOrde
                            threshold=s["threshold"], band_hz=band)
     fo = FullOrder(config, asm, md, gain, sel, score, F_e_G, t)
     fo.X_targets = np.asarray(asm.P @ md.Phi[:, sel])
-    if s.get("responses", True):
+    if s["responses"]:
         t0 = time.perf_counter()
         rband = system.response.get("band_hz", [0.0, 10.0])
         fl = slice(md.n_rigid, None)
