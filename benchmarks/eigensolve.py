@@ -17,6 +17,7 @@ memory and the worst residual. Usage::
 
     python benchmarks/eigensolve.py                  # 1e4 and 1e5 DOFs
     python benchmarks/eigensolve.py --sizes 1e4 1e5 1e6
+    python benchmarks/eigensolve.py --repeat 3      # best of 3 (a shared machine)
 """
 
 from __future__ import annotations
@@ -230,6 +231,9 @@ def main(argv=None) -> None:
     ap.add_argument("--plain-max", type=float, default=3.5e5,
                     help="largest size for the plain SuperLU eigsh (its factor outgrows memory)")
     ap.add_argument("--backend", default="auto")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="runs per case, alternating methods; the fastest is reported (other "
+                         "processes on a shared machine only ever slow a run down)")
     ap.add_argument("--cache", type=Path, default=Path(os.environ.get("EPA_BENCH_CACHE",
                                                                       "/tmp/epa-bench")))
     ap.add_argument("--worker", nargs=2, metavar=("DOFS", "METHOD"), help=argparse.SUPPRESS)
@@ -239,14 +243,19 @@ def main(argv=None) -> None:
         return
     rows = []
     for dofs in a.sizes:
-        for method in a.methods:
-            if method == "plain" and dofs > a.plain_max:
-                print(f"{dofs:.0e} DOFs: plain eigsh skipped (SuperLU's fill does not fit in "
-                      "memory at this size)", file=sys.stderr)
-                continue
-            r = spawn(dofs, method, a.cache, a.backend)
-            print(json.dumps({k: v for k, v in r.items() if k != "f_hz"}), file=sys.stderr)
-            rows.append(r)
+        methods = [m for m in a.methods if m != "plain" or dofs <= a.plain_max]
+        if len(methods) < len(a.methods):
+            print(f"{dofs:.0e} DOFs: plain eigsh skipped (SuperLU's fill does not fit in "
+                  "memory at this size)", file=sys.stderr)
+        runs = {m: [] for m in methods}
+        for _ in range(a.repeat):  # alternate, so that a busy spell hits every method alike
+            for method in methods:
+                r = spawn(dofs, method, a.cache, a.backend)
+                print(json.dumps({k: v for k, v in r.items() if k != "f_hz"}), file=sys.stderr)
+                runs[method].append(r)
+        for method in methods:
+            ok = [r for r in runs[method] if "total_s" in r]
+            rows.append(min(ok, key=lambda r: r["total_s"]) if ok else runs[method][0])
     print(table(rows))
     for dofs in a.sizes:  # the methods must agree on the spectrum
         fs = [np.array(r["f_hz"]) for r in rows if "f_hz" in r and abs(r["n"] / dofs - 1) < 0.2]

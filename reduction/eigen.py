@@ -149,7 +149,8 @@ def _log(verbose: bool, msg: str) -> None:
 
 def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passes: int = 2,
                       MX=None, with_mx: bool = False):
-    """``M``-orthonormalise the columns of ``X`` (SVQB, twice): ``X = Q R``, ``Q^T M Q = I``.
+    """``M``-orthonormalise the columns of ``X`` (SVQB, repeated while needed, at most ``passes``
+    times): ``X = Q R``, ``Q^T M Q = I``.
 
     ``MX`` (``M X``, if known) is carried along, so no product with ``M`` is needed; with
     ``with_mx`` the result is ``(Q, R, M Q)``. Columns that are (numerically) dependent are
@@ -160,12 +161,14 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
     p = X.shape[1]
     R = np.eye(p)
     if MX is None:
-        MX = M @ X
+        MX = _dot(M, X)
     if p == 0:
         return (X, R, MX) if with_mx else (X, R)
-    for _ in range(passes):
+    for k in range(passes):
         G = X.T @ MX
         G = 0.5 * (G + G.T)
+        if k and np.abs(G - np.eye(p)).max() < 1e-13:  # already orthonormal to round-off
+            break
         d = np.sqrt(np.maximum(np.diag(G), 1e-300))
         w, V = np.linalg.eigh(G / np.outer(d, d))
         bad = w <= drop_tol * max(w.max(), 1e-300)
@@ -182,10 +185,15 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
             Z = rng.standard_normal((X.shape[0], int(bad.sum())))
             for B in (basis, X[:, ~bad]):
                 if B is not None and B.shape[1]:
-                    Z -= B @ (B.T @ (M @ Z))
+                    Z -= B @ (B.T @ _dot(M, Z))
             X[:, bad] = _m_orthonormalize(Z, M, drop_tol, rng, passes=2)[0]
-            MX[:, bad] = M @ X[:, bad]
+            MX[:, bad] = _dot(M, X[:, bad])
     return (X, R, MX) if with_mx else (X, R)
+
+
+def _dot(A, X: np.ndarray) -> np.ndarray:
+    """``A @ X`` for sparse ``A``: scipy's CSR product is 2-3x faster on a C-ordered block."""
+    return A @ np.ascontiguousarray(X)
 
 
 def _start_block(n: int, p: int, seed: int = 0) -> np.ndarray:
@@ -221,7 +229,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
     Q = np.zeros((n, max_basis + p), order="F")
     H = np.zeros((max_basis + p, max_basis + p))
     rng = np.random.default_rng(seed + 1)
-    X0 = factor.solve(M @ _start_block(n, p, seed))  # one solve: start in the range of OP
+    X0 = factor.solve(_dot(M, _start_block(n, p, seed)))  # one solve: start in the range of OP
     Q[:, :p], _, MQj = _m_orthonormalize(X0, M, rng=rng, with_mx=True)
     MQprev = None
     theta_locked = np.zeros(0)
@@ -236,7 +244,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
         t_solve += time.perf_counter() - t
         solves += p
         block_solves += 1
-        MW = M @ W
+        MW = _dot(M, W)
         lo = max(0, m - p) if MQprev is not None else m
         Ql = Q[:, lo:m + p]
         MQl = MQj if MQprev is None else np.hstack([MQprev, MQj])
@@ -251,7 +259,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
             h = basis.T @ MW
             W -= basis @ h
             coef += h
-            MW = M @ W
+            MW = _dot(M, W)
             if np.all(np.linalg.norm(W, axis=0) > 0.5 * before):
                 break
         Wq, R, MWq = _m_orthonormalize(W, M, rng=rng, basis=basis, MX=MW, with_mx=True)
@@ -320,8 +328,8 @@ def _rayleigh_ritz(K, M, X):
 
     Returns ``omega2``, ``X S``, ``K X S``, ``M X S``: the products serve the residuals too.
     """
-    KX = K @ X
-    MX = M @ X
+    KX = _dot(K, X)
+    MX = _dot(M, X)
     Kp = X.T @ KX
     Mp = X.T @ MX
     w, S = sla.eigh(0.5 * (Kp + Kp.T), 0.5 * (Mp + Mp.T))
@@ -345,7 +353,7 @@ def _finish(K, M, omega2, X, *, sigma_ref: float, rigid_tol: float, factor, refi
     omega2, X = omega2[order], X[:, order]
     n_rigid = int(np.sum(np.abs(omega2) < rigid_tol * abs(sigma_ref)))
     for _ in range(refine_steps if factor is not None else 0):
-        X = factor.solve(M @ X)
+        X = factor.solve(_dot(M, X))
     Xr, _, MXr = _m_orthonormalize(X[:, :n_rigid], M, with_mx=True)
     Xf = X[:, n_rigid:]
     if n_rigid:
@@ -355,7 +363,7 @@ def _finish(K, M, omega2, X, *, sigma_ref: float, rigid_tol: float, factor, refi
     k_norm = float(abs(K).sum(axis=1).max())
     kx = np.maximum(np.linalg.norm(KXf, axis=0), 1e-300)
     res_f = np.linalg.norm(KXf - MXf * wf, axis=0) / kx
-    res_r = np.linalg.norm(K @ Xr, axis=0) / np.maximum(k_norm * np.linalg.norm(Xr, axis=0),
+    res_r = np.linalg.norm(_dot(K, Xr), axis=0) / np.maximum(k_norm * np.linalg.norm(Xr, axis=0),
                                                         1e-300)
     # round-off floor of the flexible measure: eps ||K|| ||x|| / ||K x||
     floor_f = np.finfo(float).eps * k_norm * np.linalg.norm(Xf, axis=0) / kx
@@ -569,7 +577,7 @@ def _lobpcg(K, M, count, sigma, near_null, maxiter, target, seed, verbose, chunk
                 _log(verbose, f"lobpcg stopped after {done} iterations: {exc}")
                 break
         done += it
-        KX, MX = K @ X[:, :count], M @ X[:, :count]
+        KX, MX = _dot(K, X[:, :count]), _dot(M, X[:, :count])
         xn = np.linalg.norm(X[:, :count], axis=0)
         scale = np.maximum(np.linalg.norm(KX, axis=0), 1e-8 * k_norm * xn)
         rel = np.linalg.norm(KX - MX * w[:count], axis=0) / scale
