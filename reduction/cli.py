@@ -82,6 +82,9 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--no-paper-variant", action="store_true",
                    help="skip the second study (projection at 300 deg)")
     g.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    g.add_argument("--zeros-at", choices=["all", "design", "none"], default=None,
+                   help="full-order transmission zeros at all angles (default), design angles "
+                        "only (default for large) or none")
     g.set_defaults(run=_galileo)
     return parser
 
@@ -125,7 +128,8 @@ def _galileo(args) -> int:
         _progress(f"wrote {Path(args.write_model) / 'system.toml'} and its components")
         return EXIT_OK
     summary = galileo_job(args.size, args.out, _progress,
-                          paper_variant=not args.no_paper_variant, plots=not args.no_plots)
+                          paper_variant=not args.no_paper_variant, plots=not args.no_plots,
+                          zeros_at=args.zeros_at)
     _progress(f"wrote {Path(args.out) / 'report.md'} ({summary['timings_s']['total']:.1f} s)")
     return EXIT_OK
 

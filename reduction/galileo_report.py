@@ -26,8 +26,15 @@ PAPER_TABLE1 = {0: (26.125, 26.084, 4.985), 60: (14.572, 14.718, 7.947),
 
 
 def galileo_job(size: str = "small", out="galileo-out", progress=None, paper_variant=True,
-                plots=True) -> dict:
-    """Build the model, run both studies, write ``out/report.md`` and ``out/summary.json``."""
+                plots=True, zeros_at: str | None = None) -> dict:
+    """Build the model, run both studies, write ``out/report.md`` and ``out/summary.json``.
+
+    ``zeros_at``: where the full-order transmission zeros are computed ("all", "design",
+    "none"); default "all", but "design" for ``large`` (at 1e6 DOFs each zero solve is a second
+    large eigenproblem per angle).
+    """
+    if zeros_at is None:
+        zeros_at = "design" if size == "large" else "all"
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -37,12 +44,13 @@ def galileo_job(size: str = "small", out="galileo-out", progress=None, paper_var
     if progress:
         progress(f"galileo {size}: " + ", ".join(f"{n} {c.n} DOFs"
                                                   for n, c in system.components.items()))
-    own = reduce_job(system, out / "own", None, progress, plots,
+    own = reduce_job(system, out / "own", {"zeros_at": zeros_at}, progress, plots,
                      title=f"Galileo-class model ({size}), own-configuration projection")
     paper = None
     if paper_variant:
         # same full-order results, projected the paper's way
-        paper = reduce_job(system, out / "paper-variant", {"projection": "clock=300"}, progress,
+        paper = reduce_job(system, out / "paper-variant", {"projection": "clock=300", "zeros_at": zeros_at},
+                           progress,
                            plots, title=f"Galileo-class model ({size}), paper's variant "
                                         "(projection at clock = 300 deg)", full=own.full)
     figs = paper_figures(system, own, paper, out) if plots else []

@@ -31,6 +31,7 @@ DEFAULTS = {
     "svd_rtol": 1e-8,
     "residual_at": "all",  # EP&A system level: residual vectors at all design configurations
     "responses": True,  # full-order FRF and zeros at every configuration
+    "zeros_at": "all",  # full-order transmission zeros at "all", "design" or "none" configurations
     "frf_points": 400,
     "frf_range_hz": [0.1, 100.0],
 }
@@ -84,7 +85,8 @@ class FullOrder:
     zeros_error: str | None = None
 
 
-def full_order(system: System, config: dict, s: dict, progress=None) -> FullOrder:
+def full_order(system: System, config: dict, s: dict, progress=None,
+               design: bool = True) -> FullOrder:
     """Assemble, solve modes, pseudo-static gain, MIC selection, FRF and zeros at one angle.
 
     Everything the comparisons need later is computed here, so that the large operators (``K``,
@@ -132,8 +134,12 @@ def full_order(system: System, config: dict, s: dict, progress=None) -> FullOrde
                                     residual=np.asarray(asm.H @ R))
         t["frf"] = time.perf_counter() - t0
         t0 = time.perf_counter()
+        want = {"all": True, "design": design, "none": False}.get(s["zeros_at"])
+        if want is None:
+            raise ModelError(f"[reduction] zeros_at must be 'all', 'design' or 'none', got "
+                             f"{s['zeros_at']!r}")
         try:
-            fo.zeros = _zeros(system, response, asm.K, asm.M, G, asm.H, rband)
+            fo.zeros = _zeros(system, response, asm.K, asm.M, G, asm.H, rband) if want else None
         except Exception as e:  # noqa: BLE001 - a failed zero solve must not lose the study
             fo.zeros, fo.zeros_error = None, f"{type(e).__name__}: {e}"
         t["zeros"] = time.perf_counter() - t0
@@ -307,7 +313,7 @@ def run_study(system: System, overrides: dict | None = None, progress=None,
     evals = system.evaluate_configurations()
     if full is None:
         fulls = [full_order(system, c, s, progress) for c in designs]
-        evfulls = [full_order(system, c, s, progress) for c in evals]
+        evfulls = [full_order(system, c, s, progress, design=False) for c in evals]
     else:
         fulls, evfulls = full
     timings["full_order"] = time.perf_counter() - t0
