@@ -341,14 +341,21 @@ class PardisoFactor(Factor):
     solve is one forward and one backward substitution, so solves are exactly symmetric and a
     block of right-hand sides costs one pass over the factor). Memory is released (phase -1) when
     the object is collected.
+
+    The factorisation runs on ``threads`` MKL threads (default ``MKL_NUM_THREADS`` or every
+    core), the solves on ``solve_threads`` (default ``EPA_SOLVE_THREADS`` or 1): on the shared
+    2-core machine the 18 block solves of a 1e6-DOF eigensolve took 34 s on one thread and 51 s
+    on two (a solve streams the factor; its per-supernode barriers suffer from any other load).
     """
 
     backend = "pardiso"
 
-    def __init__(self, A, spd: bool = True, threads: int | None = None):
+    def __init__(self, A, spd: bool = True, threads: int | None = None,
+                 solve_threads: int | None = None):
         A = _check_square(A)
         super().__init__(A.shape[0], spd)
         set_mkl_threads(threads)
+        self.solve_threads = max(1, int(solve_threads or os.environ.get("EPA_SOLVE_THREADS", 1)))
         n = self.n
         U = sp.triu(A, format="csr")
         U.sum_duplicates()  # also sorts the column indices
@@ -403,8 +410,12 @@ class PardisoFactor(Factor):
     def _solve(self, b):
         b = np.array(b, dtype=np.float64, order="F")  # a copy: PARDISO may write to b
         x = np.zeros_like(b, order="F")
-        err = _pardiso_call(self._pt, self._mtype, 33, self.n, self._a, self._ia, self._ja,
-                            self._iparm, nrhs=b.shape[1], b=b, x=x)
+        prev = _MKL.MKL_Set_Num_Threads_Local(ctypes.c_int(self.solve_threads))
+        try:
+            err = _pardiso_call(self._pt, self._mtype, 33, self.n, self._a, self._ia, self._ja,
+                                self._iparm, nrhs=b.shape[1], b=b, x=x)
+        finally:
+            _MKL.MKL_Set_Num_Threads_Local(ctypes.c_int(prev))
         if err:
             raise FactorizationError(f"PARDISO solve failed: error {err}, "
                                      f"{_PARDISO_ERRORS.get(err, 'unknown error')}")
