@@ -295,7 +295,8 @@ def _bordered_operator(factor, g, h):
     return apply, hu, u
 
 
-def _sparse_zeros(K, M, g, h, band, symmetric, sigma, count, zero_tol, backend) -> Zeros:
+def _sparse_zeros(K, M, g, h, band, symmetric, sigma, count, zero_tol, backend,
+                  factor=None) -> Zeros:
     """Zeros nearest ``sigma`` by shift-invert Arnoldi/Lanczos on the bordered pencil.
 
     ``h = g``: the operator is M-self-adjoint and ``eigsh`` is used with ``sigma = -lambda_hi``
@@ -309,9 +310,11 @@ def _sparse_zeros(K, M, g, h, band, symmetric, sigma, count, zero_tol, backend) 
     lo, hi = band
     if sigma is None:
         sigma = -hi if symmetric else 0.25 * (np.sqrt(lo) + np.sqrt(hi)) ** 2 * (1 + 1 / np.pi**4)
+    given = factor
     for attempt in range(4):  # a shift on a pole or on a zero is moved a little
         try:
-            factor = factorize((K - sigma * M).tocsr(), backend=backend, spd=sigma < 0)
+            if given is None or attempt > 0:
+                factor = factorize((K - sigma * M).tocsr(), backend=backend, spd=sigma < 0)
             apply, hu, u = _bordered_operator(factor, g, h)
         except FactorizationError:
             hu, u = 0.0, np.zeros(n)
@@ -340,7 +343,8 @@ def _sparse_zeros(K, M, g, h, band, symmetric, sigma, count, zero_tol, backend) 
 
 
 def transmission_zeros(K, M, g, h, band_hz, *, method: str = "auto", sigma: float | None = None,
-                       count: int | None = None, zero_tol: float = 1e-8, backend: str = "auto"):
+                       count: int | None = None, zero_tol: float = 1e-8, backend: str = "auto",
+                       factor=None):
     """Zeros inside ``band_hz`` of ``h (K - w^2 M)^-1 g``, computed for the model itself.
 
         [[K, g], [h, 0]] [x; mu] = w^2 [[M, 0], [0, 0]] [x; mu]
@@ -360,6 +364,9 @@ def transmission_zeros(K, M, g, h, band_hz, *, method: str = "auto", sigma: floa
     method : "sparse" (shift-invert ``eigsh``/``eigs`` on the bordered pencil), "dense" (QZ) or
         "auto" (dense below 400 DOFs or for dense ``K``).
     sigma : shift for "sparse" (default: below the band for ``h = g``, inside it otherwise).
+    factor : a factorisation of ``K - sigma M`` (with ``sigma`` given) to reuse, e.g. the
+        eigensolve's: a negative shift with ``|sigma|`` of the band's order still finds every zero
+        in the band, since the search disc ``|lambda - sigma| <= |sigma| + lambda_hi`` holds it.
     count : first guess of the number of zeros nearest ``sigma`` to ask ARPACK for (doubled until
         the band is covered; default 16).
     zero_tol : zeros with ``|w^2| <= zero_tol w_hi^2`` are rigid-body modes the pair does not see:
@@ -387,7 +394,7 @@ def transmission_zeros(K, M, g, h, band_hz, *, method: str = "auto", sigma: floa
                 row.append(_dense_zeros(K, M, gj, hi, band, symmetric, zero_tol))
             else:
                 row.append(_sparse_zeros(K, M, gj, hi, band, symmetric, sigma, count, zero_tol,
-                                         backend))
+                                         backend, factor if sigma is not None else None))
         out.append(row)
     if G.shape[1] == 1 and Hm.shape[0] == 1:
         return out[0][0]

@@ -139,7 +139,8 @@ def full_order(system: System, config: dict, s: dict, progress=None,
             raise ModelError(f"[reduction] zeros_at must be 'all', 'design' or 'none', got "
                              f"{s['zeros_at']!r}")
         try:
-            fo.zeros = _zeros(system, response, asm.K, asm.M, G, asm.H, rband) if want else None
+            fo.zeros = _zeros(system, response, asm.K, asm.M, G, asm.H, rband,
+                              md) if want else None
         except Exception as e:  # noqa: BLE001 - a failed zero solve must not lose the study
             fo.zeros, fo.zeros_error = None, f"{type(e).__name__}: {e}"
         t["zeros"] = time.perf_counter() - t0
@@ -153,14 +154,22 @@ def full_order(system: System, config: dict, s: dict, progress=None,
 
 
 def _elastic(asm, md, Phi_r, G) -> np.ndarray:
-    """``F_e G``, reusing the eigensolve's factorisation of ``K - sigma M`` when there is one."""
+    """``F_e G``, reusing the eigensolve's factorisation of ``K - sigma M`` when there is one.
+
+    With the computed modes deflated, ``F_e G = Phi_f Lambda_f^-1 Phi_f^T G + Y`` where ``Y``
+    solves ``K Y = (I - M Phi Phi^T) G`` on the M-orthogonal complement of all computed modes
+    ``Phi``: preconditioned by ``(K - sigma M)^-1`` its condition number is
+    ``1 + |sigma| / omega_(k+1)^2`` instead of ``1 + |sigma| / omega_1^2``, so a few solves do.
+    """
     factor = getattr(md, "factor", None)
     sigma = getattr(md, "sigma", None)
     if factor is not None and sigma is not None and sigma < 0:
         try:
-            X = statics.elastic_flexibility_apply(asm.K, asm.M, Phi_r, G, factor=factor,
+            Y = statics.elastic_flexibility_apply(asm.K, asm.M, md.Phi, G, factor=factor,
                                                   method="shifted", sigma=sigma)
-            return X.reshape(asm.n, -1)
+            fl = slice(md.n_rigid, None)
+            Pf = md.Phi[:, fl]
+            return Pf @ ((Pf.T @ G) / md.omega2[fl][:, None]) + Y.reshape(asm.n, -1)
         except statics.ConvergenceError:
             pass  # fall back to the support method's own factorisation
     return statics.elastic_flexibility_apply(asm.K, asm.M, Phi_r, G).reshape(asm.n, -1)
@@ -457,7 +466,7 @@ def json_key(config: dict) -> str:
     return ",".join(f"{k}={float(v):g}" for k, v in sorted(config.items()))
 
 
-def _zeros(system, response, K, M, G, H, band) -> dict:
+def _zeros(system, response, K, M, G, H, band, md=None) -> dict:
     """``{output: {input: [zero frequencies in Hz]}}`` of the transmission zeros in the band."""
     out = {}
     G = np.asarray(G.toarray() if hasattr(G, "toarray") else G)
@@ -465,7 +474,10 @@ def _zeros(system, response, K, M, G, H, band) -> dict:
     for i in range(Hd.shape[0]):
         row = out[system.outputs[i].name] = {}
         for j in range(G.shape[1]):
-            z = response.transmission_zeros(K, M, G[:, j], Hd[i], band)
+            # reuse the eigensolve's factorisation of K - sigma M (sigma < 0) where there is one
+            f, sg = getattr(md, "factor", None), getattr(md, "sigma", None)
+            kw = {"sigma": sg, "factor": f} if f is not None and sg is not None and sg < 0 else {}
+            z = response.transmission_zeros(K, M, G[:, j], Hd[i], band, **kw)
             f = np.sqrt(np.abs(z.transmission)) / (2 * np.pi)
             # zeros at w = 0 (rigid-body modes the pair does not see) come out at round-off
             # level; they are not part of the band's zero pattern
