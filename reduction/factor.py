@@ -1,6 +1,6 @@
 """Sparse factorisation backends behind one interface, chosen here and nowhere else.
 
-    A = L D L^T (PARDISO, CHOLMOD) or P_r A P_c = L U (SuperLU),   x = A^{-1} b
+    P A P^T = L L^T or L D L^T (PARDISO, CHOLMOD),   P_r A P_c = L U (SuperLU),   x = A^{-1} b
 
 :func:`factorize` returns a :class:`Factor` with ``solve(b)`` for ``b`` of shape ``(n,)`` or
 ``(n, k)``; a block of right-hand sides is solved in one call (one pass over the factor), which is
@@ -18,6 +18,8 @@ what makes block eigensolvers cheap. Backends, probed once at import:
 
 ``"auto"`` takes the first available in the order pardiso, cholmod, superlu; the environment
 variable ``EPA_FACTOR`` (``superlu``, ``pardiso``, ``cholmod``, ``auto``) overrides ``"auto"``.
+Threads: :func:`blas_threads` keeps OpenBLAS to one thread beside MKL's (measured: two OpenBLAS
+threads made a 1e5-DOF block Lanczos 3x slower here); see :class:`PardisoFactor` for MKL's.
 """
 
 from __future__ import annotations
