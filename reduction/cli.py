@@ -85,6 +85,9 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--zeros-at", choices=["all", "design", "none"], default=None,
                    help="full-order transmission zeros at all angles (default), design angles "
                         "only (default for large) or none")
+    g.add_argument("--evaluate-step", type=float, default=None, metavar="DEG",
+                   help="check the reduced models every DEG degrees between the design angles "
+                        "(default 15; 30 for large)")
     g.set_defaults(run=_galileo)
     return parser
 
@@ -129,7 +132,7 @@ def _galileo(args) -> int:
         return EXIT_OK
     summary = galileo_job(args.size, args.out, _progress,
                           paper_variant=not args.no_paper_variant, plots=not args.no_plots,
-                          zeros_at=args.zeros_at)
+                          zeros_at=args.zeros_at, evaluate_step=args.evaluate_step)
     _progress(f"wrote {Path(args.out) / 'report.md'} ({summary['timings_s']['total']:.1f} s)")
     return EXIT_OK
 

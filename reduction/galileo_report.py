@@ -26,21 +26,29 @@ PAPER_TABLE1 = {0: (26.125, 26.084, 4.985), 60: (14.572, 14.718, 7.947),
 
 
 def galileo_job(size: str = "small", out="galileo-out", progress=None, paper_variant=True,
-                plots=True, zeros_at: str | None = None) -> dict:
+                plots=True, zeros_at: str | None = None,
+                evaluate_step: float | None = None) -> dict:
     """Build the model, run both studies, write ``out/report.md`` and ``out/summary.json``.
 
     ``zeros_at``: where the full-order transmission zeros are computed ("all", "design",
     "none"); default "all", but "design" for ``large`` (at 1e6 DOFs each zero solve is a second
     large eigenproblem per angle).
+    ``evaluate_step``: the in-between angles are every this many degrees (default 15; 30 for
+    ``large``, whose 24 full-order eigensolves at 1e6 DOFs do not fit in half an hour here).
     """
     if zeros_at is None:
         zeros_at = "design" if size == "large" else "all"
+    if evaluate_step is None:
+        evaluate_step = 30.0 if size == "large" else 15.0
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     timings = {}
     system = galileo_system(size, timings=timings) if _takes_timings() else galileo_system(size)
     timings["build_s"] = time.perf_counter() - t0
+    design = set(system.configurations.get("clock", []))
+    system.evaluate = {"clock": [float(a) for a in np.arange(0.0, 360.0, evaluate_step)
+                                 if not any(abs(a - d) < 1e-9 for d in design)]}
     if progress:
         progress(f"galileo {size}: " + ", ".join(f"{n} {c.n} DOFs"
                                                   for n, c in system.components.items()))

@@ -80,6 +80,7 @@ class FullOrder:
     F_e_G: np.ndarray  # n x a inertia-relief static response
     timings_s: dict = field(default_factory=dict)
     X_targets: np.ndarray | None = None  # selected modes on the stacked component DOFs
+    selected_local: np.ndarray | None = None  # columns of the trimmed modes.Phi that are selected
     frf: np.ndarray | None = None  # (nf, m, a) modal + residual FRF
     zeros: dict | None = None
     zeros_error: str | None = None
@@ -144,9 +145,14 @@ def full_order(system: System, config: dict, s: dict, progress=None,
         except Exception as e:  # noqa: BLE001 - a failed zero solve must not lose the study
             fo.zeros, fo.zeros_error = None, f"{type(e).__name__}: {e}"
         t["zeros"] = time.perf_counter() - t0
-    # drop the large operators: K, M and the factorisation are not needed any more
+    # drop the large operators: K, M and the factorisation are not needed any more, nor the
+    # modes that are neither rigid nor selected (at 1e6 DOFs each column is 8 MB)
     asm.K = asm.M = None
     md.factor = None
+    keep = np.concatenate([np.arange(md.n_rigid), sel])
+    md.Phi = md.Phi[:, keep] if design else None
+    md.kept_index = keep
+    fo.selected_local = np.arange(md.n_rigid, len(keep))
     if progress:
         progress(f"full order at {config}: {asm.n} DOFs, {md.n_rigid} rigid, "
                  f"{len(sel)} selected, {sum(t.values()):.1f} s")
@@ -180,10 +186,9 @@ def design_sets(fulls: list[FullOrder], method: str, s: dict):
     sets = []
     for fo in fulls:
         md = fo.modes
-        idx = np.concatenate([np.arange(md.n_rigid), fo.selected])
-        Phi = md.Phi[:, idx]
+        Phi = md.Phi  # rigid + selected (the rest was dropped after the full-order step)
         if method == "epa-system" and (s["residual_at"] == "all" or fo.config in s["residual_at"]):
-            Phi_kf = md.Phi[:, fo.selected]
+            Phi_kf = md.Phi[:, fo.selected_local]
             Phi_na = statics.truncation_residual(fo.F_e_G, Phi_kf, md.omega2[fo.selected],
                                                  fo.asm.G.toarray())
             Phi = np.hstack([Phi, Phi_na])
@@ -239,8 +244,7 @@ def compare(system, fo: FullOrder, reduced: dict[str, ReducedComponent], targets
     Q = rs.P @ Z[:, nr:]
     # V_c times its block of the reduced coordinates, stacked (no dense block-diagonal of V)
     Xr = np.vstack([reduced[n].V @ Q[rs.blocks[n]] for n in system.components])
-    Xf = fo.X_targets if np.array_equal(targets, fo.selected) else \
-        np.asarray(fo.asm.P @ fo.modes.Phi[:, targets])
+    Xf = fo.X_targets
     mac = mac_matrix(Xf, Xr, Mb) if len(targets) and Xr.shape[1] else np.zeros((len(targets), 0))
     kept, used = [], set()
     for i, ti in enumerate(targets):
