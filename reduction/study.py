@@ -7,6 +7,7 @@ This is what ``epa reduce`` runs. It returns plain data (a :class:`Study` with a
 
 from __future__ import annotations
 
+import gc
 import time
 from dataclasses import dataclass, field
 
@@ -148,7 +149,10 @@ def full_order(system: System, config: dict, s: dict, progress=None,
     # drop the large operators: K, M and the factorisation are not needed any more, nor the
     # modes that are neither rigid nor selected (at 1e6 DOFs each column is 8 MB)
     asm.K = asm.M = None
+    if md.factor is not None and hasattr(md.factor, "free"):
+        md.factor.free()  # PARDISO's memory now, not at some later garbage collection
     md.factor = None
+    gc.collect()
     keep = np.concatenate([np.arange(md.n_rigid), sel])
     md.Phi = md.Phi[:, keep] if design else None
     md.kept_index = keep
