@@ -149,8 +149,10 @@ def _log(verbose: bool, msg: str) -> None:
 
 def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passes: int = 2,
                       MX=None, with_mx: bool = False):
-    """``M``-orthonormalise the columns of ``X`` (SVQB, repeated while needed, at most ``passes``
-    times): ``X = Q R``, ``Q^T M Q = I``.
+    """``M``-orthonormalise the columns of ``X`` (SVQB, ``passes`` times): ``X = Q R``,
+    ``Q^T M Q = I``. The second pass is not skipped even when the carried ``M X`` says the block
+    is orthonormal already: that test sees the carried product, not ``M`` itself, and skipping
+    it cost the modes about 1e-8 of accuracy (captured-mode exactness tests caught it).
 
     ``MX`` (``M X``, if known) is carried along, so no product with ``M`` is needed; with
     ``with_mx`` the result is ``(Q, R, M Q)``. Columns that are (numerically) dependent are
@@ -164,11 +166,9 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
         MX = _dot(M, X)
     if p == 0:
         return (X, R, MX) if with_mx else (X, R)
-    for k in range(passes):
+    for _ in range(passes):
         G = X.T @ MX
         G = 0.5 * (G + G.T)
-        if k and np.abs(G - np.eye(p)).max() < 1e-13:  # already orthonormal to round-off
-            break
         d = np.sqrt(np.maximum(np.diag(G), 1e-300))
         w, V = np.linalg.eigh(G / np.outer(d, d))
         bad = w <= drop_tol * max(w.max(), 1e-300)
