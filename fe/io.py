@@ -151,18 +151,24 @@ _CELL_DIM = {"vertex": 0, "line": 1, "line3": 1, "triangle": 2, "triangle6": 2, 
 
 
 # -- entry points -------------------------------------------------------------------------------
+def read_toml(path, what: str = "file") -> dict:
+    """Parse a TOML file; a missing file, a syntax error or binary content is a ModelError."""
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"{path}: {what} not found")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ModelError(f"{path}: TOML syntax error: {e}") from None
+    except UnicodeDecodeError as e:
+        raise ModelError(f"{path}: not a text file: {e}") from None
+
+
 def read_component(path) -> Component:
     """Read a component TOML file (and the mesh file it names) into a :class:`fe.Component`."""
     path = Path(path)
     src = str(path)
-    if not path.is_file():
-        raise ModelError(f"{src}: component file not found")
-    try:
-        spec = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise ModelError(f"{src}: TOML syntax error: {e}") from None
-    except UnicodeDecodeError as e:
-        raise ModelError(f"{src}: not a text file: {e}") from None
+    spec = read_toml(path, "component file")
     spec.setdefault("name", path.stem)
     mesh = read_mesh(spec["mesh"], path.parent, src) if isinstance(spec.get("mesh"), str) else None
     return build_component(spec, mesh, src)

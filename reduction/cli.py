@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -158,14 +157,9 @@ def _modes(args) -> int:
 
 
 def _read_toml(path: Path) -> dict:
-    if not path.is_file():
-        raise ModelError(f"{path}: file not found")
-    try:
-        return tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise ModelError(f"{path}: TOML syntax error: {e}") from None
-    except UnicodeDecodeError as e:
-        raise ModelError(f"{path}: not a text file: {e}") from None
+    from fe.io import read_toml
+
+    return read_toml(path)
 
 
 def _solve(K, M, count, frequency):

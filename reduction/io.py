@@ -38,7 +38,6 @@
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -53,19 +52,14 @@ _TOP_KEYS = {"name", "components", "joint", "input", "output", "configurations",
 
 def read_system(path) -> System:
     """Read a system TOML file and the component files it names."""
+    from fe.io import read_component, read_toml
+
     path = Path(path)
     src = str(path)
-    if not path.is_file():
-        raise ModelError(f"{src}: system file not found")
-    try:
-        spec = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise ModelError(f"{src}: TOML syntax error: {e}") from None
+    spec = read_toml(path, "system file")
     comps = spec.get("components")
     if not isinstance(comps, dict) or not comps:
         raise ModelError(f"{src}: 'components' must be a table of name = \"file.toml\"")
-    from fe.io import read_component
-
     built = {}
     for name, file in comps.items():
         if not isinstance(file, str):
@@ -101,6 +95,23 @@ def _conn(ref, comps, src, item):
     return comp, conn
 
 
+def _signals(blocks: list, kind: str, key: str, components, src: str) -> list[Signal]:
+    """``[[input]]`` (``loads``) or ``[[output]]`` (``sensors``) blocks; a single ``at``/``dof``
+    stands for a list of one term."""
+    out = []
+    for i, s in enumerate(blocks):
+        name = s.get("name", f"{kind}{i + 1}")
+        item = f"[[{kind}]] {name!r}"
+        terms = s.get(key)
+        if terms is None and "at" in s:
+            terms = [{"at": s["at"], "dof": s.get("dof"), "value": s.get("value", 1.0)}]
+        if not terms:
+            raise ModelError(f"{src}: {item}: needs '{key}' (or 'at' and 'dof')")
+        out.append(Signal(name, [signal_terms(components, t.get("at"), t.get("dof"),
+                                              t.get("value", 1.0), src, item) for t in terms]))
+    return out
+
+
 def build_system(spec: dict, components: dict[str, Component], source: str = "<code>") -> System:
     """Build a :class:`System` from a parsed system spec and already built components."""
     src = source
@@ -128,29 +139,8 @@ def build_system(spec: dict, components: dict[str, Component], source: str = "<c
         if art is not None and not isinstance(art, str):
             raise ModelError(f"{src}: {item}: articulation must be a parameter name, got {art!r}")
         joints.append(Joint(name, a, b, axis, art, release, float(js.get("angle0", 0.0))))
-    inputs = []
-    for i, s in enumerate(spec.get("input", [])):
-        name = s.get("name", f"input{i + 1}")
-        item = f"[[input]] {name!r}"
-        loads = s.get("loads")
-        if loads is None and "at" in s:
-            loads = [{"at": s["at"], "dof": s.get("dof"), "value": s.get("value", 1.0)}]
-        if not loads:
-            raise ModelError(f"{src}: {item}: needs 'loads' (or 'at' and 'dof')")
-        inputs.append(Signal(name, [signal_terms(components, ld.get("at"), ld.get("dof"),
-                                                 ld.get("value", 1.0), src, item) for ld in loads]))
-    outputs = []
-    for i, s in enumerate(spec.get("output", [])):
-        name = s.get("name", f"output{i + 1}")
-        item = f"[[output]] {name!r}"
-        sensors = s.get("sensors")
-        if sensors is None and "at" in s:
-            sensors = [{"at": s["at"], "dof": s.get("dof"), "value": s.get("value", 1.0)}]
-        if not sensors:
-            raise ModelError(f"{src}: {item}: needs 'at' and 'dof' (or 'sensors')")
-        outputs.append(Signal(name, [signal_terms(components, t.get("at"), t.get("dof"),
-                                                  t.get("value", 1.0), src, item)
-                                     for t in sensors]))
+    inputs = _signals(spec.get("input", []), "input", "loads", components, src)
+    outputs = _signals(spec.get("output", []), "output", "sensors", components, src)
     params = sorted({j.articulation for j in joints if j.articulation})
     conf = dict(spec.get("configurations", {}))
     evaluate = conf.pop("evaluate", {})
