@@ -24,17 +24,13 @@ from fe import ModelError
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 
 
-class _UnsupportedError(Exception):
-    """A valid request this version cannot serve yet (exit code 2)."""
-
-
 def main(argv=None) -> int:
     """Run ``epa`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
     parser = _parser()
     args = parser.parse_args(argv)
     try:
         return args.run(args)
-    except (ModelError, ValueError, _UnsupportedError) as e:
+    except (ModelError, ValueError) as e:
         print(f"epa: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except OSError as e:
