@@ -44,7 +44,7 @@ import numpy as np
 
 from fe import Component, ModelError, dof_index
 
-from .system import Joint, Signal, System, signal_terms
+from .system import Joint, Signal, System, signal_terms, split_ref
 
 _TOP_KEYS = {"name", "components", "joint", "input", "output", "configurations", "response",
              "reduction"}
@@ -82,12 +82,7 @@ def _float_list(v, src, item):
 
 
 def _conn(ref, comps, src, item):
-    if not isinstance(ref, str) or "." not in ref:
-        raise ModelError(f"{src}: {item}: expected 'component.connection', got {ref!r}")
-    comp, conn = ref.split(".", 1)
-    if comp not in comps:
-        raise ModelError(f"{src}: {item}: component {comp!r} does not exist (have: "
-                         f"{', '.join(comps)})")
+    comp, conn = split_ref(ref, comps, src, item)
     try:
         comps[comp].connection(conn)
     except ModelError as e:

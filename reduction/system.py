@@ -511,15 +511,21 @@ def rigid_modes(system: System, asm: Assembled) -> np.ndarray | None:
     return np.linalg.solve(L, X.T).T
 
 
+def split_ref(ref, components: dict, src: str, item: str, what: str = "reference"):
+    """``"component.rest"`` -> ``(component, rest)``, the component checked to exist."""
+    if not isinstance(ref, str) or "." not in ref:
+        raise ModelError(f"{src}: {item}: {what} must be 'component.connection', got {ref!r}")
+    comp, rest = ref.split(".", 1)
+    if comp not in components:
+        raise ModelError(f"{src}: {item}: component {comp!r} does not exist (have: "
+                         f"{', '.join(components)})")
+    return comp, rest
+
+
 def signal_terms(system_components: dict, spec_at: str, dof, value: float, src: str,
                  item: str) -> Term:
     """Parse ``at = "component.connection"`` (or ``"component.node:17"``) into a :class:`Term`."""
-    if not isinstance(spec_at, str) or "." not in spec_at:
-        raise ModelError(f"{src}: {item}: 'at' must be 'component.connection', got {spec_at!r}")
-    comp, where = spec_at.split(".", 1)
-    if comp not in system_components:
-        raise ModelError(f"{src}: {item}: component {comp!r} does not exist (have: "
-                         f"{', '.join(system_components)})")
+    comp, where = split_ref(spec_at, system_components, src, item, "'at'")
     c = system_components[comp]
     if where.startswith("node:"):
         node = int(where[5:])
