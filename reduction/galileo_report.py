@@ -44,7 +44,7 @@ def galileo_job(size: str = "small", out="galileo-out", progress=None, paper_var
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     timings = {}
-    system = galileo_system(size, timings=timings) if _takes_timings() else galileo_system(size)
+    system = galileo_system(size, timings=timings)
     timings["build_s"] = time.perf_counter() - t0
     design = set(system.configurations.get("clock", []))
     system.evaluate = {"clock": [float(a) for a in np.arange(0.0, 360.0, evaluate_step)
@@ -69,12 +69,6 @@ def galileo_job(size: str = "small", out="galileo-out", progress=None, paper_var
     _atomic_write(out / "report.md", markdown(system, size, own, paper, figs, summary))
     _atomic_write(out / "summary.json", json.dumps(_clean(summary), indent=1))
     return summary
-
-
-def _takes_timings() -> bool:
-    import inspect
-
-    return "timings" in inspect.signature(galileo_system).parameters
 
 
 def _entry(study, clock):

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
-from fe import DOF_NAMES, ModelError
+from fe import DOF_NAMES
 
 from .system import System, constraint_matrix
 
@@ -120,13 +120,3 @@ def dof_label(rc: ReducedComponent, node: int, slot: int) -> str:
     """``dof_<connection>_<dof>`` for a connection node, else ``dof_node<N>_<dof>``."""
     where = rc.node_names.get(node, f"node{node}")
     return f"dof_{where}_{DOF_NAMES[slot]}"
-
-
-def check_reduced(reduced: dict[str, ReducedComponent], system: System) -> None:
-    """Every component of the system has a reduced model with its connection rows."""
-    for name, comp in system.components.items():
-        if name not in reduced:
-            raise ModelError(f"no reduced model for component {name!r}")
-        missing = set(comp.connections) - set(reduced[name].conn)
-        if missing:
-            raise ModelError(f"reduced component {name!r} lacks connection rows {sorted(missing)}")

@@ -131,7 +131,7 @@ def full_order(system: System, config: dict, s: dict, progress=None,
         rband = system.response.get("band_hz", [0.0, 10.0])
         fl = slice(md.n_rigid, None)
         R = F_e_G - md.Phi[:, fl] @ ((md.Phi[:, fl].T @ G) / md.omega2[fl][:, None])
-        fo.frf = response.modal_frf(frf_grid(s, rband), md.omega2, md.Phi, G, asm.H,
+        fo.frf = response.modal_frf(frf_grid(s), md.omega2, md.Phi, G, asm.H,
                                     float(system.response.get("damping", 0.0025)), md.n_rigid,
                                     residual=np.asarray(asm.H @ R))
         t["frf"] = time.perf_counter() - t0
@@ -155,7 +155,6 @@ def full_order(system: System, config: dict, s: dict, progress=None,
     gc.collect()
     keep = np.concatenate([np.arange(md.n_rigid), sel])
     md.Phi = md.Phi[:, keep] if design else None
-    md.kept_index = keep
     fo.selected_local = np.arange(md.n_rigid, len(keep))
     if progress:
         progress(f"full order at {config}: {asm.n} DOFs, {md.n_rigid} rigid, "
@@ -424,8 +423,8 @@ def method_entry(system, c: dict) -> dict:
     }
 
 
-def frf_grid(s: dict, band) -> np.ndarray:
-    """Log-spaced frequencies over ``frf_range_hz`` plus the band's own points."""
+def frf_grid(s: dict) -> np.ndarray:
+    """Log-spaced frequencies over ``frf_range_hz`` (``frf_points`` of them)."""
     lo, hi = s["frf_range_hz"]
     return np.geomspace(lo, hi, int(s["frf_points"]))
 
@@ -443,7 +442,7 @@ def responses(system: System, study: Study, progress=None) -> None:
     s = study.summary["settings"]
     damping = float(system.response.get("damping", 0.0025))
     band = system.response.get("band_hz", [0.0, 10.0])
-    freqs = frf_grid(s, band)
+    freqs = frf_grid(s)
     inb = (freqs >= band[0]) & (freqs <= band[1])
     study.summary["frf_hz"] = freqs.tolist()
     fos = {json_key(fo.config): fo for fo in study.fulls}
