@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .galileo import galileo_system
-from .report import _atomic_write, _clean, _fmt, label
+from .report import NAMES, STYLES, _atomic_write, _clean, _fmt, bode_figure, label
 from .study import reduce_job
 
 PAPER_TABLE1 = {0: (26.125, 26.084, 4.985), 60: (14.572, 14.718, 7.947),
@@ -80,49 +80,24 @@ def _entry(study, clock):
 
 def paper_figures(system, own, paper, out: Path) -> list[str]:
     """Fig. 3 analogue (full vs P&A at 300 deg) and Figs. 4-9 (full vs EP&A at each angle)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     freqs = np.asarray(own.summary["frf_hz"])
     band = system.response.get("band_hz", [0.0, 10.0])
-    figs = []
     jobs = [("fig3_pa_300", own, 300.0, ["pa"], "P&A"),
             *[(f"fig{4 + i}_epa_{int(a)}", own, a, ["epa-system", "epa-component"], "EP&A")
               for i, a in enumerate([0.0, 60.0, 120.0, 180.0, 240.0, 300.0])]]
     if paper is not None:
         jobs.append(("fig3_paper_variant_pa_300", paper, 300.0, ["pa", "epa-system"],
                      "paper's variant"))
+    figs = []
     for name, study, clock, methods, what in jobs:
         e = _entry(study, clock)
         if e is None or "_frf" not in e:
             continue
-        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True)
-        Hf = e["_frf"][:, 0, 0]
-        a1.semilogx(freqs, 20 * np.log10(np.abs(Hf)), "k-", lw=1.6, label="full order")
-        a2.semilogx(freqs, np.degrees(np.unwrap(np.angle(Hf))), "k-", lw=1.6)
-        for m, c in zip(methods, ["tab:red" if m == "pa" else "tab:green" for m in methods] if
-                        len(methods) == 1 else ["tab:green", "tab:blue"], strict=True):
-            me = e["methods"][m]
-            Hr = me["_frf"][:, 0, 0]
-            a1.semilogx(freqs, 20 * np.log10(np.abs(Hr)), color=c, ls="--", lw=1.2,
-                        label=f"{m} ({me['dofs']} DOFs)")
-            a2.semilogx(freqs, np.degrees(np.unwrap(np.angle(Hr))), color=c, ls="--", lw=1.2)
-        for ax in (a1, a2):
-            ax.axvspan(max(band[0], freqs[0]), band[1], color="0.92", zorder=0)
-            ax.grid(True, which="both", lw=0.3)
-        a1.set_title(f"{what}: {system.outputs[0].name} / {system.inputs[0].name}, "
-                     f"clock = {clock:g} deg")
-        a1.set_ylabel("magnitude [dB rad/Nm]")
-        a2.set_ylabel("phase [deg]")
-        a2.set_xlabel("frequency [Hz]")
-        a1.legend(fontsize=8)
-        fig.tight_layout()
-        path = out / f"{name}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        figs.append(str(path))
+        curves = [(f"{NAMES[m]} ({e['methods'][m]['dofs']} DOFs)", e["methods"][m]["_frf"][:, 0, 0],
+                   STYLES[m][0], "--") for m in methods]
+        figs.append(bode_figure(freqs, band, e["_frf"][:, 0, 0], curves,
+                                f"{what}: {system.outputs[0].name} / {system.inputs[0].name}, "
+                                f"clock = {clock:g} deg", out / f"{name}.png"))
     return figs
 
 

@@ -66,51 +66,57 @@ def write_outputs(system, study: Study, out, damping: float = 0.0025, plots: boo
     return files
 
 
-def bode_plots(system, study: Study, out: Path) -> list[str]:
-    """One PNG per configuration: full order against every method, band shaded."""
+STYLES = {"pa": ("tab:red", "--"), "epa-system": ("tab:green", "-."),
+          "epa-component": ("tab:blue", ":")}
+NAMES = {"pa": "P&A", "epa-system": "EP&A (system)", "epa-component": "EP&A (component)"}
+
+
+def bode_figure(freqs, band, Hf, curves, title: str, path: Path) -> str:
+    """One Bode PNG: the full-order ``Hf`` in black, ``curves = [(label, H, colour, style)]``,
+    the band of interest shaded."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True)
+    for lab, H, c, ls, lw in [("full order", Hf, "k", "-", 1.6)] + \
+            [(lab, H, c, ls, 1.2) for lab, H, c, ls in curves]:
+        a1.semilogx(freqs, 20 * np.log10(np.abs(H)), color=c, ls=ls, lw=lw, label=lab)
+        a2.semilogx(freqs, np.degrees(np.unwrap(np.angle(H))), color=c, ls=ls, lw=lw)
+    for ax in (a1, a2):
+        ax.axvspan(max(band[0], freqs[0]), band[1], color="0.92", zorder=0)
+        ax.grid(True, which="both", lw=0.3)
+    a1.set_title(title)
+    a1.set_ylabel("magnitude [dB]")
+    a2.set_ylabel("phase [deg]")
+    a2.set_xlabel("frequency [Hz]")
+    a1.legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return str(path)
+
+
+def bode_plots(system, study: Study, out: Path) -> list[str]:
+    """One PNG per configuration and pair: full order against every method, band shaded."""
     freqs = np.asarray(study.summary["frf_hz"])
     band = system.response.get("band_hz", [0.0, 10.0])
-    styles = {"pa": ("tab:red", "--"), "epa-system": ("tab:green", "-."),
-              "epa-component": ("tab:blue", ":")}
-    names = {"pa": "P&A", "epa-system": "EP&A (system)", "epa-component": "EP&A (component)"}
+    several = len(system.outputs) * len(system.inputs) > 1
     written = []
     for e in study.summary["results"]:
         if "_frf" not in e:
             continue
+        at = ", ".join(f"{k} = {v:g} deg" for k, v in e["at"].items())
         for i, o in enumerate(system.outputs):
             for j, u in enumerate(system.inputs):
-                fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True)
-                Hf = e["_frf"][:, i, j]
-                a1.semilogx(freqs, 20 * np.log10(np.abs(Hf)), "k-", lw=1.6, label="full order")
-                a2.semilogx(freqs, np.degrees(np.unwrap(np.angle(Hf))), "k-", lw=1.6)
-                for m, me in e["methods"].items():
-                    c, ls = styles.get(m, ("gray", "-"))
-                    Hr = me["_frf"][:, i, j]
-                    a1.semilogx(freqs, 20 * np.log10(np.abs(Hr)), color=c, ls=ls, lw=1.2,
-                                label=f"{names.get(m, m)} ({me['dofs']} DOFs)")
-                    a2.semilogx(freqs, np.degrees(np.unwrap(np.angle(Hr))), color=c, ls=ls, lw=1.2)
-                for ax in (a1, a2):
-                    ax.axvspan(max(band[0], freqs[0]), band[1], color="0.92", zorder=0)
-                    ax.grid(True, which="both", lw=0.3)
-                at = ", ".join(f"{k} = {v:g} deg" for k, v in e["at"].items())
-                a1.set_title(f"{system.name}: {o.name} / {u.name} at {at}"
-                             + ("" if e["design"] else " (not a design angle)"))
-                a1.set_ylabel("magnitude [dB]")
-                a2.set_ylabel("phase [deg]")
-                a2.set_xlabel("frequency [Hz]")
-                a1.legend(fontsize=8, loc="best")
-                fig.tight_layout()
-                name = f"bode_{label(e['at'])}" + (f"_{o.name}_{u.name}" if
-                                                   len(system.outputs) * len(system.inputs) > 1 else "")
-                path = out / f"{name}.png"
-                fig.savefig(path, dpi=110)
-                plt.close(fig)
-                written.append(str(path))
+                curves = [(f"{NAMES.get(m, m)} ({me['dofs']} DOFs)", me["_frf"][:, i, j],
+                           *STYLES.get(m, ("gray", "-"))) for m, me in e["methods"].items()]
+                name = f"bode_{label(e['at'])}" + (f"_{o.name}_{u.name}" if several else "")
+                written.append(bode_figure(
+                    freqs, band, e["_frf"][:, i, j], curves,
+                    f"{system.name}: {o.name} / {u.name} at {at}"
+                    + ("" if e["design"] else " (not a design angle)"), out / f"{name}.png"))
     return written
 
 
