@@ -16,7 +16,7 @@ import scipy.linalg as sla
 
 from fe import ModelError
 
-from . import eigen, projection, selection, statics
+from . import coupled, eigen, projection, selection, statics
 from .reassembly import ReducedComponent, reassemble, reduce_component
 from .system import System, assemble, rigid_modes
 
@@ -68,6 +68,50 @@ def parse_config(text: str, system: System) -> dict:
     return out
 
 
+class Sweep:
+    """What the configurations of one sweep share: the components' factorisations.
+
+    The first configuration solves with a factorisation of its own; its modes then fix the
+    sweep's shift, ``sigma = min(sigma_0, -omega_1^2)`` (``omega_1`` its lowest flexible mode), and
+    every component's ``K_c - sigma M_c`` is factorised once (:mod:`reduction.coupled`). Each later
+    configuration gets a :class:`~reduction.coupled.CoupledFactor` without a factorisation of its
+    own. Why not the default shift: it may lie many decades below ``omega_1^2``, and a free
+    component's factor then amplifies its rigid-body directions by ``1/|sigma|``, which the
+    Schur-complement solve cancels again at the cost of that many digits. A component that
+    cannot be factorised alone leaves every configuration to its own factor.
+    """
+
+    def __init__(self, system: System, configurations: int, dense_below: int = 600):
+        self.system = system
+        self.configurations = configurations
+        self.dense_below = dense_below
+        self.parts = None
+        self.tried = False
+        self.factorisation_s = 0.0
+
+    def factor(self, asm):
+        """The shared factorisation at ``asm``'s configuration, or ``None`` (solve on its own)."""
+        if asm.n <= self.dense_below or self.parts is None:
+            return None
+        return self.parts.at(asm)
+
+    def learn(self, md: eigen.Modes) -> None:
+        """After the first configuration's own eigensolve: factorise the components."""
+        if self.tried or md.sigma is None or self.configurations < 2:
+            return
+        self.tried = True
+        flex = md.omega2[md.n_rigid:]
+        sigma = min(float(md.sigma), -float(flex[0])) if len(flex) else float(md.sigma)
+        t0 = time.perf_counter()
+        self.parts = coupled.component_factors(self.system, sigma)
+        self.factorisation_s = time.perf_counter() - t0
+
+    def free(self) -> None:
+        if self.parts is not None:
+            self.parts.free()
+            self.parts = None
+
+
 @dataclass
 class FullOrder:
     """Full-order results at one configuration."""
@@ -88,12 +132,13 @@ class FullOrder:
 
 
 def full_order(system: System, config: dict, s: dict, progress=None,
-               design: bool = True) -> FullOrder:
+               design: bool = True, sweep: Sweep | None = None) -> FullOrder:
     """Assemble, solve modes, pseudo-static gain, MIC selection, FRF and zeros at one angle.
 
     Everything the comparisons need later is computed here, so that the large operators (``K``,
     ``M``, the factorisation) can be dropped at once: a sweep keeps one configuration's
-    factorisation in memory at a time.
+    factorisation in memory at a time. With a ``sweep``, the eigensolve, statics and zeros use
+    the components' factorisations kept across configurations instead of one of their own.
     """
     from . import response
 
@@ -106,7 +151,10 @@ def full_order(system: System, config: dict, s: dict, progress=None,
     nmodes = s["modes"] or (nr or 0) + max(3 * count, 30)
     nmodes = min(nmodes, asm.n - 1)
     t0 = time.perf_counter()
-    md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr)
+    factor = sweep.factor(asm) if sweep is not None else None
+    md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr, factor=factor)
+    if sweep is not None and factor is None and asm.n > sweep.dense_below:
+        sweep.learn(md)
     t["eigensolve"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     exact = rigid_modes(system, asm)
@@ -328,8 +376,14 @@ def run_study(system: System, overrides: dict | None = None, progress=None,
     designs = system.design_configurations() or [{}]
     evals = system.evaluate_configurations()
     if full is None:
-        fulls = [full_order(system, c, s, progress) for c in designs]
-        evfulls = [full_order(system, c, s, progress, design=False) for c in evals]
+        sweep = Sweep(system, len(designs) + len(evals))
+        try:
+            fulls = [full_order(system, c, s, progress, sweep=sweep) for c in designs]
+            evfulls = [full_order(system, c, s, progress, design=False, sweep=sweep)
+                       for c in evals]
+        finally:
+            sweep.free()
+        timings["component_factorisation"] = sweep.factorisation_s
     else:
         fulls, evfulls = full
     timings["full_order"] = time.perf_counter() - t0

@@ -458,6 +458,39 @@ def slave_candidates(system: System, info, conn_index) -> list:
     return out
 
 
+def _split_blocks(system: System, masters: np.ndarray, slaves: np.ndarray) -> dict:
+    """``A_mm, A_ms, A_ss`` of the stacked ``K`` and ``M``, kept on the system across angles.
+
+    The masters and slaves are fixed at the first configuration, so these blocks are the same at
+    every angle; only ``P_s(alpha)`` changes. Each is symmetrised once: the element matrices are
+    symmetric to round-off only.
+    """
+    key = (slaves.tobytes(), tuple((id(c.K), id(c.M)) for c in system.components.values()))
+    cached = getattr(system, "_split", None)
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    out = {}
+    for k in ("K", "M"):
+        A = sp.block_diag([getattr(c, k) for c in system.components.values()], format="csr")
+        Am = A[masters]
+        Amm = Am[:, masters]
+        Ass = A[slaves][:, slaves].toarray()
+        out[k] = (0.5 * (Amm + Amm.T).tocsr(), Am[:, slaves].tocsr(), 0.5 * (Ass + Ass.T))
+    system._split = (key, out)
+    return out
+
+
+def _project(Amm, Ams, Ass, Ps) -> sp.csr_matrix:
+    """``P^T A P`` for ``P`` the identity on the masters and ``P_s`` on the slaves:
+
+        A_nn = A_mm + A_ms P_s + (A_ms P_s)^T + P_s^T A_ss P_s
+
+    (the slaves are a few connection DOFs: every term but ``A_mm`` is tiny).
+    """
+    T = (Ams @ Ps).tocsr()
+    return (Amm + T + T.T + Ps.T @ (sp.csr_matrix(Ass) @ Ps)).tocsr()
+
+
 def assemble(system: System, config: dict | None = None) -> Assembled:
     """Assemble ``K_nn, M_nn, G_na, H_mn`` and the sparse ``P(alpha)`` at a configuration."""
     off = system.offsets
@@ -472,19 +505,17 @@ def assemble(system: System, config: dict | None = None) -> Assembled:
     P, used = eliminate(C, slave_candidates(system, info, conn_index), system.source, given)
     if given is None:
         system._slaves = used
-    Kb = sp.block_diag([c.K for c in system.components.values()], format="csr")
-    Mb = sp.block_diag([c.M for c in system.components.values()], format="csr")
-    K = (P.T @ Kb @ P).tocsr()
-    M = (P.T @ Mb @ P).tocsr()
-    K = 0.5 * (K + K.T)
-    M = 0.5 * (M + M.T)
+    slaves = np.concatenate([np.asarray(x, dtype=np.int64) for x in used]) if used else \
+        np.zeros(0, np.int64)
+    masters = np.setdiff1d(np.arange(system.p), slaves)
+    parts = _split_blocks(system, masters, slaves)
+    Ps = P[slaves]
+    K, M = (_project(*parts[k], Ps) for k in ("K", "M"))
     blocks = {}
     for name, c in system.components.items():
         blocks[name] = slice(off[name], off[name] + c.n)
     G = (P.T @ system.G()).tocsr()
     H = (system.H() @ P).tocsr()
-    slaves = np.concatenate([np.asarray(x, dtype=np.int64) for x in used]) if used else []
-    masters = np.setdiff1d(np.arange(system.p), slaves)
     return Assembled(dict(config or {}), K.tocsr(), M.tocsr(), G, H, P, C, blocks,
                      system.expected_rigid(), masters)
 

@@ -1,0 +1,196 @@
+"""One factorisation per component, reused at every configuration of a sweep.
+
+The system operator at a configuration is ``A_nn(alpha) = P(alpha)^T A P(alpha)`` with the
+block-diagonal ``A = diag(K_c - sigma M_c)`` of the components, which does not depend on the
+angles: only ``P(alpha)`` does, through the joints, which touch a few connection DOFs. So the
+components are factorised once, and a solve at any configuration is a saddle-point solve on the
+stacked component DOFs ``u`` with the joint constraints ``C(alpha) u = 0`` (``l`` rows):
+
+    [[A, C^T], [C, 0]] [u; lambda] = [f~; 0],   f~[masters] = f,  f~[slaves] = 0,
+
+    w = A^-1 f~,   S lambda = C w,   S = C A^-1 C^T = C Z,   u = w - Z lambda,   x = u[masters].
+
+Then ``C u = 0``, so ``u = P x`` (``P`` is the identity on the masters), and
+``P^T A P x = P^T (f~ - C^T lambda) = f`` because ``C P = 0`` and ``P^T f~ = f``. ``Z = A^-1 C^T``
+is ``A^-1`` on the few columns ``J`` that ``C`` touches, which are the same at every angle and
+cached, times ``C[:, J]^T``: a configuration costs no factorisation and no solve of its own.
+A solve costs one solve per component (the largest dominates) plus ``O(p l)`` work.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+from .factor import Factor, FactorizationError, cpu_count, factorize
+from .system import Assembled, System
+
+_THREADED_FROM = 20_000  # DOFs: smaller components' solves are not worth a thread
+
+
+class ComponentFactors:
+    """Factorisations of every component's ``K_c - sigma M_c`` at one negative shift ``sigma``.
+
+    Parameters
+    ----------
+    system : System
+    sigma : float
+        Negative shift; ``K_c - sigma M_c`` is then positive definite for any component whose mass
+        matrix is positive definite on the null space of its stiffness (every free-free component
+        with mass on all its DOFs).
+    backend : str
+        Factorisation backend (:func:`reduction.factor.factorize`).
+
+    Raises
+    ------
+    FactorizationError
+        A component's ``K_c - sigma M_c`` is not positive definite (a DOF with neither stiffness
+        nor mass that only the joints hold): use the assembled system's own factorisation.
+    """
+
+    def __init__(self, system: System, sigma: float, backend: str = "auto"):
+        if not sigma < 0:
+            raise ValueError(f"sigma={sigma:.6g}: the shift must be negative")
+        self.sigma = float(sigma)
+        self.blocks, self.factors, self._pool = [], [], None
+        off = system.offsets
+        for name, c in system.components.items():
+            try:
+                f = factorize((c.K - sigma * c.M).tocsr(), backend=backend, spd=True)
+            except FactorizationError as e:
+                self.free()
+                raise FactorizationError(f"component {name!r}: K - sigma M is not positive "
+                                         f"definite at sigma = {sigma:.6g} ({e})") from e
+            self.blocks.append(slice(off[name], off[name] + c.n))
+            self.factors.append(f)
+        self.p = system.p
+        self._columns: dict[int, np.ndarray] = {}  # stacked DOF j -> A^-1 e_j
+
+    def map(self, fn, b: np.ndarray) -> list:
+        """``[fn(c, b) for c in components]``, the large ones on concurrent threads.
+
+        Each solve runs on one thread and streams its factor (memory bound): two components'
+        solves side by side use both cores, where one solve on two threads gains little.
+        """
+        big = [c for c, f in enumerate(self.factors) if f.n >= _THREADED_FROM]
+        if len(big) < 2 or cpu_count() < 2:
+            return [fn(c, b) for c in range(len(self.factors))]
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=min(len(big), cpu_count()))
+        futures = {c: self._pool.submit(fn, c, b) for c in big}
+        out = [None if c in futures else fn(c, b) for c in range(len(self.factors))]
+        for c, fut in futures.items():
+            out[c] = fut.result()
+        return out
+
+    def solve(self, B: np.ndarray) -> np.ndarray:
+        """``A^-1 B`` on the stacked component DOFs (one block solve per component)."""
+        B = np.asarray(B, dtype=float)
+        X = np.empty_like(B)
+        parts = self.map(lambda c, b: self.factors[c].solve(b[self.blocks[c]]), B)
+        for s, x in zip(self.blocks, parts, strict=True):
+            X[s] = x
+        return X
+
+    def columns(self, J: np.ndarray) -> np.ndarray:
+        """``A^-1 E_J`` (p x len(J)), the columns not seen before solved as one block."""
+        new = [int(j) for j in J if int(j) not in self._columns]
+        if new:
+            E = np.zeros((self.p, len(new)))
+            E[new, np.arange(len(new))] = 1.0
+            Y = self.solve(E)
+            for k, j in enumerate(new):
+                self._columns[j] = Y[:, k]
+        return np.column_stack([self._columns[int(j)] for j in J]) if len(J) else \
+            np.zeros((self.p, 0))
+
+    def at(self, asm: Assembled) -> CoupledFactor:
+        """The factorisation of ``P^T A P`` at ``asm``'s configuration."""
+        return CoupledFactor(self, asm)
+
+    def free(self) -> None:
+        for f in self.factors:
+            if hasattr(f, "free"):
+                f.free()
+        self.factors = []
+        self._columns = {}
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+
+class CoupledFactor(Factor):
+    """``(P^T A P)^-1`` at one configuration from the components' factors (module docstring)."""
+
+    backend = "components"
+
+    def __init__(self, parts: ComponentFactors, asm: Assembled):
+        super().__init__(asm.n, spd=True)
+        self.parts = parts
+        self.sigma = parts.sigma
+        masters = np.asarray(asm.masters)
+        C = asm.C.tocsc()
+        J = np.flatnonzero(np.diff(C.indptr))  # stacked DOFs the joints touch
+        self.C = C[:, J].tocsr()
+        Z = parts.columns(J) @ self.C.T.toarray()  # A^-1 C^T, p x l
+        S = np.asarray(self.C @ Z[J])
+        S = 0.5 * (S + S.T)
+        # S is positive definite when C has full row rank; a redundant constraint row makes it
+        # singular, and then any lambda that solves S lambda = C w gives the same u
+        w, Q = np.linalg.eigh(S)
+        keep = w > 1e-12 * max(float(w.max(initial=0.0)), 1e-300)
+        self._Sinv = (Q[:, keep] / w[keep]) @ Q[:, keep].T
+        self._Zm = np.ascontiguousarray(Z[masters])
+        # masters are sorted: those of component c are the contiguous x[a:e], and its few slave
+        # rows split them into runs; slices of Fortran arrays keep the copies streaming
+        self._maps = []
+        for s in parts.blocks:
+            a, e = np.searchsorted(masters, [s.start, s.stop])
+            local = masters[a:e] - s.start
+            cut = np.flatnonzero(np.diff(local) != 1) + 1
+            runs = [(int(r[0]), int(r[-1]) + 1, a + int(i0))
+                    for r, i0 in zip(np.split(local, cut), np.r_[0, cut], strict=True) if len(r)]
+            self._maps.append((a, e, runs, len(local) == s.stop - s.start))
+        comp = np.searchsorted([s.stop for s in parts.blocks], J, side="right")
+        self._J = [(c, J[comp == c] - parts.blocks[c].start, np.flatnonzero(comp == c))
+                   for c in np.unique(comp)]
+        self.nnz_factor = sum(f.nnz_factor or 0 for f in parts.factors) or None
+
+    def _component(self, c: int, b: np.ndarray) -> np.ndarray:
+        """``A_c^-1`` of the component's part of ``f~`` (its slave rows zero)."""
+        a, e, runs, full = self._maps[c]
+        f = self.parts.factors[c]
+        if full:
+            return f.solve(b[a:e])
+        F = np.zeros((f.n, b.shape[1]), order="F")
+        for lo, hi, x0 in runs:
+            F[lo:hi] = b[x0:x0 + hi - lo]
+        return f.solve(F)
+
+    def _solve(self, b):
+        b = np.asfortranarray(b, dtype=float)
+        W = self.parts.map(self._component, b)
+        CW = np.zeros((self.C.shape[1], b.shape[1]))
+        for c, local, cols in self._J:
+            CW[cols] = W[c][local]
+        lam = self._Sinv @ (self.C @ CW)
+        x = np.empty((self.n, b.shape[1]), order="F")
+        for c, (a, e, runs, full) in enumerate(self._maps):
+            if full:
+                x[a:e] = W[c]
+            for lo, hi, x0 in runs if not full else ():
+                x[x0:x0 + hi - lo] = W[c][lo:hi]
+        x -= self._Zm @ lam
+        return x
+
+    def free(self) -> None:
+        """Nothing to release here: the component factors serve the other configurations."""
+
+
+def component_factors(system: System, sigma: float, backend: str = "auto"):
+    """:class:`ComponentFactors`, or ``None`` when a component cannot be factorised on its own."""
+    try:
+        return ComponentFactors(system, sigma, backend)
+    except FactorizationError:
+        return None

@@ -1,0 +1,99 @@
+"""Component factorisations reused across configurations (``reduction.coupled``).
+
+The reference is the assembled system's own factorisation of ``P^T (K - sigma M) P`` at each
+angle: the Schur-complement solve from the components' factors must give the same solution, the
+same modes and the same full-order results, at angles the factors were never built for.
+"""
+
+import numpy as np
+import pytest
+from models import RZ, random_system, spacecraft
+
+from reduction import coupled, eigen, study
+from reduction.factor import factorize
+from reduction.system import assemble
+
+
+@pytest.fixture(scope="module")
+def craft():
+    return spacecraft(30)  # 1,302 DOFs: above the dense eigensolver's threshold
+
+
+def _sigma(system):
+    asm = assemble(system, system.design_configurations()[0])
+    return eigen.default_shift(asm.K, asm.M)
+
+
+@pytest.mark.parametrize("make", [lambda: spacecraft(30), lambda: spacecraft(20, fixed_base=True),
+                                  lambda: random_system(3, nel=6, slide=True)],
+                         ids=["free", "stand", "slide"])
+def test_solve_equals_the_assembled_factorisation_at_any_angle(make):
+    system = make()
+    sigma = _sigma(system)
+    parts = coupled.ComponentFactors(system, sigma)
+    rng = np.random.default_rng(0)
+    for clock in (0.0, 37.5, 211.0, 300.0):
+        asm = assemble(system, {"clock": clock})
+        A = (asm.K - sigma * asm.M).tocsr()
+        b = rng.standard_normal((asm.n, 3))
+        x = parts.at(asm).solve(b)
+        ref = factorize(A).solve(b)
+        # K - sigma M has a condition number near 1e9 at the default shift: the two solutions
+        # agree to ~kappa eps, and the sharp test is the backward error, which must be that of
+        # the direct factorisation
+        assert np.abs(x - ref).max() <= 1e-8 * np.abs(ref).max()
+        scale = abs(A).sum(axis=1).max() * np.linalg.norm(x)
+        assert np.linalg.norm(A @ x - b) <= 1e-13 * scale + 10 * np.linalg.norm(A @ ref - b)
+        # one right-hand side and a block give the same columns
+        assert np.allclose(parts.at(asm).solve(b[:, 1]), x[:, 1], rtol=0, atol=1e-12 * abs(x).max())
+    parts.free()
+
+
+def test_modes_from_component_factors_equal_the_assembled_ones(craft):
+    sigma = _sigma(craft)
+    parts = coupled.ComponentFactors(craft, sigma)
+    asm = assemble(craft, {"clock": 151.0})  # not a design angle
+    own = eigen.modes(asm.K, asm.M, 20, expected_rigid=8, sigma=sigma)
+    md = eigen.modes(asm.K, asm.M, 20, expected_rigid=8, factor=parts.at(asm))
+    assert md.n_rigid == own.n_rigid == 8
+    f, g = md.omega2[8:], own.omega2[8:]
+    assert np.abs(f - g).max() <= 1e-10 * g.max()
+    assert md.residuals[8:].max() < 1e-8
+
+
+def test_sweep_gives_the_same_full_order_results_as_a_factor_per_angle(craft):
+    s = study.settings_of(craft)
+    sweep = study.Sweep(craft, 3)
+    for clock in (0.0, 100.0, 250.0):
+        with_sweep = study.full_order(craft, {"clock": clock}, s, sweep=sweep)
+        alone = study.full_order(craft, {"clock": clock}, s)
+        fa, fb = with_sweep.modes.frequencies_hz, alone.modes.frequencies_hz
+        assert np.abs(fa - fb).max() <= 1e-9 * fb.max()
+        assert np.abs(with_sweep.gain - alone.gain).max() <= 1e-8 * np.abs(alone.gain).max()
+        assert list(with_sweep.selected) == list(alone.selected)
+        for out, row in alone.zeros.items():
+            for inp, z in row.items():
+                assert np.allclose(with_sweep.zeros[out][inp], z, rtol=1e-8)
+    assert sweep.parts is not None and sweep.factorisation_s > 0
+    sweep.free()
+
+
+def test_component_that_cannot_be_factorised_alone_falls_back_to_the_system_factor():
+    # a platform without rotary inertia about x, rigidly mounted (scan joint released nothing):
+    # the system is sound, but the platform's own K - sigma M = -sigma M is singular
+    system = spacecraft(30, releases=((RZ,), ()))
+    p = system.components["platform"]
+    p.M = p.M.tolil()
+    p.M[3, :] = 0.0
+    p.M[:, 3] = 0.0
+    p.M = p.M.tocsr()
+    system.expected_rigid = lambda: 7  # the scan mechanism is locked
+    assert coupled.component_factors(system, _sigma(system)) is None
+    sweep = study.Sweep(system, 2)
+    s = study.settings_of(system)
+    study.full_order(system, {"clock": 0.0}, s, sweep=sweep)
+    fo = study.full_order(system, {"clock": 20.0}, s, sweep=sweep)
+    assert sweep.tried and sweep.parts is None
+    asm = assemble(system, {"clock": 20.0})
+    ref = eigen.modes(asm.K, asm.M, len(fo.modes.omega2), expected_rigid=7)
+    assert np.allclose(fo.modes.omega2[7:], ref.omega2[7:], rtol=1e-9)
