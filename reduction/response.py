@@ -12,19 +12,24 @@ out (:func:`static_residual`), so that truncation does not bias the band. The ze
 
     [[K, g], [h, 0]] [x; mu] = lambda [[M, 0], [0, 0]] [x; mu]
 
-since ``det([[K - lambda M, g], [h, 0]]) = -det(K - lambda M) h (K - lambda M)^-1 g``.
+since ``det([[K - lambda M, g], [h, 0]]) = -det(K - lambda M) h (K - lambda M)^-1 g``. Given the
+modes and the factorisation of ``K - sigma M`` of an eigensolve, :func:`transmission_zeros` finds
+them by projection on the modes and a block Krylov basis of the remainder, a few block solves
+(:func:`_projection_zeros`), and checks every zero in full order.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.optimize import linear_sum_assignment
 
-from .factor import FactorizationError, factorize
+from .factor import FactorizationError, blas_threads, factorize
 from .statics import _at, _dense, elastic_flexibility_apply
 
 TWO_PI = 2.0 * np.pi
@@ -178,12 +183,24 @@ class Zeros:
         The zero is a mode that ``h`` does not see (its bordered eigenvector has ``mu = 0``): a zero
         cancelling a pole, absent from the FRF. For ``h = g`` these are exactly the modes ``g``
         does not excite; for ``h != g`` modes not excited by ``g`` are not flagged.
-    method : "sparse" or "dense"
+    method : "sparse", "dense" or "projection"
+        The method that computed the zeros (a projection that could not be verified falls back
+        to "sparse" and says so in ``info["fallback"]``).
+    residual : float
+        "projection": the largest relative residual of the in-band zeros in full order
+        (:func:`_projection_zeros`); NaN for the other methods, which do not measure one.
+    info : dict
+        "projection": ``blocks`` (Krylov block steps), ``krylov`` (Krylov vectors), ``basis``,
+        ``solves`` (right-hand sides), ``block_solves``, ``converged`` (the zeros settled),
+        ``checks`` (full-order residual checks), ``time_s``; on a fallback also ``fallback`` (the
+        reason) and ``requested``.
     """
 
     omega2: np.ndarray
     decoupled: np.ndarray
     method: str
+    residual: float = float("nan")
+    info: dict = field(default_factory=dict)
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -210,7 +227,8 @@ def _vector(v, n: int, what: str) -> np.ndarray:
     return v
 
 
-def _decoupled(K, M, g, lam, X, mu, lam_ref: float, tol=1e-8, cluster_rtol=1e-8) -> np.ndarray:
+def _decoupled(K, M, g, lam, X, mu, lam_ref: float, tol=1e-8, cluster_rtol=1e-8, KX=None,
+               MX=None) -> np.ndarray:
     """``|mu| ||g|| <= tol (||K x|| + (|lambda| + lambda_ref) ||M x||)``: the eigenvector is a mode.
 
     ``mu g = (lambda M - K) x`` is the force the input must apply to hold the zero's shape ``x``;
@@ -219,9 +237,13 @@ def _decoupled(K, M, g, lam, X, mu, lam_ref: float, tol=1e-8, cluster_rtol=1e-8)
     rigid-body modes that the pair does not see) has an eigenspace in which the eigensolver's
     vectors are arbitrary: the vectors of each cluster of equal ``lambda`` are first rotated so that
     ``mu`` is carried by one of them only, so that the others are tested as the modes they are.
+    ``KX``, ``MX``: ``K X`` and ``M X`` if known (rotated along; no product is then formed).
     """
     X = np.array(X, dtype=complex if np.iscomplexobj(X) or np.iscomplexobj(lam) else float)
     mu = np.array(mu, dtype=X.dtype)
+    known = KX is not None and MX is not None
+    if known:
+        KX, MX = np.array(KX, dtype=X.dtype), np.array(MX, dtype=X.dtype)
     done = np.zeros(len(lam), bool)
     for i in range(len(lam)):
         if done[i]:
@@ -233,26 +255,39 @@ def _decoupled(K, M, g, lam, X, mu, lam_ref: float, tol=1e-8, cluster_rtol=1e-8)
             Q = vh.conj().T
             X[:, c] = X[:, c] @ Q
             mu[c] = mu[c] @ Q
-    KX = np.asarray(K @ X).reshape(X.shape)
-    MX = np.asarray(M @ X).reshape(X.shape)
+            if known:
+                KX[:, c] = KX[:, c] @ Q
+                MX[:, c] = MX[:, c] @ Q
+    if not known:
+        KX = np.asarray(K @ X).reshape(X.shape)
+        MX = np.asarray(M @ X).reshape(X.shape)
     scale = np.linalg.norm(KX, axis=0) + (np.abs(lam) + lam_ref) * np.linalg.norm(MX, axis=0)
     return np.abs(mu) * np.linalg.norm(g) <= tol * scale
 
 
-def _finish(K, M, g, lam, X, mu, band, method, symmetric, zero_tol) -> Zeros:
-    """Keep the zeros in the band, snap the ones at ``w = 0`` to 0, flag, sort."""
+def _in_band(lam, band, symmetric) -> tuple[np.ndarray, np.ndarray]:
+    """``lambda`` (real part only for ``h = g``) and the mask of ``lo <= |lambda| <= hi``."""
     lo, hi = band
     lam = np.asarray(lam)
     if symmetric:
         lam = lam.real
     mag = np.abs(lam)
-    keep = np.isfinite(mag) & (mag <= hi * (1 + 1e-10)) & (mag >= lo * (1 - 1e-10))
+    return lam, np.isfinite(mag) & (mag <= hi * (1 + 1e-10)) & (mag >= lo * (1 - 1e-10))
+
+
+def _finish(K, M, g, lam, X, mu, band, method, symmetric, zero_tol, KX=None, MX=None,
+            residual=float("nan"), info=None) -> Zeros:
+    """Keep the zeros in the band, snap the ones at ``w = 0`` to 0, flag, sort."""
+    hi = band[1]
+    lam, keep = _in_band(lam, band, symmetric)
     lam, X, mu = lam[keep], X[:, keep], mu[keep]
+    if KX is not None and MX is not None:
+        KX, MX = KX[:, keep], MX[:, keep]
     # rigid-body modes that the pair does not see: zeros at w = 0 up to round-off
     lam = np.where(np.abs(lam) <= zero_tol * hi, 0.0 * lam, lam)
-    dec = _decoupled(K, M, g, lam, X, mu, lam_ref=hi)
+    dec = _decoupled(K, M, g, lam, X, mu, lam_ref=hi, KX=KX, MX=MX)
     order = np.argsort(np.abs(lam), kind="stable")
-    return Zeros(lam[order], dec[order], method)
+    return Zeros(lam[order], dec[order], method, float(residual), dict(info or {}))
 
 
 def _dense_zeros(K, M, g, h, band, symmetric, zero_tol) -> Zeros:
@@ -342,9 +377,304 @@ def _sparse_zeros(K, M, g, h, band, symmetric, sigma, count, zero_tol, backend,
     return _finish(K, M, g, lam, X, mu, band, "sparse", symmetric, zero_tol)
 
 
+# -- transmission zeros by projection on the modes and a block Krylov remainder -------------------
+def _apply(A, X: np.ndarray) -> np.ndarray:
+    """``A X`` for a real sparse ``A`` and a real or complex ``X``, in one product."""
+    if not np.iscomplexobj(X):
+        return np.asarray(A @ np.ascontiguousarray(X))
+    m = X.shape[1]
+    Y = np.asarray(A @ np.ascontiguousarray(np.hstack([X.real, X.imag])))
+    return Y[:, :m] + 1j * Y[:, m:]
+
+
+class _ModalKrylovBasis:
+    """``V = [Phi, W]``: the modes and an ``M``-orthonormal block Krylov basis ``W`` of the rest.
+
+        W_0 = A^-1 [g, h^T],   W_(j+1) = A^-1 M W_j,   A = K - sigma M
+
+    each block made ``M``-orthogonal to ``Phi`` and to the earlier blocks (two passes of classical
+    Gram-Schmidt in the ``M`` inner product, columns that become dependent dropped), carrying
+
+        Kr = V^T K V  (Phi block diag(omega2)),   Mr = V^T M V,   gr = V^T g,   hr = h V
+
+    One block solve and one product with ``K`` of the block's (at most 2) columns a step.
+    """
+
+    def __init__(self, K, M, factor, omega2, Phi, g, h, max_vectors: int, drop_tol: float):
+        self.K, self.M, self.factor, self.drop_tol = K, M, factor, drop_tol
+        self.Phi = Phi
+        n, k = Phi.shape
+        self.W = np.empty((n, max(min(max_vectors, n - k), 0)), order="F")
+        self.m = 0  # Krylov vectors so far
+        self.rest = n - k  # the dimension of the complement of the modes
+        self.Kr = np.diag(omega2)
+        PMP = np.empty((k, k))
+        for c in range(0, k, 64):  # Phi^T M Phi (~ I) in slices of columns
+            PMP[:, c:c + 64] = Phi.T @ _apply(M, Phi[:, c:c + 64])
+        self.Mr = 0.5 * (PMP + PMP.T)
+        self.g, self.h = g, h
+        self.gr, self.hr = Phi.T @ g, h @ Phi
+        self.next = np.column_stack([g, h]) if not np.array_equal(g, h) else g[:, None]
+        self.blocks = self.solves = 0
+        # exhausted: the Krylov space is invariant (or the whole complement), the projection
+        # exact; full: no room left for another vector
+        self.exhausted = self.rest <= 0
+        self.full = self.W.shape[1] == 0
+
+    def _svqb(self, X, MX):
+        """``M``-orthonormalise a block of columns of M-norm <= 1, dropping those below
+        ``drop_tol``."""
+        G = X.T @ MX
+        w, U = np.linalg.eigh(0.5 * (G + G.T))
+        keep = w > self.drop_tol**2
+        S = U[:, keep] / np.sqrt(w[keep])
+        return X @ S, MX @ S
+
+    def step(self) -> None:
+        """One block ``A^-1 M W_j``, orthogonalised and appended; the reduced matrices grown."""
+        if self.exhausted or self.full:
+            return
+        X = np.asarray(self.factor.solve(self.next)).reshape(len(self.g), -1)
+        self.blocks += 1
+        self.solves += X.shape[1]
+        Phi, W = self.Phi, self.W[:, :self.m]
+        MX = _apply(self.M, X)
+        d = np.sqrt(np.abs(np.einsum("ij,ij->j", X, MX)))
+        d = np.where(d > 0, d, 1.0)
+        X, MX = X / d, MX / d  # unit M-norm: "dependent" is relative to each column
+        for _ in range(2):  # CGS2 in the M inner product
+            X = X - Phi @ (Phi.T @ MX) - W @ (W.T @ MX)
+            MX = _apply(self.M, X)
+            X, MX = self._svqb(X, MX)
+            if X.shape[1] == 0:
+                break
+        p = min(X.shape[1], self.W.shape[1] - self.m)
+        X, MX = X[:, :p], MX[:, :p]
+        if X.shape[1] == 0:  # an invariant subspace: the remainder is represented exactly
+            self.exhausted = True
+            return
+        KX = _apply(self.K, X)
+        Vt = (Phi, W, X)
+        Kc = np.vstack([B.T @ KX for B in Vt])
+        Mc = np.vstack([B.T @ MX for B in Vt])
+        self.Kr = self._grow(self.Kr, Kc)
+        self.Mr = self._grow(self.Mr, Mc)
+        self.gr = np.r_[self.gr, X.T @ self.g]
+        self.hr = np.r_[self.hr, self.h @ X]
+        self.W[:, self.m:self.m + p] = X
+        self.m += p
+        self.next = MX
+        self.exhausted = self.m >= self.rest
+        self.full = self.m >= self.W.shape[1]
+
+    @staticmethod
+    def _grow(S, C):
+        """``[[S, C_top], [C_top^T, C_bottom]]`` for the new columns ``C`` of a symmetric matrix."""
+        N, p = S.shape[0], C.shape[1]
+        out = np.empty((N + p, N + p))
+        out[:N, :N] = S
+        out[:, N:] = C
+        out[N:, :N] = C[:N].T
+        out[N:, N:] = 0.5 * (C[N:] + C[N:].T)
+        return out
+
+    def lift(self, Y) -> np.ndarray:
+        """``V Y`` (real products only)."""
+        if np.iscomplexobj(Y):
+            return self.lift(Y.real) + 1j * self.lift(Y.imag)
+        k = self.Phi.shape[1]
+        return self.Phi @ Y[:k] + self.W[:, :self.m] @ Y[k:]
+
+
+def _bordered_eig(Kr, Mr, gr, hr, real: bool):
+    """Eigenvalues and vectors ``(lambda, Y, mu)`` of the small bordered pencil by QZ.
+
+    The border is scaled (``gr -> s_g gr``, ``hr -> s_h hr``, ``mu = s_g nu``) to the size of
+    ``Kr``: that changes no eigenvalue. ``real``: the vectors of a symmetric pencil made real.
+    """
+    N = len(gr)
+    c = max(float(np.abs(Kr).max()), float(np.abs(Mr).max()), 1e-300)
+    sg = c / max(float(np.linalg.norm(gr)), 1e-300)
+    sh = c / max(float(np.linalg.norm(hr)), 1e-300)
+    A = np.zeros((N + 1, N + 1))
+    A[:N, :N], A[:N, N], A[N, :N] = Kr, sg * gr, sh * hr
+    B = np.zeros((N + 1, N + 1))
+    B[:N, :N] = Mr
+    (alpha, beta), Z = sla.eig(A, B, homogeneous_eigvals=True)
+    finite = np.abs(beta) > 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = np.where(finite, alpha / np.where(finite, beta, 1.0), np.inf)
+    if real:
+        big = Z[np.argmax(np.abs(Z), axis=0), np.arange(Z.shape[1])]
+        Z = (Z * (np.abs(big) / big)).real
+        lam = lam.real
+    return lam, Z[:N], sg * Z[N]
+
+
+def _same_zeros(a, b, hi: float, rtol: float, zero_tol: float) -> bool:
+    """Equal counts, and each zero within ``rtol max(|lambda|, 1e-2 lambda_hi)`` of its partner
+    (a one-to-one matching; zeros at ``w = 0`` up to ``zero_tol`` are equal)."""
+    if len(a) != len(b):
+        return False
+    if len(a) == 0:
+        return True
+    D = np.abs(a[:, None] - b[None, :])
+    r, c = linear_sum_assignment(D)
+    at_zero = (np.abs(a[r]) <= zero_tol * hi) & (np.abs(b[c]) <= zero_tol * hi)
+    return bool(np.all(at_zero | (D[r, c] <= rtol * np.maximum(np.abs(a[r]), 1e-2 * hi))))
+
+
+def _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi, zero_tol, *,
+                      max_blocks: int = 40, block_step: int = 2, conv_tol: float = 1e-10,
+                      residual_tol: float = 1e-8, drop_tol: float = 1e-8):
+    """Zeros from the modes ``Phi`` and a block Krylov basis of the remainder, verified in full order.
+
+    With ``A = K - sigma M`` and ``R(lambda)`` the resolvent on the ``M``-orthogonal complement of
+    the modes,
+
+        h (K - lambda M)^-1 g = sum_i (h phi_i)(phi_i^T g) / (omega_i^2 - lambda) + h R(lambda) g
+        R(lambda) = sum_j (lambda - sigma)^j (A^-1 M)^j A^-1   (on that complement)
+
+    which converges for ``|lambda - sigma| < omega_(k+1)^2 - sigma``: over the whole band when the
+    first mode not computed lies above the band. ``V = [Phi, W]`` (:class:`_ModalKrylovBasis`,
+    ``q`` blocks) holds both Krylov spaces ``K_q(A^-1 M, A^-1 g)`` and ``K_q(A^-1 M, A^-1 h^T)``;
+    ``K`` and ``M`` being symmetric, the one-sided Galerkin projection
+
+        [[V^T K V, V^T g], [h V, 0]] [y; mu] = lambda [[V^T M V, 0], [0, 0]] [y; mu]
+
+    matches ``2 q`` moments of the remainder about ``sigma`` and the modal part exactly. ``q`` grows
+    by ``block_step`` until the zeros in the band keep their count and move by less than
+    ``conv_tol max(|lambda|, 1e-2 lambda_hi)``; then every zero is lifted, ``x = V y``, and checked
+    with the full-order ``K`` and ``M``:
+
+        ||K x + g mu - lambda M x|| / (||K x|| + (|lambda| + lambda_hi) ||M x|| + |mu| ||g||),
+        |h x| / (||h|| ||x||)
+
+    (the ``lambda_hi ||M x||`` term, the inertia forces at the band's top as in
+    :func:`_decoupled`, scales the residual of a zero at ``w = 0``, a rigid-body shape with
+    ``K x = 0``). The values settle before the vectors do (a Ritz value's error is about the
+    square of its vector's): while the largest residual exceeds ``residual_tol`` more blocks are
+    added, as many as its geometric decrease between two checks asks for, until ``max_blocks`` or
+    until it stops decreasing (the floor set by the modes' own residuals). Last, the Ritz values
+    of ``(V^T K V, V^T M V)`` in the band must be the given modes' (by Courant-Fischer those on
+    the complement of the lowest ``k`` modes lie above ``omega_k^2``): one more is a mode that
+    ``Phi`` lacks. A mode that neither ``g`` nor ``h`` sees is a zero that no Krylov vector holds:
+    the modes must be the lowest ones and reach above the band (checked by the caller).
+
+    Returns
+    -------
+    (Zeros or None, info): ``None`` when the iteration did not converge or a residual exceeds
+    ``residual_tol`` (``info["fallback"]`` says which); the zeros are never returned unverified.
+    """
+    t0 = time.perf_counter()
+    n, k = Phi.shape
+    hi = band[1]
+    basis = _ModalKrylovBasis(K, M, factor, omega2, Phi, g, h,
+                              max_vectors=2 * max_blocks, drop_tol=drop_tol)
+    prev, last, steps, checks = None, None, block_step, 0
+    while True:
+        for _ in range(steps):
+            basis.step()
+        lam, Y, mu = _bordered_eig(basis.Kr, basis.Mr, basis.gr, basis.hr, real=symmetric)
+        lam, keep = _in_band(lam, band, symmetric)
+        lam, Y, mu = lam[keep], Y[:, keep], mu[keep]
+        if not (np.any(lam.imag) or np.any(Y.imag) or np.any(mu.imag)):
+            lam, Y, mu = lam.real, Y.real, mu.real  # QZ's real eigenvalues have real vectors
+        settled = basis.exhausted or (prev is not None
+                                      and _same_zeros(lam, prev, hi, conv_tol, zero_tol))
+        prev, steps = lam, block_step
+        worst = np.inf
+        if settled:  # the values have settled: are the vectors (in full order) as good?
+            X = basis.lift(Y)
+            KX, MX = _apply(K, X), _apply(M, X)
+            worst = _zero_residual(K, g, h, lam, X, mu, KX, MX, hi)
+            checks += 1
+            if worst <= residual_tol:
+                break
+            if last is not None:  # geometric decrease: the blocks it needs, or stagnation
+                rate = (worst / last[0]) ** (1.0 / max(basis.blocks - last[1], 1))
+                if not rate < 0.9:
+                    break
+                steps = max(block_step, int(np.ceil(np.log(residual_tol / worst) / np.log(rate))))
+            last = (worst, basis.blocks)
+        if basis.exhausted or basis.full or basis.blocks >= max_blocks:
+            break
+        steps = min(steps, max_blocks - basis.blocks)
+    info = {"blocks": basis.blocks, "krylov": basis.m, "basis": k + basis.m,
+            "solves": basis.solves, "block_solves": basis.blocks, "converged": settled,
+            "checks": checks, "time_s": time.perf_counter() - t0}
+    if not settled:
+        info["fallback"] = (f"the in-band zeros did not settle in {basis.blocks} Krylov blocks "
+                            f"(conv_tol={conv_tol:g})")
+        return None, info
+    if not worst <= residual_tol:
+        info["fallback"] = (f"a full-order residual of {worst:.3g} (after {basis.blocks} Krylov "
+                            f"blocks) exceeds residual_tol={residual_tol:g}")
+        return None, info
+    # Ritz values on the complement of the lowest k modes lie above omega_k^2 (Courant-Fischer):
+    # one more in the band than the modes is a mode missing from Phi
+    ritz = sla.eigh(basis.Kr, basis.Mr, eigvals_only=True)
+    missing = int(np.sum(ritz <= hi * (1 + 1e-8))) - int(np.sum(omega2 <= hi * (1 + 1e-8)))
+    if missing > 0:
+        info["fallback"] = (f"the Krylov space holds {missing} mode(s) in the band that the "
+                            f"{k} given modes lack: they are not the lowest {k}")
+        return None, info
+    z = _finish(K, M, g, lam, X, mu, band, "projection", symmetric, zero_tol, KX=KX, MX=MX,
+                residual=worst, info=info)
+    if not symmetric:  # complex, as from the other methods, even when every zero is real
+        z.omega2 = z.omega2.astype(complex)
+    return z, info
+
+
+def _zero_residual(K, g, h, lam, X, mu, KX, MX, lam_hi: float) -> float:
+    """The largest full-order residual of the zeros ``(lambda, x, mu)`` (see
+    :func:`_projection_zeros`); 0 for none."""
+    if len(lam) == 0:
+        return 0.0
+    nx, nkx, nmx = (np.linalg.norm(V, axis=0) for V in (X, KX, MX))
+    r_dyn = np.linalg.norm(KX + np.outer(g, mu) - MX * lam, axis=0) / np.maximum(
+        nkx + (np.abs(lam) + lam_hi) * nmx + np.abs(mu) * np.linalg.norm(g), 1e-300)
+    r_out = np.abs(h @ X) / np.maximum(np.linalg.norm(h) * nx, 1e-300)
+    return float(max(r_dyn.max(), r_out.max()))
+
+
+def _given_modes(modes, n: int):
+    """``(omega2, Phi)`` from a tuple or a :class:`reduction.eigen.Modes`, checked."""
+    omega2, Phi = (modes.omega2, modes.Phi) if hasattr(modes, "Phi") else modes
+    omega2 = np.asarray(omega2, dtype=float).ravel()
+    Phi = np.asarray(Phi, dtype=float)
+    if Phi.ndim != 2 or Phi.shape != (n, len(omega2)):
+        raise ValueError(f"modes=(omega2, Phi) with omega2 of {len(omega2)} entries and Phi of "
+                         f"shape {Phi.shape}: Phi should be ({n}, {len(omega2)})")
+    return omega2, Phi
+
+
+def _projection_or_fallback(K, M, g, h, band, symmetric, sigma, factor, omega2, Phi, count,
+                            zero_tol, backend, options) -> Zeros:
+    """:func:`_projection_zeros`, or the "sparse" path (dense for a dense ``K``) when the modes do
+    not reach above the band or the projection cannot be verified."""
+    top = float(np.max(omega2)) if len(omega2) else -np.inf
+    if top > band[1] * (1 + 1e-10):
+        with blas_threads(1):  # thin dense kernels beside the factor's (MKL) threads
+            z, info = _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi,
+                                        zero_tol, **options)
+        if z is not None:
+            return z
+    else:  # modes in the band may be missing: a mode that neither g nor h sees is a zero
+        info = {"fallback": f"the {len(omega2)} modes reach omega2 = {top:.6g}, not above the "
+                            f"band's top {band[1]:.6g}: modes in the band may be missing"}
+    if sp.issparse(K):
+        z = _sparse_zeros(K, M, g, h, band, symmetric, sigma, count, zero_tol, backend, factor)
+    else:
+        z = _dense_zeros(K, M, g, h, band, symmetric, zero_tol)
+    z.info = {"requested": "projection", **info}
+    return z
+
+
 def transmission_zeros(K, M, g, h, band_hz, *, method: str = "auto", sigma: float | None = None,
                        count: int | None = None, zero_tol: float = 1e-8, backend: str = "auto",
-                       factor=None):
+                       factor=None, modes=None, max_blocks: int = 40, conv_tol: float = 1e-10,
+                       residual_tol: float = 1e-8):
     """Zeros inside ``band_hz`` of ``h (K - w^2 M)^-1 g``, computed for the model itself.
 
         [[K, g], [h, 0]] [x; mu] = w^2 [[M, 0], [0, 0]] [x; mu]
@@ -361,12 +691,23 @@ def transmission_zeros(K, M, g, h, band_hz, *, method: str = "auto", sigma: floa
     K, M : (n, n) sparse (full order) or dense (reduced).
     g : (n,) input vector, or (n, a) for every input; h : (n,) output row, or (m, n).
     band_hz : (f_lo, f_hi); zeros with ``f_lo <= sqrt(|w^2|) / 2 pi <= f_hi`` are returned.
-    method : "sparse" (shift-invert ``eigsh``/``eigs`` on the bordered pencil), "dense" (QZ) or
-        "auto" (dense below 400 DOFs or for dense ``K``).
-    sigma : shift for "sparse" (default: below the band for ``h = g``, inside it otherwise).
+    method : "projection" (the given modes plus a block Krylov basis of the remainder, verified
+        in full order: :func:`_projection_zeros`), "sparse" (shift-invert ``eigsh``/``eigs`` on
+        the bordered pencil), "dense" (QZ) or "auto" ("projection" when ``modes`` and a factor are
+        given, else dense below 400 DOFs or for dense ``K``, else "sparse").
+    sigma : shift for "sparse" (default: below the band for ``h = g``, inside it otherwise) and
+        "projection" (default: the factor's ``sigma`` attribute, else ``-w_hi^2``).
     factor : a factorisation of ``K - sigma M`` (with ``sigma`` given) to reuse, e.g. the
         eigensolve's: a negative shift with ``|sigma|`` of the band's order still finds every zero
         in the band, since the search disc ``|lambda - sigma| <= |sigma| + lambda_hi`` holds it.
+        "projection" takes one block solve of at most 2 right-hand sides per Krylov block.
+    modes : ``(omega2, Phi)`` or a :class:`reduction.eigen.Modes` (whose ``factor`` and ``sigma``
+        are then used when none are given): the lowest ``k`` modes, ``M``-orthonormal, rigid-body
+        modes included, reaching above the band's top (else "projection" falls back to "sparse",
+        as it does when its zeros fail the full-order check; ``Zeros.info["fallback"]`` says why).
+    max_blocks, conv_tol, residual_tol : "projection": the largest number of Krylov blocks, the
+        relative change of the zeros between two block counts taken as converged, and the largest
+        accepted full-order residual.
     count : first guess of the number of zeros nearest ``sigma`` to ask ARPACK for (doubled until
         the band is covered; default 16).
     zero_tol : zeros with ``|w^2| <= zero_tol w_hi^2`` are rigid-body modes the pair does not see:
@@ -380,10 +721,31 @@ def transmission_zeros(K, M, g, h, band_hz, *, method: str = "auto", sigma: floa
     band = _band_lambda(band_hz)
     G = _dense(g).reshape(n, -1)
     Hm = _dense(h).reshape(-1, n)
+    # "projection": the factor (and its shift) of the modes when none is given
+    p_factor = factor if factor is not None or sigma is not None else getattr(modes, "factor", None)
+    p_sigma = sigma
+    if p_sigma is None and p_factor is not None:
+        p_sigma = getattr(p_factor, "sigma", None)
+        p_sigma = getattr(modes, "sigma", None) if p_sigma is None else p_sigma
     if method == "auto":
-        method = "dense" if (n < 400 or not sp.issparse(K)) else "sparse"
-    if method not in ("sparse", "dense"):
-        raise ValueError(f"method={method!r}: expected 'auto', 'sparse' or 'dense'")
+        if modes is not None and p_factor is not None and p_sigma is not None:
+            method = "projection"
+        else:
+            method = "dense" if (n < 400 or not sp.issparse(K)) else "sparse"
+    if method not in ("projection", "sparse", "dense"):
+        raise ValueError(f"method={method!r}: expected 'auto', 'projection', 'sparse' or 'dense'")
+    if method == "projection":
+        if modes is None:
+            raise ValueError("method='projection' needs modes=(omega2, Phi): the lowest modes of "
+                             "(K, M), reaching above the band")
+        omega2, Phi = _given_modes(modes, n)
+        if sp.issparse(K):
+            K, M = sp.csr_matrix(K, dtype=float), sp.csr_matrix(M, dtype=float)
+        if p_factor is None or p_sigma is None:
+            p_sigma = -band[1] if p_sigma is None else float(p_sigma)
+            p_factor = factorize((sp.csr_matrix(K) - p_sigma * sp.csr_matrix(M)).tocsr(),
+                                 backend=backend, spd=p_sigma < 0)
+        options = {"max_blocks": max_blocks, "conv_tol": conv_tol, "residual_tol": residual_tol}
     out = []
     for i in range(Hm.shape[0]):
         row = []
@@ -392,6 +754,10 @@ def transmission_zeros(K, M, g, h, band_hz, *, method: str = "auto", sigma: floa
             symmetric = bool(np.array_equal(gj, hi))
             if method == "dense":
                 row.append(_dense_zeros(K, M, gj, hi, band, symmetric, zero_tol))
+            elif method == "projection":
+                row.append(_projection_or_fallback(K, M, gj, hi, band, symmetric, p_sigma,
+                                                   p_factor, omega2, Phi, count, zero_tol,
+                                                   backend, options))
             else:
                 row.append(_sparse_zeros(K, M, gj, hi, band, symmetric, sigma, count, zero_tol,
                                          backend, factor if sigma is not None else None))

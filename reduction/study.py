@@ -535,9 +535,12 @@ def _zeros(system, response, K, M, G, H, band, md=None) -> dict:
     for i in range(Hd.shape[0]):
         row = out[system.outputs[i].name] = {}
         for j in range(G.shape[1]):
-            # reuse the eigensolve's factorisation of K - sigma M (sigma < 0) where there is one
+            # reuse the eigensolve's factorisation of K - sigma M (sigma < 0) where there is one,
+            # and its modes: the zeros then come from the modes and a few Krylov vectors of the
+            # remainder, verified in full order (response._projection_zeros)
             f, sg = getattr(md, "factor", None), getattr(md, "sigma", None)
-            kw = {"sigma": sg, "factor": f} if f is not None and sg is not None and sg < 0 else {}
+            kw = {"sigma": sg, "factor": f, "modes": md} if f is not None and sg is not None \
+                and sg < 0 else {}
             z = response.transmission_zeros(K, M, G[:, j], Hd[i], band, **kw)
             f = np.sqrt(np.abs(z.transmission)) / (2 * np.pi)
             # zeros at w = 0 (rigid-body modes the pair does not see) come out at round-off

@@ -7,10 +7,12 @@ tridiagonal ``K - lambda M`` is the product of the two end determinants.
 """
 
 import numpy as np
+import pytest
 import scipy.linalg as sla
 import scipy.sparse as sp
+from scipy.optimize import linear_sum_assignment
 
-from reduction import response
+from reduction import eigen, response
 
 
 # -- models ------------------------------------------------------------------------------------
@@ -296,3 +298,139 @@ def test_rayleigh_damped_direct_solve_equals_modal_sum_with_zeta_beta_omega_over
     Hd = response.direct_frf(f, K, M, G, H, damping_model=(0.0, beta))
     Hm = response.modal_frf(f, w, V, G, H, damping=0.5 * beta * np.sqrt(w), n_rigid=1)
     assert np.abs(Hd - Hm).max() < 1e-9 * np.abs(Hd).max()
+
+
+# -- transmission zeros by projection on the modes ---------------------------------------------
+def modes_past(K, M, band_hz, extra=3, sigma=None):
+    """``eigen.modes`` (with its factor) for every mode in the band and ``extra`` more."""
+    lam_hi = (2 * np.pi * band_hz[1]) ** 2
+    lam = sla.eigh(K.toarray(), M.toarray(), eigvals_only=True)
+    count = int(np.sum(lam <= lam_hi)) + extra
+    return eigen.modes(K, M, count, sigma=-lam_hi if sigma is None else sigma, method="lanczos")
+
+
+def assert_same_zeros(z, ref, lam_hi, rtol=1e-9):
+    """Same count, each zero within ``rtol`` of its partner (a one-to-one matching; zeros at
+    ``w = 0`` exactly), and the same values flagged decoupled."""
+    assert len(z.omega2) == len(ref.omega2)
+    for a, b in ((z.omega2[z.decoupled], ref.omega2[ref.decoupled]),
+                 (z.transmission, ref.transmission)):
+        assert len(a) == len(b)
+        D = np.abs(a[:, None] - b[None, :])
+        r, c = linear_sum_assignment(D)
+        assert np.all(D[r, c] <= rtol * np.abs(b[c]) + 1e-12 * lam_hi), (a, b)
+        assert np.all((a[r] == 0) == (b[c] == 0))
+
+
+def _cases():
+    K, M = chain(120)
+    yield "chain driving point", K, M, unit(120, 37), unit(120, 37), (0.0, 5.0)
+    yield "chain cross point", K, M, unit(120, 25), unit(120, 70), (0.0, 5.0)
+    K, M = chain(41, masses=1.0)
+    yield "symmetric chain midpoint", K, M, unit(41, 20), unit(41, 20), (0.0, 10.0)
+    K, M = membrane()
+    yield "non-collocated membrane", K, M, unit(180, 16), unit(180, 140), (0.0, 20.0)
+    K, M = planar_truss()
+    n = K.shape[0]
+    yield "truss collocated", K, M, unit(n, 14), unit(n, 14), (0.0, 60.0)
+    yield "truss cross", K, M, unit(n, 14), unit(n, 61), (0.0, 60.0)
+
+
+CASES = {c[0]: c[1:] for c in _cases()}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_projection_on_modes_and_krylov_remainder_equals_dense_qz(name):
+    K, M, g, h, band = CASES[name]
+    md = modes_past(K, M, band)
+    z = response.transmission_zeros(K, M, g, h, band, method="projection", sigma=md.sigma,
+                                    factor=md.factor, modes=(md.omega2, md.Phi))
+    ref = response.transmission_zeros(K, M, g, h, band, method="dense")
+    assert z.method == "projection", z.info
+    assert_same_zeros(z, ref, (2 * np.pi * band[1]) ** 2)
+    assert z.residual <= 1e-8
+    # one block solve of (at most) 2 right-hand sides per Krylov block
+    assert z.info["solves"] <= 2 * z.info["blocks"] and z.info["blocks"] <= 40
+    if "symmetric" in name:
+        assert z.decoupled.sum() == len(z.omega2) // 2 > 0  # the antisymmetric modes
+    if "truss" in name:  # two rigid-body modes the pair does not see
+        assert np.count_nonzero(z.omega2 == 0) == 2 and z.decoupled[z.omega2 == 0].all()
+
+
+def test_auto_takes_the_projection_when_modes_and_factor_are_given():
+    K, M, g, h, band = CASES["chain cross point"]
+    md = modes_past(K, M, band)
+    assert response.transmission_zeros(K, M, g, h, band, modes=md).method == "projection"
+    assert response.transmission_zeros(K, M, g, h, band, sigma=md.sigma, factor=md.factor,
+                                       modes=(md.omega2, md.Phi)).method == "projection"
+    assert response.transmission_zeros(K, M, g, h, band).method == "dense"  # as before
+
+
+def test_projection_moments_match_the_remainder_to_order_2q():
+    """``h (A^-1 M)^j A^-1 g`` less the modes' part, reduced and full, agree for ``j < 2 q``."""
+    K, M, g, h, band = CASES["non-collocated membrane"]
+    md = modes_past(K, M, band)
+    q, s = 3, md.sigma
+    basis = response._ModalKrylovBasis(K, M, md.factor, md.omega2, md.Phi, g, h,
+                                       max_vectors=2 * q, drop_tol=1e-8)
+    for _ in range(q):
+        basis.step()
+    A, Md = (K - s * M).toarray(), M.toarray()
+    Ar = basis.Kr - s * basis.Mr
+    modal = (h @ md.Phi) * (md.Phi.T @ g)
+    u, ur = np.linalg.solve(A, g), np.linalg.solve(Ar, basis.gr)
+    err = []
+    for j in range(2 * q + 1):
+        rest = h @ u - np.sum(modal / (md.omega2 - s) ** (j + 1))
+        err.append(abs(basis.hr @ ur - np.sum(modal / (md.omega2 - s) ** (j + 1)) - rest)
+                   / abs(rest))
+        u, ur = np.linalg.solve(A, Md @ u), np.linalg.solve(Ar, basis.Mr @ ur)
+    assert max(err[:2 * q]) < 1e-8 and err[2 * q] > 1e-5  # matched, then not
+
+
+def test_projection_with_modes_ending_inside_the_band_still_equals_dense_qz():
+    # a mode that neither g nor h sees is a zero, and no Krylov vector holds it: with modes
+    # missing inside the band the projection cannot know it has every zero, and falls back
+    for name in ("symmetric chain midpoint", "chain cross point"):
+        K, M, g, h, band = CASES[name]
+        md = modes_past(K, M, band, extra=-4)
+        assert md.omega2[-1] < (2 * np.pi * band[1]) ** 2
+        z = response.transmission_zeros(K, M, g, h, band, modes=md)
+        ref = response.transmission_zeros(K, M, g, h, band, method="dense")
+        assert z.method == "sparse" and "fallback" in z.info
+        assert_same_zeros(z, ref, (2 * np.pi * band[1]) ** 2, rtol=1e-8)
+
+
+def test_projection_with_modes_ending_just_above_the_band_converges_slowly_but_right():
+    K, M = chain(120)
+    lam = sla.eigh(K.toarray(), M.toarray(), eigvals_only=True)
+    band = (0.0, 0.999 * np.sqrt(lam[16]) / (2 * np.pi))  # mode 17 just above the top
+    g = h = unit(120, 37)
+    # a shift near 0: the series ratio (lambda_hi - sigma) / (omega_18^2 - sigma) is about 0.9
+    md = eigen.modes(K, M, 17, sigma=-1e-3 * lam[16], method="lanczos")
+    z = response.transmission_zeros(K, M, g, h, band, modes=md)
+    ref = response.transmission_zeros(K, M, g, h, band, method="dense")
+    assert z.method == "projection" and z.residual <= 1e-8
+    assert_same_zeros(z, ref, lam[16])
+
+
+def test_projection_with_inaccurate_modes_fails_its_residual_check_and_falls_back():
+    K, M, g, h, band = CASES["chain cross point"]
+    md = modes_past(K, M, band)
+    omega2 = md.omega2 * (1 + 1e-6)  # K Phi = M Phi diag(omega2) off by 1e-6
+    z = response.transmission_zeros(K, M, g, h, band, modes=(omega2, md.Phi), factor=md.factor,
+                                    sigma=md.sigma)
+    ref = response.transmission_zeros(K, M, g, h, band, method="dense")
+    assert z.method == "sparse" and "residual" in z.info["fallback"]
+    assert_same_zeros(z, ref, (2 * np.pi * band[1]) ** 2, rtol=1e-8)
+
+
+def test_projection_detects_a_mode_missing_from_the_given_ones_and_falls_back():
+    K, M, g, h, band = CASES["chain cross point"]
+    md = modes_past(K, M, band)
+    keep = np.r_[0, 2:len(md.omega2)]  # the first flexible mode left out: not the lowest modes
+    z = response.transmission_zeros(K, M, g, h, band, modes=(md.omega2[keep], md.Phi[:, keep]),
+                                    factor=md.factor, sigma=md.sigma)
+    ref = response.transmission_zeros(K, M, g, h, band, method="dense")
+    assert z.method == "sparse" and "lack" in z.info["fallback"]
+    assert_same_zeros(z, ref, (2 * np.pi * band[1]) ** 2, rtol=1e-8)
