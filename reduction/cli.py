@@ -79,10 +79,10 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     g.add_argument("--zeros-at", choices=["all", "design", "none"], default=None,
                    help="full-order transmission zeros at all angles (default), design angles "
-                        "only (default for large) or none")
+                        "only or none")
     g.add_argument("--evaluate-step", type=float, default=None, metavar="DEG",
                    help="check the reduced models every DEG degrees between the design angles "
-                        "(default 15; 30 for large)")
+                        "(default 15)")
     g.set_defaults(run=_galileo)
     return parser
 

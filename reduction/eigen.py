@@ -33,6 +33,7 @@ Rayleigh-Ritz refined; every residual is measured and checked.
 from __future__ import annotations
 
 import contextlib
+import os
 import sys
 import time
 import warnings
@@ -462,9 +463,14 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
     timings: dict[str, float] = {}
     info: dict = {}
     sigma_ref = sigma  # the scale of the rigid-body test
-    # MKL's threads and OpenBLAS's fight over the cores between solves (ANCHORS): one BLAS
-    # thread beside the factor's solves; dense LAPACK keeps them all
-    threads = blas_threads(1) if method in ("lanczos", "arpack") else contextlib.nullcontext()
+    # MKL's threads and OpenBLAS's fight over the cores between multithreaded solves (ANCHORS):
+    # one BLAS thread beside them. The solves are single-threaded by default (EPA_SOLVE_THREADS;
+    # a solve streams the factor), and then the Krylov method's dense kernels take every core:
+    # 10-15% off a 1e6-DOF eigensolve
+    threaded = max(getattr(factor, "solve_threads", 1),
+                   int(os.environ.get("EPA_SOLVE_THREADS", 1) or 1)) > 1
+    threads = blas_threads(1) if method in ("lanczos", "arpack") and threaded else \
+        contextlib.nullcontext()
     with threads:
         if method in ("lanczos", "arpack"):
             if factor is None:

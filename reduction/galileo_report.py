@@ -31,15 +31,13 @@ def galileo_job(size: str = "small", out="galileo-out", progress=None, paper_var
     """Build the model, run both studies, write ``out/report.md`` and ``out/summary.json``.
 
     ``zeros_at``: where the full-order transmission zeros are computed ("all", "design",
-    "none"); default "all", but "design" for ``large`` (at 1e6 DOFs each zero solve is a second
-    large eigenproblem per angle).
-    ``evaluate_step``: the in-between angles are every this many degrees (default 15; 30 for
-    ``large``, whose 24 full-order eigensolves at 1e6 DOFs do not fit in half an hour here).
+    "none"; default "all").
+    ``evaluate_step``: the in-between angles are every this many degrees (default 15).
     """
     if zeros_at is None:
-        zeros_at = "design" if size == "large" else "all"
+        zeros_at = "all"
     if evaluate_step is None:
-        evaluate_step = 30.0 if size == "large" else 15.0
+        evaluate_step = 15.0
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

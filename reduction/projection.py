@@ -162,6 +162,26 @@ def attachment_loads(system, name: str) -> sp.csr_matrix:
     return sp.hstack(cols).tocsr() if cols else sp.csr_matrix((comp.n, 0))
 
 
+def _attachment_flexibility(system, name: str, Fa, support=None) -> np.ndarray:
+    """``P^T S P F_a`` of a component, kept on the system: it depends on the component and its
+    interface and input DOFs only, not on the modes or the angles, so a second study (another
+    projection variant) reuses it instead of factorising the component's stiffness again."""
+    from .statics import elastic_flexibility_apply
+
+    comp = system.components[name]
+    cache = system.__dict__.setdefault("_attachment_flexibility", {})
+    key = (name, id(comp.K), id(comp.M), Fa.shape, Fa.indptr.tobytes(), Fa.indices.tobytes(),
+           Fa.data.tobytes(),
+           None if support is None else np.asarray(support).tobytes())
+    if key not in cache:
+        if comp.supported:
+            cache[key] = elastic_flexibility_apply(comp.K, comp.M, np.zeros((comp.n, 0)), Fa)
+        else:
+            cache[key] = elastic_flexibility_apply(comp.K, comp.M, rigid_modes(comp), Fa,
+                                                   support=support)
+    return cache[key]
+
+
 def epa_component_bases(system, pa: dict[str, Basis], rtol: float = 1e-8, support=None,
                         factors=None) -> dict[str, Basis]:
     """EP&A component level: ``[Theta_c, Psi_res]`` orthonormalised, per flexible component.
@@ -175,8 +195,6 @@ def epa_component_bases(system, pa: dict[str, Basis], rtol: float = 1e-8, suppor
     component, so ``Psi_res`` is the static part of the component's truncated modes under unit
     loads at its interface and input DOFs.
     """
-    from .statics import elastic_flexibility_apply
-
     out = {}
     for name, comp in system.components.items():
         b = pa[name]
@@ -190,11 +208,8 @@ def epa_component_bases(system, pa: dict[str, Basis], rtol: float = 1e-8, suppor
         Theta = V @ Tm
         Theta_f, lam_f = Theta[:, nr:], lam[nr:]  # Theta[:, :nr]: the rigid modes
         Fa = attachment_loads(system, name)
-        if comp.supported:
-            FeFa = elastic_flexibility_apply(comp.K, comp.M, np.zeros((comp.n, 0)), Fa)
-        else:
-            FeFa = elastic_flexibility_apply(comp.K, comp.M, rigid_modes(comp), Fa,
-                                             support=None if support is None else support.get(name))
+        FeFa = _attachment_flexibility(system, name, Fa, None if support is None else
+                                       support.get(name))
         Psi_res = FeFa - Theta_f @ ((Theta_f.T @ Fa) / lam_f[:, None])
         X = np.hstack([Theta, Psi_res])
         Vn, dropped = orthonormalize(X, comp.M, rtol, name)

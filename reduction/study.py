@@ -71,14 +71,13 @@ def parse_config(text: str, system: System) -> dict:
 class Sweep:
     """What the configurations of one sweep share: the components' factorisations.
 
-    The first configuration solves with a factorisation of its own; its modes then fix the
-    sweep's shift, ``sigma = min(sigma_0, -omega_1^2)`` (``omega_1`` its lowest flexible mode), and
-    every component's ``K_c - sigma M_c`` is factorised once (:mod:`reduction.coupled`). Each later
-    configuration gets a :class:`~reduction.coupled.CoupledFactor` without a factorisation of its
-    own. Why not the default shift: it may lie many decades below ``omega_1^2``, and a free
-    component's factor then amplifies its rigid-body directions by ``1/|sigma|``, which the
-    Schur-complement solve cancels again at the cost of that many digits. A component that
-    cannot be factorised alone leaves every configuration to its own factor.
+    The first configuration large enough for a sparse eigensolve fixes the shift
+    (:func:`reduction.eigen.default_shift` of its assembled pencil) and every component's
+    ``K_c - sigma M_c`` is factorised once (:mod:`reduction.coupled`); each configuration,
+    the first included, then gets a :class:`~reduction.coupled.CoupledFactor` without a
+    factorisation of its own. A component that cannot be factorised alone leaves every
+    configuration to its own factor. A single configuration is left to its own factor too (the
+    components' factors would cost as much and serve nothing else).
     """
 
     def __init__(self, system: System, configurations: int, dense_below: int = 600):
@@ -91,20 +90,14 @@ class Sweep:
 
     def factor(self, asm):
         """The shared factorisation at ``asm``'s configuration, or ``None`` (solve on its own)."""
-        if asm.n <= self.dense_below or self.parts is None:
+        if asm.n <= self.dense_below or self.configurations < 2:
             return None
-        return self.parts.at(asm)
-
-    def learn(self, md: eigen.Modes) -> None:
-        """After the first configuration's own eigensolve: factorise the components."""
-        if self.tried or md.sigma is None or self.configurations < 2:
-            return
-        self.tried = True
-        flex = md.omega2[md.n_rigid:]
-        sigma = min(float(md.sigma), -float(flex[0])) if len(flex) else float(md.sigma)
-        t0 = time.perf_counter()
-        self.parts = coupled.component_factors(self.system, sigma)
-        self.factorisation_s = time.perf_counter() - t0
+        if not self.tried:
+            self.tried = True
+            t0 = time.perf_counter()
+            self.parts = coupled.component_factors(self.system, eigen.default_shift(asm.K, asm.M))
+            self.factorisation_s = time.perf_counter() - t0
+        return None if self.parts is None else self.parts.at(asm)
 
     def free(self) -> None:
         if self.parts is not None:
@@ -153,8 +146,6 @@ def full_order(system: System, config: dict, s: dict, progress=None,
     t0 = time.perf_counter()
     factor = sweep.factor(asm) if sweep is not None else None
     md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr, factor=factor)
-    if sweep is not None and factor is None and asm.n > sweep.dense_below:
-        sweep.learn(md)
     t["eigensolve"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     exact = rigid_modes(system, asm)

@@ -44,11 +44,25 @@ def gain_error(method_entry) -> float:
     return max(max(d.values()) for d in method_entry["pseudo_static_gain_rel_error"].values())
 
 
+def roundoff_floor(me) -> float:
+    """The relative frequency error the reduced model's dense eigensolve can resolve.
+
+    ``eigh`` is backward stable: each eigenvalue is off by up to ``~eps lambda_max``, so a kept
+    ``omega_k`` by ``eps lambda_max / (2 lambda_k)``; attachment modes on a fine beam mesh put
+    ``lambda_max / lambda_k`` near 5e8 (the test stand's component-level models), where that floor
+    is above ``EXACT``. Below the floor "exact" cannot be told from round-off.
+    """
+    w = me["_cmp"]["w"]
+    lam_k = min((2 * np.pi * k["full_hz"]) ** 2 for k in me["kept"])
+    return 4 * np.finfo(float).eps * float(np.max(w)) / lam_k
+
+
 def assert_kept_exact(entry, method):
     me = entry["methods"][method]
     assert len(me["kept"]) == len(entry["full"]["selected_hz"])
     err = me["kept_max_rel_error"]
-    assert err < EXACT, f"{method} at {entry['at']}: kept modes off by {err:.2e}"
+    tol = max(EXACT, roundoff_floor(me))
+    assert err < tol, f"{method} at {entry['at']}: kept modes off by {err:.2e} (floor {tol:.1e})"
     assert me["kept_min_mac"] > MAC, f"{method} at {entry['at']}: MAC {me['kept_min_mac']}"
 
 
