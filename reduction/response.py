@@ -553,7 +553,8 @@ def _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi, zero_tol
     (the ``lambda_hi ||M x||`` term, the inertia forces at the band's top as in
     :func:`_decoupled`, scales the residual of a zero at ``w = 0``, a rigid-body shape with
     ``K x = 0``). The values settle before the vectors do (a Ritz value's error is about the
-    square of its vector's): while the largest residual exceeds ``residual_tol`` more blocks are
+    square of its vector's): once they have settled, half as many blocks again are added before
+    the first check, and while the largest residual exceeds ``residual_tol`` more blocks are
     added, as many as its geometric decrease between two checks asks for, until ``max_blocks`` or
     until it stops decreasing (the floor set by the modes' own residuals). Last, the Ritz values
     of ``(V^T K V, V^T M V)`` in the band must be the given modes' (by Courant-Fischer those on
@@ -571,7 +572,7 @@ def _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi, zero_tol
     hi = band[1]
     basis = _ModalKrylovBasis(K, M, factor, omega2, Phi, g, h,
                               max_vectors=2 * max_blocks, drop_tol=drop_tol)
-    prev, last, steps, checks = None, None, block_step, 0
+    prev, last, steps, checks, extended = None, None, block_step, 0, False
     while True:
         for _ in range(steps):
             basis.step()
@@ -584,6 +585,15 @@ def _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi, zero_tol
                                       and _same_zeros(lam, prev, hi, conv_tol, zero_tol))
         prev, steps = lam, block_step
         worst = np.inf
+        room = not (basis.exhausted or basis.full or basis.blocks >= max_blocks)
+        if settled and not extended and room:
+            # a Ritz value's error is about the square of its vector's: when the values have
+            # settled the vectors need about half as many blocks again, and a full-order check
+            # (products with K of every zero's vector) costs several blocks
+            extended = True
+            steps = min(max(block_step, int(np.ceil(0.5 * basis.blocks))),
+                        max_blocks - basis.blocks)
+            continue
         if settled:  # the values have settled: are the vectors (in full order) as good?
             X = basis.lift(Y)
             KX, MX = _apply(K, X), _apply(M, X)

@@ -274,6 +274,29 @@ def rigid_threshold(w, rigid_ref: float) -> float:
     return max(1e-6 * rigid_ref, floor)
 
 
+def reduced_mac(system, fo: FullOrder, reduced, rs, Q, Mb) -> np.ndarray:
+    """:func:`mac_matrix` of the full-order targets against the reduced modes ``V Q``, without
+    forming ``V Q``: with ``x`` the targets on the stacked component DOFs,
+
+        x^T M (V q) = sum_c (V_c^T M_c x_c)^T q_c,    (V q)^T M (V q) = sum_c q_c^T M^_c q_c
+
+    (``M^_c = V_c^T M_c V_c``), so the only full-size products are ``M x`` (once per
+    configuration, shared by every method and study) and ``V_c^T (M x)_c``.
+    """
+    Xf = fo.X_targets
+    MXf = fo.__dict__.get("_MX_targets")
+    if MXf is None:
+        MXf = fo.__dict__["_MX_targets"] = np.asarray(Mb @ Xf)
+    num = np.zeros((Xf.shape[1], Q.shape[1]))
+    yy = np.zeros(Q.shape[1])
+    for n in system.components:
+        q = Q[rs.blocks[n]]
+        num += (reduced[n].V.T @ MXf[fo.asm.blocks[n]]).T @ q
+        yy += np.einsum("ij,ij->j", q, reduced[n].M @ q)
+    xx = np.einsum("ij,ij->j", Xf, MXf)
+    return num**2 / np.outer(xx, yy)
+
+
 def compare(system, fo: FullOrder, reduced: dict[str, ReducedComponent], targets, s,
             Mb, rigid_ref: float) -> dict:
     """Reassemble at ``fo.config`` and compare with the full order: modes, MAC, gain."""
@@ -284,10 +307,8 @@ def compare(system, fo: FullOrder, reduced: dict[str, ReducedComponent], targets
     f[:nr] = 0.0
     # full-order shapes of the reduced modes on the stacked component DOFs
     Q = rs.P @ Z[:, nr:]
-    # V_c times its block of the reduced coordinates, stacked (no dense block-diagonal of V)
-    Xr = np.vstack([reduced[n].V @ Q[rs.blocks[n]] for n in system.components])
-    Xf = fo.X_targets
-    mac = mac_matrix(Xf, Xr, Mb) if len(targets) and Xr.shape[1] else np.zeros((len(targets), 0))
+    mac = reduced_mac(system, fo, reduced, rs, Q, Mb) if len(targets) and Q.shape[1] else \
+        np.zeros((len(targets), 0))
     kept, used = [], set()
     for i, ti in enumerate(targets):
         order = np.argsort(-mac[i])
@@ -298,7 +319,7 @@ def compare(system, fo: FullOrder, reduced: dict[str, ReducedComponent], targets
         ff, fr = float(fo.modes.frequencies_hz[ti]), float(f[nr + j])
         kept.append({"full_hz": ff, "reduced_hz": fr, "rel_error": abs(fr - ff) / ff,
                      "mac": float(mac[i, j])})
-    extraneous = [float(f[nr + j]) for j in range(Xr.shape[1]) if j not in used]
+    extraneous = [float(f[nr + j]) for j in range(Q.shape[1]) if j not in used]
     Zr = reduced_rigid_modes(system, reduced, rs)
     if Zr is not None and Zr.shape[1] == nr:
         gain = np.asarray(rs.H @ statics.elastic_flexibility_apply(rs.K, rs.M, Zr, rs.G))
@@ -320,12 +341,16 @@ def reduced_rigid_modes(system, reduced, rs) -> np.ndarray | None:
         return None
     blocks, scale = [], max(float(np.abs(c.nodes).max()) for c in comps.values())
     for n, c in comps.items():
-        R = c.rigid_body_vectors(c.nodes.mean(axis=0))
-        y = reduced[n].V.T @ (c.M @ R)  # V^T M V = I: the coefficients of R's projection
-        # the basis must contain the rigid motions for them to be modes of the reduced model
-        if np.abs(reduced[n].V @ y - R).max() > 1e-8 * max(scale, 1.0):
+        rc = reduced[n]
+        if "_rigid_y" not in rc.__dict__:  # the same at every configuration: once per model
+            R = c.rigid_body_vectors(c.nodes.mean(axis=0))
+            y = rc.V.T @ (c.M @ R)  # V^T M V = I: the coefficients of R's projection
+            # the basis must contain the rigid motions for them to be modes of the reduced model
+            ok = np.abs(rc.V @ y - R).max() <= 1e-8 * max(scale, 1.0)
+            rc.__dict__["_rigid_y"] = y if ok else None
+        if rc.__dict__["_rigid_y"] is None:
             return None
-        blocks.append(y)
+        blocks.append(rc.__dict__["_rigid_y"])
     Y = sla.block_diag(*blocks)
     from .reassembly import _ReducedRows
     from .system import constraint_matrix

@@ -302,3 +302,21 @@ def test_support_that_is_not_statically_determinate_is_an_error(tiny):
     with pytest.raises(fe.ModelError, match=r"5 DOFs, but the model has 6 rigid-body modes"):
         statics.check_support(Phi_r, shaft[0][:5])
     statics.check_support(Phi_r, shaft[0])  # all six DOFs of one node: determinate
+
+
+def test_reduced_mac_equals_the_mac_of_the_lifted_modes(free):
+    # the MAC in reduced coordinates against the definition on full-order shapes V_c q_c
+    from reduction.study import _stacked_mass, compare, mac_matrix, reduced_mac, targets_at
+
+    system, study = free
+    Mb = _stacked_mass(system)
+    fo = study.fulls[-1]  # an evaluate angle
+    for method in METHODS:
+        reduced = study.reduced[method]
+        cmp_ = compare(system, fo, reduced, targets_at(fo), {}, Mb, 1.0)
+        rs, Z, nr = cmp_["reduced"], cmp_["Z"], cmp_["n_rigid"]
+        Q = rs.P @ Z[:, nr:]
+        Xr = np.vstack([reduced[n].V @ Q[rs.blocks[n]] for n in system.components])
+        ref = mac_matrix(fo.X_targets, Xr, Mb)
+        assert np.abs(reduced_mac(system, fo, reduced, rs, Q, Mb) - ref).max() < 1e-12
+        assert ref.max() > 0.99999  # the targets are in the reduced model
