@@ -26,7 +26,8 @@ DEFAULTS = {
     "count": 6,  # flexible modes kept per design configuration, by MIC
     "threshold": None,  # normalised MIC threshold (0..1), optional
     "selection_band_hz": None,  # candidates restricted to a band; default: the response band
-    "modes": None,  # full-order modes computed per configuration; default from count and band
+    "modes": None,  # full-order modes per configuration; default: rigid + max(3 count, 20),
+    # more if they do not reach 1.5 times the band's top
     "methods": list(METHODS),
     "projection": "own",  # or "clock=300": the paper's one-angle variant
     "svd_rtol": 1e-8,
@@ -141,11 +142,19 @@ def full_order(system: System, config: dict, s: dict, progress=None,
     t["assembly"] = time.perf_counter() - t0
     nr = asm.expected_rigid
     count = s["count"] or 0
-    nmodes = s["modes"] or (nr or 0) + max(3 * count, 30)
-    nmodes = min(nmodes, asm.n - 1)
+    nmodes = min(s["modes"] or (nr or 0) + max(3 * count, 20), asm.n - 1)
     t0 = time.perf_counter()
     factor = sweep.factor(asm) if sweep is not None else None
     md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr, factor=factor)
+    # by default the modes must reach 1.5 times the top of the response (and selection) band,
+    # as a modal solution for a band would: every mode in it is a MIC candidate, and the
+    # zeros' projection needs them all; twice as many until they do
+    top = 1.5 * max(float(system.response.get("band_hz", [0.0, 10.0])[1]),
+                    float((s["selection_band_hz"] or [0.0, 0.0])[1]))
+    while s["modes"] is None and md.frequencies_hz[-1] < top and nmodes < asm.n - 1:
+        nmodes = min(2 * nmodes, asm.n - 1)
+        md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr, factor=md.factor,
+                         sigma=md.sigma)
     t["eigensolve"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     exact = rigid_modes(system, asm)

@@ -97,3 +97,22 @@ def test_component_that_cannot_be_factorised_alone_falls_back_to_the_system_fact
     asm = assemble(system, {"clock": 20.0})
     ref = eigen.modes(asm.K, asm.M, len(fo.modes.omega2), expected_rigid=7)
     assert np.allclose(fo.modes.omega2[7:], ref.omega2[7:], rtol=1e-9)
+
+
+def test_full_order_computes_modes_past_one_and_a_half_times_the_band(craft):
+    # a band whose top lies beyond the default count's last mode: the count doubles until the
+    # modes reach 1.5 times the top, and every mode in the band is the true one
+    s = study.settings_of(craft, {"responses": False})
+    asm = assemble(craft, {"clock": 45.0})
+    ref = eigen.modes(asm.K, asm.M, 120, expected_rigid=8)
+    default = 8 + max(3 * s["count"], 20)
+    top = float(ref.frequencies_hz[default - 1])
+    craft.response["band_hz"] = [0.0, top]
+    try:
+        fo = study.full_order(craft, {"clock": 45.0}, s)
+    finally:
+        craft.response["band_hz"] = [0.0, 50.0]
+    f = fo.modes.frequencies_hz
+    assert len(f) > default and f[-1] >= 1.5 * top
+    inband = ref.frequencies_hz[ref.frequencies_hz <= top]
+    assert np.allclose(f[:len(inband)], inband, rtol=1e-9, atol=1e-9)
