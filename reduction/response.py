@@ -291,19 +291,11 @@ def _finish(K, M, g, lam, X, mu, band, method, symmetric, zero_tol, KX=None, MX=
 
 
 def _dense_zeros(K, M, g, h, band, symmetric, zero_tol) -> Zeros:
-    """Finite eigenvalues of the bordered pencil by QZ (``scipy.linalg.eig``)."""
+    """Finite eigenvalues of the bordered pencil by QZ (:func:`_bordered_eig`, on the whole model)."""
     Kd = _dense(K)
     Md = _dense(M)
-    n = len(g)
-    A = np.zeros((n + 1, n + 1))
-    A[:n, :n], A[:n, n], A[n, :n] = Kd, g, h
-    B = np.zeros((n + 1, n + 1))
-    B[:n, :n] = Md
-    (alpha, beta), V = sla.eig(A, B, homogeneous_eigvals=True)
-    finite = np.abs(beta) > 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lam = np.where(finite, alpha / np.where(finite, beta, 1.0), np.inf)
-    return _finish(Kd, Md, g, lam, V[:n], V[n], band, "dense", symmetric, zero_tol)
+    lam, X, mu = _bordered_eig(Kd, Md, g, h, real=False)
+    return _finish(Kd, Md, g, lam, X, mu, band, "dense", symmetric, zero_tol)
 
 
 def _solve(factor, B):
