@@ -143,8 +143,9 @@ def full_order(system: System, config: dict, s: dict, progress=None,
     nr = asm.expected_rigid
     count = s["count"] or 0
     nmodes = min(s["modes"] or (nr or 0) + max(3 * count, 20), asm.n - 1)
-    t0 = time.perf_counter()
+    # the components' factorisation, at the first configuration, is timed by the sweep itself
     factor = sweep.factor(asm) if sweep is not None else None
+    t0 = time.perf_counter()
     md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr, factor=factor)
     # by default the modes must reach 1.5 times the top of the response (and selection) band,
     # as a modal solution for a band would: every mode in it is a MIC candidate, and the
