@@ -469,6 +469,12 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
     ``deflate`` (n, r): exact ``M``-orthonormal vectors of ``OP``'s top eigenvalue ``1/|sigma|``
     (the rigid-body modes), kept out of the iteration and put first in the result.
 
+    The first block solve measures the start too: the Ritz pairs of ``OP`` on ``span X``
+    (``H = X^T M Y``, ``M``-symmetric, ``H s = theta s``) have the residual
+    ``||Y s - theta X s||_M`` with no further solve, so a start that is converged already (a
+    close component-mode synthesis) costs that one solve, and the Ritz vectors of ``span Y``
+    are returned.
+
     Returns ``theta``, ``X`` and the counters (``solves``, ``block_solves``, ``iterations``,
     ``converged``); ``converged`` is ``False`` when ``max_iter`` steps did not reach ``tol``.
     """
@@ -494,6 +500,12 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
         if theta is not None:  # the residual of the pairs this block came from
             R, MR = Y[:, :want] - X[:, :want] * theta[:want], MY[:, :want] - MX[:, :want] * theta[:want]
             res = np.sqrt(np.abs(np.einsum("ij,ij->j", R, MR))) / np.abs(theta[:want])
+        elif want <= b:  # the start's own Ritz pairs of OP (docstring): H = X^T M OP X
+            H = MX.T @ Y
+            th, U = np.linalg.eigh(0.5 * (H + H.T))
+            th, U = th[::-1][:want], U[:, ::-1][:, :want]
+            R, MR = Y @ U - (X @ U) * th, MY @ U - (MX @ U) * th
+            res = np.sqrt(np.abs(np.einsum("ij,ij->j", R, MR))) / np.abs(th)
         KY = MX + sigma * MY
         # M-orthonormal basis of the span (SVQB, dependent columns dropped); K, M along
         G = Y.T @ MY

@@ -139,6 +139,9 @@ class Setting:
     doc: str
 
 
+WARM_FROM = 6  # configurations: from here the synthesis costs less than it saves
+
+
 REGISTRY = {s.name: s for s in [
     Setting("reduction", "count", 6, _integer(0),
             "flexible modes kept per design configuration, by MIC (0: by threshold only)"),
@@ -149,10 +152,11 @@ REGISTRY = {s.name: s for s in [
     Setting("reduction", "modes", None, _optional(_integer(1)),
             "full-order modes per configuration (default: rigid + max(3 count, 20), doubled "
             "until they reach 1.5 times the band's top)"),
-    Setting("reduction", "eigensolver", "lanczos", _choice("lanczos", "arpack", "warm"),
+    Setting("reduction", "eigensolver", "auto", _choice("auto", "lanczos", "arpack", "warm"),
             "full-order modes at every configuration: 'lanczos' (block Lanczos, a seeded "
-            "start), 'arpack', or 'warm' (block iterations from a component-mode synthesis, "
-            "when the sweep shares the components' factorisations)"),
+            "start), 'arpack', 'warm' (block iterations from a component-mode synthesis, "
+            "when the sweep shares the components' factorisations), or 'auto' (the default: "
+            f"'warm' for sweeps of at least {WARM_FROM} configurations, else 'lanczos')"),
     Setting("reduction", "methods", list(DEFAULT_METHODS), _methods,
             f"the reductions to build, of {', '.join(METHODS)}"),
     Setting("reduction", "projection", "own", _projection,

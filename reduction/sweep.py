@@ -3,7 +3,7 @@
 A :class:`Sweep` owns everything its configurations share, for its lifetime: the slave choice and
 the stacked blocks of the assembly (:class:`reduction.system.AssemblyCache`), the shift and the
 components' factorisations of ``K_c - sigma M_c`` (:mod:`reduction.coupled`), the warm-start
-synthesis (:mod:`reduction.warmstart`, with ``eigensolver = "warm"``), the components'
+synthesis (:mod:`reduction.warmstart`, with ``eigensolver = "warm"`` or "auto"), the components'
 attachment flexibilities (for the component-level bases) and the stacked mass. Each configuration
 gives a :class:`FullOrder`: modes, pseudo-static gain (from the Krylov space of the remainder that
 its zeros use too, :mod:`reduction.remainder`), MIC selection, and (with ``responses``) the FRF
@@ -32,11 +32,12 @@ from fe import ModelError
 
 from . import coupled, eigen, projection, response, selection, statics
 from .remainder import RemainderBasis
-from .settings import Settings
+from .settings import WARM_FROM, Settings
 from .system import Assembled, AssemblyCache, System, assemble, rigid_modes
 from .warmstart import ComponentModeStart
 
 VANISHING = 1e-6  # a gain below this fraction of its Cauchy-Schwarz bound vanishes
+WARM_TOL = 1e-9  # the warm start's convergence (reduction.eigen._subspace)
 
 
 @dataclass
@@ -168,8 +169,12 @@ class Sweep:
     def warm_start(self, asm: Assembled):
         """The sweep's :class:`reduction.warmstart.ComponentModeStart` (built with the shared
         factorisations, components cut at 4 times the top the modes must reach), or ``None``
-        (no shared factorisations, or ``eigensolver`` is not "warm")."""
-        if self.parts is None or self.settings.eigensolver != "warm":
+        (no shared factorisations, or ``eigensolver`` is neither "warm" nor "auto" for a sweep
+        of at least :data:`reduction.settings.WARM_FROM` configurations)."""
+        solver = self.settings.eigensolver
+        if solver == "auto":
+            solver = "warm" if self.configurations >= WARM_FROM else "lanczos"
+        if self.parts is None or solver != "warm":
             return None
         if self.start is None:
             t0 = time.perf_counter()
@@ -262,9 +267,14 @@ class Sweep:
             if X.shape[1] < nmodes + 16:
                 w, X = start.start(asm, min(asm.n - 1, nmodes + max(16, nmodes // 4)))
             guard = max(16, (nmodes - (nr or 0)) // 4)
-            X = X[:, :min(nmodes + guard, X.shape[1])]
+            b = min(nmodes + guard, X.shape[1])
+            X, w = X[:, :b], w[:b]
             rigid = exact is not None and nr is not None and exact.shape[1] == nr
-            kw.update(start=X[:, nr:] if rigid else X, deflate=exact if rigid else None)
+            # the first block solve finds the synthesis converged when its shift-inverted
+            # residual is within WARM_TOL (block Lanczos: 1e-10 and then a refinement): the
+            # returned pairs are one inverse iteration beyond it
+            kw.update(start=X[:, nr:] if rigid else X, deflate=exact if rigid else None,
+                      tol=WARM_TOL)
         md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr, factor=factor,
                          sigma=self.parts.sigma if self.parts is not None else None, **kw)
         while s.modes is None and md.frequencies_hz[-1] < top and nmodes < asm.n - 1:

@@ -2,18 +2,26 @@
 
 Free-interface component mode synthesis with residual flexibility (MacNeal, Rubin): each
 component's basis is its lowest modes up to a cut-off, its shifted attachment flexibility on the
-joint DOFs and one more Krylov step of it,
+joint DOFs and ``levels`` Krylov steps of it, each deflated of the modes,
 
-    V_c = orth_M [Phi_c,  A_c^-1 E_J,  A_c^-1 M_c A_c^-1 E_J],   A_c = K_c - sigma M_c,
+    Z_0 = D A_c^-1 E_J,   Z_(j+1) = D A_c^-1 M_c Z_j,   D = I - Phi_c Phi_c^T M_c,
+    V_c = orth_M [Phi_c, Z_0, ..., Z_levels],   A_c = K_c - sigma M_c,
 
 built once per sweep from the components' factorisations (:mod:`reduction.coupled`: ``A_c^-1
-E_J`` are the columns its Schur complement caches anyway). At any configuration the joints'
+E_J`` are the columns its Schur complement caches anyway). The deflation matters: without it
+``(A_c^-1 M_c)^j`` turns every column towards the lowest modes, the part that is new falls
+below round-off of the column and the levels add nothing; deflated, each level is the next term
+of the residual flexibility's expansion in ``omega^2 - sigma`` (the inertia of the truncated
+modes), and on the Galileo model three of them take the synthesis from 4e-8 to 2e-9 in frequency
+and to 5e-10 in the shift-inverted residual that block Lanczos stops at (1e-10). At any configuration the joints'
 constraints ``C(alpha) V q = 0`` leave the null space ``N`` of ``C(alpha) V``, and the small
 pencil ``(N^T V^T K V N, N^T V^T M V N)`` gives approximate system modes ``x = (V N y)[masters]`` that
-satisfy the constraints exactly. Their frequencies are Rayleigh-Ritz upper bounds: on the
-Galileo model (components cut at 60 Hz) within 4e-8 of the system's up to 20 Hz at every angle,
-so that :func:`reduction.eigen.modes` ``method="subspace"`` converges in two or three block
-iterations where block Lanczos from a random start needs a dozen.
+satisfy the constraints exactly. Their frequencies are Rayleigh-Ritz upper bounds (to the
+rounding of the small pencil, about 1e-8 relative: the attachment columns are stiff), and the
+synthesis is good enough that :func:`reduction.eigen.modes` ``method="subspace"`` finds the
+start converged at its first block solve and returns that block's Ritz pairs: one block solve
+of the wanted modes and their guards, where block Lanczos from a random start needs a dozen
+blocks and a refinement.
 
 Every configuration starts from the same basis, whatever came before it: a sweep's results do not
 depend on the order of its configurations, and a distributed sweep (each worker builds the same
@@ -47,14 +55,16 @@ class ComponentModeStart:
         reaches it, at most ``max_modes``).
     small : int
         Components of at most this many DOFs keep every DOF (``V_c = I``).
+    levels : int
+        Deflated Krylov steps of the attachment flexibility (module text).
     """
 
     def __init__(self, system: System, parts: ComponentFactors, joint_dofs: np.ndarray,
-                 cutoff_hz: float, small: int = 600, max_modes: int = 480):
+                 cutoff_hz: float, small: int = 600, max_modes: int = 480, levels: int = 3):
         t0 = time.perf_counter()
         self.system = system
         self.cutoff_hz = float(cutoff_hz)
-        self.blocks = parts.blocks
+        self.blocks, self.sigma = parts.blocks, parts.sigma
         J = np.asarray(joint_dofs, dtype=np.int64)
         Z = parts.columns(J)
         self.bases, Kr, Mr, self.info = [], [], [], {}
@@ -66,10 +76,11 @@ class ComponentModeStart:
             else:
                 Phi, top = self._modes(comp, f, parts.sigma, max_modes)
                 Zc = Z[blk][:, (J >= blk.start) & (J < blk.stop)]
-                V = np.hstack([Phi, Zc, f.solve(comp.M @ Zc)])
+                V = np.hstack([Phi, *_deflated_krylov(f, comp.M, Phi, Zc, levels)])
                 self.info[name] = {"dofs": comp.n, "modes": Phi.shape[1], "top_hz": top,
-                                   "attachment": Zc.shape[1]}
-            V = _m_basis(V, comp.M)
+                                   "attachment": Zc.shape[1], "levels": levels}
+            V = _m_basis(_m_basis(V, comp.M), comp.M)  # twice: to round-off (the pencil's
+            # Ritz values are upper bounds either way; the start's pairing needs V^T M V = I)
             self.bases.append(V)
             Kr.append(V.T @ (comp.K @ V))
             Mr.append(V.T @ (comp.M @ V))
@@ -99,7 +110,14 @@ class ComponentModeStart:
         N = sla.null_space(D, rcond=1e-12) if D.shape[0] else np.eye(self.size)
         count = min(count, N.shape[1])
         Kn, Mn = N.T @ self.Kr @ N, N.T @ self.Mr @ N
-        w, Y = sla.eigh(0.5 * (Kn + Kn.T), 0.5 * (Mn + Mn.T), subset_by_index=[0, count - 1])
+        Kn, Mn = 0.5 * (Kn + Kn.T), 0.5 * (Mn + Mn.T)
+        # shift-inverted (Mn y = theta (Kn - sigma Mn) y): the attachment columns' stiffness
+        # is decades above the band, and eigh(Kn, Mn) would give the lowest modes an absolute
+        # error of eps times it; inverted, the lowest are the largest theta, to eps relative
+        m = len(Kn)
+        theta, Y = sla.eigh(Mn, Kn - self.sigma * Mn, subset_by_index=[m - count, m - 1])
+        theta, Y = theta[::-1], Y[:, ::-1]
+        w, Y = self.sigma + 1.0 / theta, Y / np.sqrt(theta)
         q = N @ Y
         u = np.zeros((self.system.p, count))
         off = 0
@@ -107,6 +125,24 @@ class ComponentModeStart:
             u[blk] = V @ q[off:off + V.shape[1]]
             off += V.shape[1]
         return w, u[asm.masters]
+
+
+def _deflated_krylov(factor, M, Phi: np.ndarray, Z: np.ndarray, levels: int) -> list:
+    """``[Z_0, ..., Z_levels]`` of the module text: each block ``M``-orthogonal to ``Phi`` and
+    ``M``-orthonormal in itself (so that the next level's new part is not lost to round-off)."""
+    MPhi = M @ Phi
+
+    def deflate(W):
+        for _ in range(2):  # twice is enough (Kahan): the modes' part to round-off
+            W = W - Phi @ (MPhi.T @ W)
+        return _m_basis(W, M) if W.shape[1] else W
+
+    out = [deflate(Z)]
+    for _ in range(levels):
+        if not out[-1].shape[1]:
+            break
+        out.append(deflate(factor.solve(M @ out[-1])))
+    return out
 
 
 def _m_basis(V: np.ndarray, M, rtol: float = 1e-10) -> np.ndarray:

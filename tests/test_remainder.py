@@ -69,13 +69,15 @@ def test_synthesis_start_is_close_and_the_warm_solve_equals_lanczos_and_arpack(c
     f = parts.at(asm)
     ref = eigen.modes(asm.K, asm.M, 28, expected_rigid=8, factor=f, method="lanczos")
     arp = eigen.modes(asm.K, asm.M, 28, expected_rigid=8, factor=f, method="arpack")
-    # Rayleigh-Ritz: the synthesis frequencies lie above the system's, and close to them
+    # Rayleigh-Ritz: the synthesis frequencies lie above the system's (to the small pencil's
+    # rounding, eps times the stiff attachment columns' energy), and close to them
     rel = w[8:28] / ref.omega2[8:] - 1
-    assert np.all(rel > -1e-9) and rel.max() < 1e-3
+    assert np.all(rel > -1e-7) and rel.max() < 1e-6
     warm = eigen.modes(asm.K, asm.M, 28, expected_rigid=8, factor=f, start=X[:, 8:],
-                       deflate=rigid_modes(craft, asm))
+                       deflate=rigid_modes(craft, asm), tol=1e-9)
+    # the deflated attachment levels make the start converged at the first block solve
     assert warm.method == "subspace" and warm.info["converged"]
-    assert warm.info["block_solves"] < ref.info["block_solves"]
+    assert warm.info["block_solves"] == 1 < ref.info["block_solves"]
     for other in (ref, arp):
         assert np.abs(warm.omega2[8:] / other.omega2[8:] - 1).max() < 1e-10
     assert warm.residuals[8:].max() < 1e-7

@@ -272,5 +272,10 @@ def test_refinement_recovers_the_digits_the_rigid_part_cancels_on_the_galileo_mo
                                       sigma=-md.omega2[md.n_rigid])
     E_0 = statics.pseudo_static_gain(A.K, A.M, A.G, A.H, Phi_r, refine=0)
     E_1 = statics.pseudo_static_gain(A.K, A.M, A.G, A.H, Phi_r)
-    assert np.abs(E_1 - E_cg).max() < 1e-10 * np.abs(E_cg).max()
-    assert np.abs(E_0 - E_cg).max() > 100 * np.abs(E_1 - E_cg).max()
+    scale = np.abs(E_cg).max()
+    err_0, err_1 = np.abs(E_0 - E_cg).max(), np.abs(E_1 - E_cg).max()
+    assert err_1 < 1e-10 * scale
+    # how many digits the cancellation costs depends on the BLAS kernels' rounding (an AMD EPYC
+    # here loses none: 1e-11 without refinement): either the refinement recovers them, or
+    # there were none to recover
+    assert err_0 > 100 * err_1 or err_0 < 1e-10 * scale
