@@ -25,7 +25,7 @@ from reduction.export import atomic_text
 from reduction.jsonsafe import dumps
 from reduction.report import check_output, staged, write_study
 from reduction.report.markdown import _fmt, extraneous
-from reduction.report.plots import NAMES, STYLES, bode_figure, config_label
+from reduction.report.plots import NAMES, STYLES, BodeCanvas, config_label
 from reduction.settings import DEFAULT_METHODS
 from reduction.study import run_study
 
@@ -104,6 +104,15 @@ def paper_figures(system, own, paper, out: Path) -> list[str]:
     jobs.append(("fig_cb_epa_150", own, 150.0, ["cb", "epa-component"],
                  "Craig-Bampton and EP&A between design angles"))
     figs = []
+    canvas = BodeCanvas()
+    try:
+        _draw_jobs(system, freqs, band, jobs, figs, canvas, out)
+    finally:
+        canvas.close()
+    return figs
+
+
+def _draw_jobs(system, freqs, band, jobs, figs, canvas, out: Path) -> None:
     for name, study, clock, methods, what in jobs:
         fo, row = _fo_at(study, clock)
         methods = [m for m in methods if row and m in row]
@@ -111,10 +120,9 @@ def paper_figures(system, own, paper, out: Path) -> list[str]:
             continue
         curves = [(f"{NAMES[m]} ({row[m].dofs} DOFs)", row[m].frf[:, 0, 0], STYLES[m][0], "--")
                   for m in methods]
-        figs.append(bode_figure(freqs, band, fo.frf[:, 0, 0], curves,
+        figs.append(canvas.draw(freqs, band, fo.frf[:, 0, 0], curves,
                                 f"{what}: {system.outputs[0].name} / {system.inputs[0].name}, "
                                 f"clock = {clock:g} deg", out / f"{name}.png"))
-    return figs
 
 
 def _gain(e, m=None):

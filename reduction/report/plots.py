@@ -29,27 +29,52 @@ def save(fig, path: Path) -> str:
     return str(path)
 
 
-def bode_figure(freqs, band, Hf, curves, title: str, path: Path) -> str:
-    """One Bode PNG: the full-order ``Hf`` in black, ``curves = [(label, H, colour, style)]``,
-    the band of interest shaded."""
-    plt = _plt()
-    # fixed margins: tight_layout measured every tick label and cost half of each figure
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True,
-                                 gridspec_kw={"left": 0.11, "right": 0.97, "top": 0.94,
-                                              "bottom": 0.09, "hspace": 0.08})
-    for lab, H, c, ls, lw in [("full order", Hf, "k", "-", 1.6)] + \
-            [(lab, H, c, ls, 1.2) for lab, H, c, ls in curves]:
-        a1.semilogx(freqs, 20 * np.log10(np.abs(H)), color=c, ls=ls, lw=lw, label=lab)
-        a2.semilogx(freqs, np.degrees(np.unwrap(np.angle(H))), color=c, ls=ls, lw=lw)
-    for ax in (a1, a2):
-        ax.axvspan(max(band[0], freqs[0]), band[1], color="0.92", zorder=0)
-        ax.grid(True, which="both", lw=0.3)
-    a1.set_title(title)
-    a1.set_ylabel("magnitude [dB]")
-    a2.set_ylabel("phase [deg]")
-    a2.set_xlabel("frequency [Hz]")
-    a1.legend(fontsize=8, loc="best")
-    return save(fig, path)
+class BodeCanvas:
+    """One two-axes Bode figure drawn again for every plot of a series: building the axes,
+    ticks and grid is half of a figure's cost, and a report draws dozens of them (one per
+    configuration and pair). :meth:`draw` replaces the curves, title and legend and saves."""
+
+    def __init__(self):
+        plt = _plt()
+        # fixed margins: tight_layout measured every tick label and cost half of each figure
+        self.fig, self.axes = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True,
+                                           gridspec_kw={"left": 0.11, "right": 0.97,
+                                                        "top": 0.94, "bottom": 0.09,
+                                                        "hspace": 0.08})
+        a1, a2 = self.axes
+        for ax in (a1, a2):
+            ax.set_xscale("log")
+            ax.grid(True, which="both", lw=0.3)
+        a1.set_ylabel("magnitude [dB]")
+        a2.set_ylabel("phase [deg]")
+        a2.set_xlabel("frequency [Hz]")
+        self._drawn = []
+
+    def draw(self, freqs, band, Hf, curves, title: str, path: Path) -> str:
+        """The full-order ``Hf`` in black, ``curves = [(label, H, colour, style)]``, the band of
+        interest shaded, saved as ``path``."""
+        for artist in self._drawn:
+            artist.remove()
+        self._drawn = []
+        a1, a2 = self.axes
+        for lab, H, c, ls, lw in [("full order", Hf, "k", "-", 1.6)] + \
+                [(lab, H, c, ls, 1.2) for lab, H, c, ls in curves]:
+            self._drawn += a1.plot(freqs, 20 * np.log10(np.abs(H)), color=c, ls=ls, lw=lw,
+                                   label=lab)
+            self._drawn += a2.plot(freqs, np.degrees(np.unwrap(np.angle(H))), color=c, ls=ls,
+                                   lw=lw)
+        for ax in (a1, a2):
+            self._drawn.append(ax.axvspan(max(band[0], freqs[0]), band[1], color="0.92",
+                                          zorder=0))
+            ax.relim()
+            ax.autoscale_view()
+        a1.set_title(title)
+        self._drawn.append(a1.legend(fontsize=8, loc="best"))
+        self.fig.savefig(path, dpi=110)
+        return str(path)
+
+    def close(self) -> None:
+        _plt().close(self.fig)
 
 
 def config_label(config: dict) -> str:
@@ -59,9 +84,18 @@ def config_label(config: dict) -> str:
 
 def bode_plots(study, out: Path, safe=lambda s: s) -> list[str]:
     """One PNG per configuration and pair: full order against every method, band shaded."""
-    system, freqs, band = study.system, study.frf_hz, study.settings.band_hz
-    several = len(system.outputs) * len(system.inputs) > 1
+    several = len(study.system.outputs) * len(study.system.inputs) > 1
     written = []
+    canvas = BodeCanvas()
+    try:
+        _bode_series(study, out, safe, canvas, several, written)
+    finally:
+        canvas.close()
+    return written
+
+
+def _bode_series(study, out, safe, canvas, several, written) -> None:
+    system, freqs, band = study.system, study.frf_hz, study.settings.band_hz
     for fo, row in study.results():
         if fo.frf is None:
             continue
@@ -72,11 +106,10 @@ def bode_plots(study, out: Path, safe=lambda s: s) -> list[str]:
                            *STYLES.get(m, ("gray", "-"))) for m, c in row.items()]
                 name = f"bode_{config_label(fo.config)}" + \
                     (f"_{safe(o.name)}_{safe(u.name)}" if several else "")
-                written.append(bode_figure(
+                written.append(canvas.draw(
                     freqs, band, fo.frf[:, i, j], curves,
                     f"{system.name}: {o.name} / {u.name} at {at}"
                     + ("" if fo.design else " (not a design angle)"), out / f"{name}.png"))
-    return written
 
 
 def configuration_maps(study, out: Path, points: int = 37) -> list[str]:
