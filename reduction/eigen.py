@@ -483,7 +483,8 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
     X = np.array(start, dtype=float, order="F")
     if r:
         X -= deflate @ (MD.T @ X)
-    X, _, MX = _m_orthonormalize(X, M, with_mx=True, basis=deflate)
+    # one pass: the start is a close (and, from a synthesis, M-orthonormal) block already
+    X, _, MX = _m_orthonormalize(X, M, with_mx=True, basis=deflate, passes=1)
     b = X.shape[1]
     want = count - r
     theta, res = None, np.full(want, np.inf)
@@ -796,7 +797,7 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
           max_restarts: int = 20, refine_steps: int = 1, dense_below: int = 600,
           near_null: np.ndarray | None = None, maxiter: int = 200, seed: int = 0,
           start: np.ndarray | None = None, deflate: np.ndarray | None = None,
-          verbose: bool = False) -> Modes:
+          scale_check: bool = True, verbose: bool = False) -> Modes:
     """The ``count`` lowest modes of ``(K, M)``, rigid-body modes included.
 
     Solves ``K phi = omega^2 M phi`` with ``Phi^T M Phi = I`` by shift-invert on
@@ -855,6 +856,9 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
         e.g. of a component-mode synthesis (:class:`reduction.warmstart.ComponentModeStart`).
     deflate : ndarray (n, r), optional
         ``"subspace"``: the exact ``M``-orthonormal rigid-body modes, kept out of the iteration.
+    scale_check : bool
+        :func:`check_scale` first (a sweep checks its first configuration only: the joints
+        change no entry's magnitude).
     verbose : bool
         Progress on stderr.
 
@@ -867,7 +871,8 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
     if K.shape != (n, n) or M.shape != (n, n):
         raise ValueError(f"K of shape {K.shape} and M of shape {M.shape}: both must be square "
                          "and of the same size")
-    check_scale(sp.csr_matrix(K), sp.csr_matrix(M))
+    if scale_check:
+        check_scale(sp.csr_matrix(K), sp.csr_matrix(M))
     if count < 1 or count > n:
         raise ValueError(f"count={count} modes requested from a model of {n} DOFs (1..{n})")
     if on_residual not in ("raise", "warn", "ignore"):

@@ -118,6 +118,7 @@ class Sweep:
         self._attachment: dict = {}
         self._stacked_mass = None
         self.start = None  # reduction.warmstart.ComponentModeStart, with the factorisations
+        self._scale_checked = False
         self.start_s = 0.0
 
     # -- shared objects ------------------------------------------------------------------------
@@ -260,15 +261,14 @@ class Sweep:
         if start is not None:
             # synthesis frequencies are upper bounds: at least as many modes lie below the top,
             # so the count is doubled as the cold path would, before the solve
-            w, X = start.start(asm, min(asm.n - 1, 4 * nmodes + 16))
+            w, q = start.ritz(asm, min(asm.n - 1, 4 * nmodes + 16))
             below = int(np.sum(w < (2 * np.pi * top) ** 2))
             while s.modes is None and below + 1 > nmodes and nmodes < asm.n - 1:
                 nmodes = min(2 * nmodes, asm.n - 1)
-            if X.shape[1] < nmodes + 16:
-                w, X = start.start(asm, min(asm.n - 1, nmodes + max(16, nmodes // 4)))
+            if q.shape[1] < nmodes + 16:
+                w, q = start.ritz(asm, min(asm.n - 1, nmodes + max(16, nmodes // 4)))
             guard = max(16, (nmodes - (nr or 0)) // 4)
-            b = min(nmodes + guard, X.shape[1])
-            X, w = X[:, :b], w[:b]
+            X = start.lift(asm, q[:, :min(nmodes + guard, q.shape[1])])  # only those
             rigid = exact is not None and nr is not None and exact.shape[1] == nr
             # the first block solve finds the synthesis converged when its shift-inverted
             # residual is within WARM_TOL (block Lanczos: 1e-10 and then a refinement): the
@@ -276,11 +276,13 @@ class Sweep:
             kw.update(start=X[:, nr:] if rigid else X, deflate=exact if rigid else None,
                       tol=WARM_TOL)
         md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr, factor=factor,
-                         sigma=self.parts.sigma if self.parts is not None else None, **kw)
+                         sigma=self.parts.sigma if self.parts is not None else None,
+                         scale_check=not self._scale_checked, **kw)
+        self._scale_checked = True  # the joints change no entry's magnitude: once a sweep
         while s.modes is None and md.frequencies_hz[-1] < top and nmodes < asm.n - 1:
             nmodes = min(2 * nmodes, asm.n - 1)
             md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr, factor=md.factor,
-                             sigma=md.sigma, method=kw["method"])
+                             sigma=md.sigma, method=kw["method"], scale_check=False)
         if exact is not None and exact.shape[1] == md.n_rigid:
             # the eigensolver's near-zero cluster is accurate to its tolerance only; the
             # geometric rigid-body modes are exact, and the gains and residuals depend on them

@@ -105,6 +105,12 @@ class ComponentModeStart:
     def start(self, asm: Assembled, count: int) -> tuple[np.ndarray, np.ndarray]:
         """``(omega2, X)``: the lowest ``count`` modes of the synthesis at ``asm``'s
         configuration, ``X`` (n x count) in its minimal coordinates."""
+        w, q = self.ritz(asm, count)
+        return w, self.lift(asm, q)
+
+    def ritz(self, asm: Assembled, count: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(omega2, q)``: the lowest ``count`` modes of the synthesis in its own coordinates
+        (small: a sweep counts them before it lifts the few it needs, :meth:`lift`)."""
         D = np.hstack([np.asarray(asm.C[:, blk] @ V) for blk, V in zip(self.blocks, self.bases,
                                                                       strict=True)])
         N = sla.null_space(D, rcond=1e-12) if D.shape[0] else np.eye(self.size)
@@ -117,14 +123,16 @@ class ComponentModeStart:
         m = len(Kn)
         theta, Y = sla.eigh(Mn, Kn - self.sigma * Mn, subset_by_index=[m - count, m - 1])
         theta, Y = theta[::-1], Y[:, ::-1]
-        w, Y = self.sigma + 1.0 / theta, Y / np.sqrt(theta)
-        q = N @ Y
-        u = np.zeros((self.system.p, count))
+        return self.sigma + 1.0 / theta, N @ (Y / np.sqrt(theta))
+
+    def lift(self, asm: Assembled, q: np.ndarray) -> np.ndarray:
+        """``X = (V q)[masters]`` (n x q's columns): synthesis vectors in full order."""
+        u = np.zeros((self.system.p, q.shape[1]))
         off = 0
         for blk, V in zip(self.blocks, self.bases, strict=True):
             u[blk] = V @ q[off:off + V.shape[1]]
             off += V.shape[1]
-        return w, u[asm.masters]
+        return u[asm.masters]
 
 
 def _deflated_krylov(factor, M, Phi: np.ndarray, Z: np.ndarray, levels: int) -> list:
