@@ -139,7 +139,10 @@ class Setting:
     doc: str
 
 
-WARM_FROM = 6  # configurations: from here the synthesis costs less than it saves
+# 'auto' takes the warm start for sweeps of at least WARM_FROM configurations of at least
+# WARM_DOFS DOFs: the synthesis costs once what a configuration saves (on the Galileo model
+# medium, 93k DOFs: 5 s once, 1.4 s a configuration saved; small, 9k DOFs: slower than Lanczos)
+WARM_FROM, WARM_DOFS = 6, 20_000
 
 
 REGISTRY = {s.name: s for s in [
@@ -156,7 +159,8 @@ REGISTRY = {s.name: s for s in [
             "full-order modes at every configuration: 'lanczos' (block Lanczos, a seeded "
             "start), 'arpack', 'warm' (block iterations from a component-mode synthesis, "
             "when the sweep shares the components' factorisations), or 'auto' (the default: "
-            f"'warm' for sweeps of at least {WARM_FROM} configurations, else 'lanczos')"),
+            f"'warm' for sweeps of at least {WARM_FROM} configurations of at least "
+            f"{WARM_DOFS} DOFs, else 'lanczos')"),
     Setting("reduction", "methods", list(DEFAULT_METHODS), _methods,
             f"the reductions to build, of {', '.join(METHODS)}"),
     Setting("reduction", "projection", "own", _projection,

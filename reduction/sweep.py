@@ -32,7 +32,7 @@ from fe import ModelError
 
 from . import coupled, eigen, projection, response, selection, statics
 from .remainder import RemainderBasis
-from .settings import WARM_FROM, Settings
+from .settings import WARM_DOFS, WARM_FROM, Settings
 from .system import Assembled, AssemblyCache, System, assemble, rigid_modes
 from .warmstart import ComponentModeStart
 
@@ -171,10 +171,12 @@ class Sweep:
         """The sweep's :class:`reduction.warmstart.ComponentModeStart` (built with the shared
         factorisations, components cut at 4 times the top the modes must reach), or ``None``
         (no shared factorisations, or ``eigensolver`` is neither "warm" nor "auto" for a sweep
-        of at least :data:`reduction.settings.WARM_FROM` configurations)."""
+        of at least :data:`reduction.settings.WARM_FROM` configurations of at least
+        ``WARM_DOFS`` DOFs)."""
         solver = self.settings.eigensolver
         if solver == "auto":
-            solver = "warm" if self.configurations >= WARM_FROM else "lanczos"
+            solver = "warm" if self.configurations >= WARM_FROM and asm.n >= WARM_DOFS \
+                else "lanczos"
         if self.parts is None or solver != "warm":
             return None
         if self.start is None:

@@ -97,3 +97,19 @@ def test_sweep_with_each_eigensolver_gives_the_same_full_order(craft):
         assert np.allclose(a.frequencies_hz, b.frequencies_hz, rtol=1e-10, atol=1e-12)
         assert np.allclose(a.gain, b.gain, rtol=1e-8, atol=0)
         assert list(a.selected) == list(b.selected)
+
+
+def test_auto_is_lanczos_for_small_models_and_warm_for_large_sweeps(craft, monkeypatch):
+    import reduction.sweep as sweep_module
+
+    s = settings_of(craft)
+    assert s.eigensolver == "auto"
+    cold = Sweep(craft, s, 24).full_order({"clock": 100.0})  # 1,302 DOFs: below WARM_DOFS
+    assert cold.modes.method == "lanczos"
+    monkeypatch.setattr(sweep_module, "WARM_DOFS", 1000)
+    few = Sweep(craft, s, 2).full_order({"clock": 100.0})  # fewer than WARM_FROM configurations
+    assert few.modes.method == "lanczos"
+    warm = Sweep(craft, s, 24).full_order({"clock": 100.0})
+    assert warm.modes.method == "subspace"
+    assert np.allclose(warm.frequencies_hz, cold.frequencies_hz, rtol=1e-10, atol=1e-12)
+    assert np.allclose(warm.gain, cold.gain, rtol=1e-8, atol=0)
