@@ -9,12 +9,24 @@ The Python API in brief (see the README)::
     rs.frequencies_hz, rs.gain("gyro_z", "bearing_torque"), rs.state_space(outputs="velocity")
 """
 
-from .export import open_reduced
-from .io import read_system
-from .model import ReducedModel, ReducedSystem
-from .report import write_outputs
-from .settings import Settings, settings_of
-from .study import Study, run_study
+import importlib
 
-__all__ = ["open_reduced", "read_system", "ReducedModel", "ReducedSystem", "write_outputs",
-           "Settings", "settings_of", "Study", "run_study"]
+# name -> module: imported when first used (PEP 562), so that ``epa modes`` on a component does
+# not pay for the study layer's imports (scipy.signal alone is 0.6 s)
+_API = {"open_reduced": "export", "read_system": "io", "ReducedModel": "model",
+        "ReducedSystem": "model", "write_outputs": "report", "Settings": "settings",
+        "settings_of": "settings", "Study": "study", "run_study": "study"}
+
+__all__ = list(_API)
+
+
+def __getattr__(name: str):
+    if name in _API:
+        value = getattr(importlib.import_module(f".{_API[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted([*globals(), *_API])
