@@ -113,3 +113,26 @@ def test_auto_is_lanczos_for_small_models_and_warm_for_large_sweeps(craft, monke
     assert warm.modes.method == "subspace"
     assert np.allclose(warm.frequencies_hz, cold.frequencies_hz, rtol=1e-10, atol=1e-12)
     assert np.allclose(warm.gain, cold.gain, rtol=1e-8, atol=0)
+
+
+def test_a_rough_start_iterates_and_a_bad_one_falls_back_to_lanczos(craft):
+    asm = assemble(craft, {"clock": 211.0})
+    sigma = eigen.default_shift(asm.K, asm.M)
+    parts = coupled.component_factors(craft, sigma)
+    start = ComponentModeStart(craft, parts, coupled.joint_dofs(craft), cutoff_hz=300.0)
+    _, X = start.start(asm, 44)
+    f = parts.at(asm)
+    ref = eigen.modes(asm.K, asm.M, 28, expected_rigid=8, factor=f, method="lanczos")
+    R = rigid_modes(craft, asm)
+    rng = np.random.default_rng(3)
+    rough = X[:, 8:] + 1e-3 * np.abs(X).max() * rng.standard_normal(X[:, 8:].shape)
+    md = eigen.modes(asm.K, asm.M, 28, expected_rigid=8, factor=f, start=rough, deflate=R,
+                     tol=1e-9)
+    assert md.method == "subspace" and md.info["converged"] and md.info["block_solves"] > 1
+    assert np.abs(md.frequencies_hz[8:] / ref.frequencies_hz[8:] - 1).max() < 1e-10
+    bad = rng.standard_normal(rough.shape)  # no information: 2 steps cannot converge
+    md = eigen.modes(asm.K, asm.M, 28, expected_rigid=8, factor=f, start=bad, deflate=R,
+                     tol=1e-9, max_restarts=2)
+    assert md.method == "lanczos" and not md.info["subspace"]["converged"]
+    assert np.abs(md.frequencies_hz[8:] / ref.frequencies_hz[8:] - 1).max() < 1e-10
+    parts.free()
