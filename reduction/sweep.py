@@ -37,7 +37,7 @@ from .system import Assembled, AssemblyCache, System, assemble, rigid_modes
 from .warmstart import ComponentModeStart
 
 VANISHING = 1e-6  # a gain below this fraction of its Cauchy-Schwarz bound vanishes
-WARM_TOL = 1e-9  # the warm start's convergence (reduction.eigen._subspace)
+WARM_TOL = 1e-9  # the warm start's convergence (reduction.eigen._subspace; and the Lanczos it falls back to)
 
 
 @dataclass
