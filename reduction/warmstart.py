@@ -79,8 +79,7 @@ class ComponentModeStart:
                 V = np.hstack([Phi, *_deflated_krylov(f, comp.M, Phi, Zc, levels)])
                 self.info[name] = {"dofs": comp.n, "modes": Phi.shape[1], "top_hz": top,
                                    "attachment": Zc.shape[1], "levels": levels}
-            V = _m_basis(_m_basis(V, comp.M), comp.M)  # twice: to round-off (the pencil's
-            # Ritz values are upper bounds either way; the start's pairing needs V^T M V = I)
+            V = _m_basis(V, comp.M)  # the pencil takes V^T M V as it is: one pass will do
             self.bases.append(V)
             Kr.append(V.T @ (comp.K @ V))
             Mr.append(V.T @ (comp.M @ V))
