@@ -16,6 +16,7 @@ study leaves it out and its tables show the first study's CB rows.
 from __future__ import annotations
 
 import time
+from contextlib import closing
 from pathlib import Path
 
 import numpy as np
@@ -104,25 +105,19 @@ def paper_figures(system, own, paper, out: Path) -> list[str]:
     jobs.append(("fig_cb_epa_150", own, 150.0, ["cb", "epa-component"],
                  "Craig-Bampton and EP&A between design angles"))
     figs = []
-    canvas = BodeCanvas()
-    try:
-        _draw_jobs(system, freqs, band, jobs, figs, canvas, out)
-    finally:
-        canvas.close()
+    with closing(BodeCanvas()) as canvas:
+        for name, study, clock, methods, what in jobs:
+            fo, row = _fo_at(study, clock)
+            methods = [m for m in methods if row and m in row]
+            if fo is None or fo.frf is None or not methods:
+                continue
+            curves = [(f"{NAMES[m]} ({row[m].dofs} DOFs)", row[m].frf[:, 0, 0], STYLES[m][0],
+                       "--") for m in methods]
+            figs.append(canvas.draw(freqs, band, fo.frf[:, 0, 0], curves,
+                                    f"{what}: {system.outputs[0].name} / "
+                                    f"{system.inputs[0].name}, clock = {clock:g} deg",
+                                    out / f"{name}.png"))
     return figs
-
-
-def _draw_jobs(system, freqs, band, jobs, figs, canvas, out: Path) -> None:
-    for name, study, clock, methods, what in jobs:
-        fo, row = _fo_at(study, clock)
-        methods = [m for m in methods if row and m in row]
-        if fo is None or fo.frf is None or not methods:
-            continue
-        curves = [(f"{NAMES[m]} ({row[m].dofs} DOFs)", row[m].frf[:, 0, 0], STYLES[m][0], "--")
-                  for m in methods]
-        figs.append(canvas.draw(freqs, band, fo.frf[:, 0, 0], curves,
-                                f"{what}: {system.outputs[0].name} / {system.inputs[0].name}, "
-                                f"clock = {clock:g} deg", out / f"{name}.png"))
 
 
 def _gain(e, m=None):

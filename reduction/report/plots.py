@@ -3,6 +3,7 @@ configurations (:meth:`reduction.model.ReducedModel.over`). Matplotlib's Agg bac
 
 from __future__ import annotations
 
+from contextlib import closing
 from pathlib import Path
 
 import numpy as np
@@ -84,32 +85,25 @@ def config_label(config: dict) -> str:
 
 def bode_plots(study, out: Path, safe=lambda s: s) -> list[str]:
     """One PNG per configuration and pair: full order against every method, band shaded."""
-    several = len(study.system.outputs) * len(study.system.inputs) > 1
-    written = []
-    canvas = BodeCanvas()
-    try:
-        _bode_series(study, out, safe, canvas, several, written)
-    finally:
-        canvas.close()
-    return written
-
-
-def _bode_series(study, out, safe, canvas, several, written) -> None:
     system, freqs, band = study.system, study.frf_hz, study.settings.band_hz
-    for fo, row in study.results():
-        if fo.frf is None:
-            continue
-        at = ", ".join(f"{k} = {v:g} deg" for k, v in fo.config.items())
-        for i, o in enumerate(system.outputs):
-            for j, u in enumerate(system.inputs):
-                curves = [(f"{NAMES.get(m, m)} ({c.dofs} DOFs)", c.frf[:, i, j],
-                           *STYLES.get(m, ("gray", "-"))) for m, c in row.items()]
-                name = f"bode_{config_label(fo.config)}" + \
-                    (f"_{safe(o.name)}_{safe(u.name)}" if several else "")
-                written.append(canvas.draw(
-                    freqs, band, fo.frf[:, i, j], curves,
-                    f"{system.name}: {o.name} / {u.name} at {at}"
-                    + ("" if fo.design else " (not a design angle)"), out / f"{name}.png"))
+    several = len(system.outputs) * len(system.inputs) > 1
+    written = []
+    with closing(BodeCanvas()) as canvas:
+        for fo, row in study.results():
+            if fo.frf is None:
+                continue
+            at = ", ".join(f"{k} = {v:g} deg" for k, v in fo.config.items())
+            for i, o in enumerate(system.outputs):
+                for j, u in enumerate(system.inputs):
+                    curves = [(f"{NAMES.get(m, m)} ({c.dofs} DOFs)", c.frf[:, i, j],
+                               *STYLES.get(m, ("gray", "-"))) for m, c in row.items()]
+                    name = f"bode_{config_label(fo.config)}" + \
+                        (f"_{safe(o.name)}_{safe(u.name)}" if several else "")
+                    written.append(canvas.draw(
+                        freqs, band, fo.frf[:, i, j], curves,
+                        f"{system.name}: {o.name} / {u.name} at {at}"
+                        + ("" if fo.design else " (not a design angle)"), out / f"{name}.png"))
+    return written
 
 
 def configuration_maps(study, out: Path, points: int = 37) -> list[str]:
