@@ -47,6 +47,8 @@ CASES = [  # (old text, new text, what the message must say)
     ("count = 3", "count = 3\nthreshold = 1.5", r"threshold: must be in \(0, 1\]"),
     ("count = 3", "count = 3\nzeros_at = \"some\"", r"zeros_at: must be one of 'all'"),
     ("count = 3", "count = 3\nresponses = 1", r"responses: must be true or false"),
+    ("count = 3", 'count = 3\neigensolver = "fast"',
+     r"\[reduction\] eigensolver: must be one of 'auto', 'lanczos', 'arpack', 'warm'"),
     ("count = 3", "cuont = 3", r"\[reduction\]: unknown key 'cuont' \(did you mean 'count'\?\)"),
     ("band_hz = [0.0, 40.0]", "band_hz = [40.0, 0.0]", r"\[response\] band_hz: must be \[low"),
     ("band_hz = [0.0, 40.0]", "bandhz = [0.0, 40.0]",
