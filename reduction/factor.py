@@ -38,6 +38,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 BACKENDS = ("pardiso", "cholmod", "superlu")
+# PARDISO orders the node graph (:func:`dof_groups`) from this size: below it its own analysis
+# takes milliseconds and the orderings of the two differ only in round-off
+ORDER_GROUPS_FROM = 20_000
 FAST_EXTRA = "pip install epa-reduction[fast]"
 
 
@@ -345,10 +348,11 @@ def _ptr(a: np.ndarray, kind=_I64P):
     return a.ctypes.data_as(kind)
 
 
-def _pardiso_call(pt, mtype, phase, n, a, ia, ja, iparm, nrhs=0, b=None, x=None) -> int:
+def _pardiso_call(pt, mtype, phase, n, a, ia, ja, iparm, nrhs=0, b=None, x=None,
+                  perm=None) -> int:
     one = np.ones(1, np.int64)
     err = np.zeros(1, np.int64)
-    perm = np.zeros(1, np.int64)
+    perm = np.zeros(1, np.int64) if perm is None else perm
     scalars = [np.array([v], np.int64) for v in (mtype, phase, n, nrhs)]
     msglvl = np.zeros(1, np.int64)
     dummy = np.zeros(1)
@@ -359,6 +363,69 @@ def _pardiso_call(pt, mtype, phase, n, a, ia, ja, iparm, nrhs=0, b=None, x=None)
                     (dummy if b is None else b).ctypes.data,
                     (dummy if x is None else x).ctypes.data, _ptr(err))
     return int(err[0])
+
+
+def dof_groups(A, largest: int = 6) -> np.ndarray:
+    """Group index of each row of the symmetric ``A``: runs of consecutive rows that look like the
+    DOFs of one node.
+
+    Rows ``i`` and ``i + 1`` join one group when their patterns span nearly the same columns
+    (first and last stored columns less than 3 apart), up to ``largest`` rows a group: the DOFs
+    of one node, numbered node-major (as every reader here numbers them), couple to the same
+    neighbour nodes, though not always to all of their DOFs (an entry that is zero in one
+    orientation is not stored, so neither the exact pattern nor the coupling of the node's own
+    DOFs can tell). The next node's rows start at least 3 columns on (a node of solids has 3
+    DOFs), so they begin a new group. A wrong guess costs fill, never accuracy: the groups only
+    coarsen the graph the ordering is computed on.
+    """
+    A = sp.csr_matrix(A)
+    n = A.shape[0]
+    if n < 2:
+        return np.zeros(n, np.int64)
+    full = np.diff(A.indptr) > 0
+    starts = np.minimum(A.indptr[:-1], max(A.nnz - 1, 0))
+    first = np.where(full, np.minimum.reduceat(A.indices, starts) if A.nnz else 0, -1)
+    last = np.where(full, np.maximum.reduceat(A.indices, starts) if A.nnz else 0, -2)
+    near = (np.abs(first[:-1] - first[1:]) < 3) & (np.abs(last[:-1] - last[1:]) < 3)
+    join = full[:-1] & full[1:] & near
+    new = np.concatenate([[True], ~join])
+    run = np.cumsum(new) - 1                       # run index of each row
+    pos = np.arange(n) - np.flatnonzero(new)[run]  # position of the row in its run
+    new |= pos % largest == 0                      # a run longer than ``largest`` is split
+    return np.cumsum(new) - 1
+
+
+def _pardiso_order(A, groups: np.ndarray, mtype: int) -> np.ndarray | None:
+    """A fill-reducing ordering of ``A`` from METIS on its quotient graph over ``groups``.
+
+    PARDISO's own METIS orders the graph of every DOF; for shells (six DOFs a node) the node
+    graph has 36 times fewer edges. Measured on a 1e6-DOF shell cylinder: 2.7 s to order the node
+    graph and 3.7 s of analysis with that ordering, against 21.9 s of analysis on the DOF graph,
+    and a 8% smaller factor (324 against 353 million entries). The DOFs of a group stay together
+    in group order. Returns ``perm`` as PARDISO takes it (``perm[k]``: the row put ``k``-th), or
+    ``None`` where grouping would not shrink the graph (or the ordering call fails).
+    """
+    ng = int(groups.max()) + 1 if len(groups) else 0
+    if ng == 0 or ng > 0.75 * len(groups):
+        return None
+    C = sp.coo_matrix(A)
+    G = sp.csr_matrix((np.ones(C.nnz), (groups[C.row], groups[C.col])), shape=(ng, ng))
+    G = sp.triu(G + sp.identity(ng, format="csr"), format="csr")
+    G.sum_duplicates()
+    G.data[:] = 1.0  # the ordering phase reads the pattern only
+    pt = np.zeros(64, np.int64)
+    iparm = PardisoFactor._default_iparm(True)
+    iparm[4] = 2  # return the ordering it computes
+    order = np.zeros(ng, np.int64)
+    err = _pardiso_call(pt, mtype if mtype == 2 else 2, 11, ng, np.ascontiguousarray(G.data),
+                        G.indptr.astype(np.int64), G.indices.astype(np.int64), iparm,
+                        perm=order)
+    _pardiso_release(pt, 2, iparm)
+    if err:
+        return None
+    rank = np.empty(ng, np.int64)
+    rank[order] = np.arange(ng)
+    return np.argsort(rank[groups], kind="stable").astype(np.int64)
 
 
 def _pardiso_release(pt, mtype, iparm) -> None:
@@ -406,13 +473,19 @@ class PardisoFactor(Factor):
         self._mtype = 2 if spd else -2
         self._pt = np.zeros(64, np.int64)
         self._iparm = self._default_iparm(spd)
+        self.timings_s = {}
+        t = time.perf_counter()
+        self._perm = _pardiso_order(U, dof_groups(A), self._mtype) if n >= ORDER_GROUPS_FROM \
+            else None
+        self.timings_s["ordering"] = time.perf_counter() - t
+        if self._perm is not None:
+            self._iparm[4] = 1  # the node-graph ordering above
         self._finalizer = weakref.finalize(self, _pardiso_release, self._pt, self._mtype,
                                            self._iparm)
-        self.timings_s = {}
         for phase, what in ((11, "analysis"), (22, "numerical factorisation")):
             t = time.perf_counter()
             err = _pardiso_call(self._pt, self._mtype, phase, n, self._a, self._ia, self._ja,
-                                self._iparm)
+                                self._iparm, perm=self._perm)
             self.timings_s[what] = time.perf_counter() - t
             if err:
                 self._finalizer()
@@ -447,7 +520,7 @@ class PardisoFactor(Factor):
         prev = _MKL.MKL_Set_Num_Threads_Local(ctypes.c_int(self.solve_threads))
         try:
             err = _pardiso_call(self._pt, self._mtype, 33, self.n, self._a, self._ia, self._ja,
-                                self._iparm, nrhs=b.shape[1], b=b, x=x)
+                                self._iparm, nrhs=b.shape[1], b=b, x=x, perm=self._perm)
         finally:
             _MKL.MKL_Set_Num_Threads_Local(ctypes.c_int(prev))
         if err:

@@ -170,3 +170,72 @@ def test_blas_threads_restores_the_thread_count():
     with fac.blas_threads(1):
         assert all(get() == 1 for get, _ in handles)
     assert [get() for get, _ in handles] == before
+
+
+# -- the node-graph ordering -------------------------------------------------------------------------
+def _node_of_dof(c):
+    """The node of each independent DOF of a component (from its slot table)."""
+    node = np.full(c.n, -1)
+    rows, slots = np.nonzero(c.dofs >= 0)
+    node[c.dofs[rows, slots]] = rows
+    return node
+
+
+@pytest.fixture(scope="module")
+def galileo_small():
+    from examples.galileo.model import galileo_system
+
+    return galileo_system("small")
+
+
+def test_dof_groups_are_the_nodes(pencil, galileo_small):
+    """Shells (6 DOFs a node), a mixed rotor (shells, beams, solids, spiders): every group lies in
+    one node, and there are hardly more groups than nodes (a node may split, never merge)."""
+    mesh = cylinder(0.5, 1.0, 20, 8)
+    b = fe.ComponentBuilder("cyl", mesh.points)
+    add_shells(b, mesh.cells[0].data, E=70e9, nu=0.33, rho=2700.0, thickness=0.005)
+    comps = [b.build()] + list(galileo_small.components.values())
+    for c in comps:
+        node = _node_of_dof(c)
+        g = fac.dof_groups(c.K + c.M)
+        assert g[0] == 0 and np.all(np.diff(g) >= 0)  # consecutive runs
+        spans = sp.csr_matrix((np.ones(c.n), (g, node))).getnnz(axis=1)
+        assert spans.max() == 1, c.name
+        n_nodes = len(np.unique(node))
+        assert n_nodes <= g.max() + 1 <= 1.01 * n_nodes + 1, c.name
+
+
+@pytest.mark.skipif(not fac.HAVE_PARDISO, reason="MKL PARDISO not installed")
+@pytest.mark.parametrize("spd", [True, False])
+def test_node_graph_ordering_solves_exactly_and_fills_no_more(pencil, inside, monkeypatch, spd):
+    """PARDISO on the node graph's ordering: the same solution as the DOF graph's METIS (to
+    round-off, SPD and indefinite), a factor no more than 10% larger."""
+    K, M = pencil
+    A = shifted(K, M, -1e4 if spd else inside[0])
+    monkeypatch.setattr(fac, "ORDER_GROUPS_FROM", 10**9)
+    own = factorize(A, backend="pardiso", spd=spd)
+    monkeypatch.setattr(fac, "ORDER_GROUPS_FROM", 0)
+    grouped = factorize(A, backend="pardiso", spd=spd)
+    assert own._perm is None and grouped._perm is not None
+    assert np.array_equal(np.sort(grouped._perm), np.arange(A.shape[0]))
+    assert grouped.nnz_factor <= 1.1 * own.nnz_factor
+    if not spd:
+        assert grouped.inertia == own.inertia
+    B = np.random.default_rng(5).standard_normal((A.shape[0], 3))
+    X = grouped.solve(B)
+    dense = np.linalg.solve(A.toarray(), B)
+    assert np.linalg.norm(X - dense) <= 1e-8 * np.linalg.norm(dense)
+    assert np.linalg.norm(X - own.solve(B)) <= 1e-8 * np.linalg.norm(dense)
+
+
+@pytest.mark.skipif(not fac.HAVE_PARDISO, reason="MKL PARDISO not installed")
+def test_scrambled_numbering_falls_back_to_the_dof_graph(pencil, monkeypatch):
+    """DOFs numbered at random form no node runs: PARDISO orders the DOF graph itself, exactly."""
+    K, M = pencil
+    p = np.random.default_rng(8).permutation(K.shape[0])
+    A = shifted(K, M, -1e4)[p][:, p].tocsr()
+    monkeypatch.setattr(fac, "ORDER_GROUPS_FROM", 0)
+    F = factorize(A, backend="pardiso")
+    assert F._perm is None
+    x = np.random.default_rng(9).standard_normal(A.shape[0])
+    assert np.linalg.norm(F.solve(A @ x) - x) <= 1e-6 * np.linalg.norm(x)
