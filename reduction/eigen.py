@@ -454,7 +454,8 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
 
 
 def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float, tol: float,
-              max_iter: int, deflate: np.ndarray | None = None, verbose: bool = False):
+              max_iter: int, deflate: np.ndarray | None = None, start_m: np.ndarray | None = None,
+              verbose: bool = False):
     """Block shift-invert iterations from a close start: the largest ``count`` of ``OP = A^-1 M``.
 
     With ``X`` ``M``-orthonormal Ritz vectors and their ``theta`` (start: ``start``), a step is
@@ -475,16 +476,24 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
     close component-mode synthesis) costs that one solve, and the Ritz vectors of ``span Y``
     are returned.
 
-    Returns ``theta``, ``X`` and the counters (``solves``, ``block_solves``, ``iterations``,
+    ``start_m`` (``M start``, if known: a synthesis has it from the components' ``M_c V_c``)
+    saves the product with ``M`` a start otherwise costs.
+
+    Returns ``theta``, ``X``, ``M X`` (the block's own product with ``M``, rotated: a true
+    product, not a recurrence) and the counters (``solves``, ``block_solves``, ``iterations``,
     ``converged``); ``converged`` is ``False`` when ``max_iter`` steps did not reach ``tol``.
     """
     r = 0 if deflate is None else deflate.shape[1]
     MD = None if not r else _dot(M, deflate)
     X = np.array(start, dtype=float, order="F")
+    MX = None if start_m is None else np.array(start_m, dtype=float)
     if r:
-        X -= deflate @ (MD.T @ X)
+        c = MD.T @ X
+        X -= deflate @ c
+        if MX is not None:
+            MX -= MD @ c
     # one pass: the start is a close (and, from a synthesis, M-orthonormal) block already
-    X, _, MX = _m_orthonormalize(X, M, with_mx=True, basis=deflate, passes=1)
+    X, _, MX = _m_orthonormalize(X, M, with_mx=True, basis=deflate, passes=1, MX=MX)
     b = X.shape[1]
     want = count - r
     theta, res = None, np.full(want, np.inf)
@@ -528,8 +537,8 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
                 converged=bool(np.all(res <= tol)) and X.shape[1] >= want)
     if r:
         return (np.concatenate([np.full(r, 1.0 / abs(sigma)), theta[:want]]),
-                np.hstack([deflate, X[:, :want]]), info)
-    return theta[:want], X[:, :want], info
+                np.hstack([deflate, X[:, :want]]), np.hstack([MD, MX[:, :want]]), info)
+    return theta[:want], X[:, :want], MX[:, :want], info
 
 
 def _arpack(factor: Factor, K, M, count: int, sigma: float, tol: float, seed: int = 0):
@@ -548,13 +557,14 @@ def _arpack(factor: Factor, K, M, count: int, sigma: float, tol: float, seed: in
 
 
 # -- the end every method shares -----------------------------------------------------------------------
-def _rayleigh_ritz(K, M, X):
+def _rayleigh_ritz(K, M, X, MX=None):
     """``X`` rotated to the eigenvectors of the projected pencil ``(X^T K X, X^T M X)``.
 
     Returns ``omega2``, ``X S``, ``K X S``, ``M X S``: the products serve the residuals too.
+    ``MX`` (``M X``, if known from a true product) saves one.
     """
     KX = _dot(K, X)
-    MX = _dot(M, X)
+    MX = _dot(M, X) if MX is None else MX
     Kp = X.T @ KX
     Mp = X.T @ MX
     try:
@@ -580,7 +590,7 @@ def energy_ratio(K, X, KX=None, Kabs=None) -> np.ndarray:
     return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
 
 
-def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int):
+def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=None):
     """Sort, refine, Rayleigh-Ritz, split rigid/flexible by the energy ratio.
 
     ``factor="exact"``: ``X`` are the dense path's eigenvectors (:func:`_dense_shift_invert`),
@@ -592,17 +602,22 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int):
     ``M``-orthonormal and ``K``-orthogonal; modes with :func:`energy_ratio` ``<= rigid_tol`` are
     rigid (``omega^2 = 0``), listed first.
 
+    ``MX``: ``M X`` from a true product (the subspace iteration's), used when no refinement
+    step changes ``X``. The residuals always take a product with ``K`` of their own.
+
     Returns ``omega2``, ``Phi``, ``n_rigid``, the residuals (see :class:`Modes`), their round-off
     floor and the energy ratios.
     """
     order = np.argsort(omega2)
     X = X[:, order]
+    MX = None if MX is None else MX[:, order]
     if factor == "exact":  # dense eigenvectors: M-orthonormal, K-orthogonal already
         w, KX, MX = omega2[order], _dot(K, X), _dot(M, X)
     else:
-        for _ in range(refine_steps if factor is not None else 0):
+        steps = refine_steps if factor is not None else 0
+        for _ in range(steps):
             X = factor.solve(_dot(M, X))
-        w, X, KX, MX = _rayleigh_ritz(K, M, X)
+        w, X, KX, MX = _rayleigh_ritz(K, M, X, MX if not steps else None)
     Kabs = sp.csr_matrix((np.abs(K.data), K.indices, K.indptr), shape=K.shape)
     rho = energy_ratio(K, X, KX, Kabs)
     rigid = rho <= rigid_tol
@@ -717,12 +732,13 @@ def _reshift(r: dict, method: str, tol: float, rigid_tol: float) -> float | None
 
 def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, residual_tol, block,
               max_basis, max_restarts, refine_steps, near_null, maxiter, seed, verbose,
-              user_shift, start=None, deflate=None) -> dict:
+              user_shift, start=None, deflate=None, start_m=None) -> dict:
     """One eigensolve at shift ``sigma`` and its :func:`_finish` (see :func:`modes`)."""
     n = K.shape[0]
     timings: dict[str, float] = {}
     info: dict = {}
     failed = None
+    MX = None  # M X from the solver's own product, where it has one
     # MKL's threads and OpenBLAS's fight over the cores between multithreaded solves (ANCHORS):
     # one BLAS thread beside them. The solves are single-threaded by default (EPA_SOLVE_THREADS;
     # a solve streams the factor), and then the Krylov method's dense kernels take every core:
@@ -734,13 +750,14 @@ def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, re
     with threads:
         if method == "subspace":  # a close start: a few block iterations, Lanczos if they fail
             t = time.perf_counter()
-            theta, X, info = _subspace(factor, M, start, count, sigma=sigma, tol=tol,
-                                       max_iter=max_restarts, deflate=deflate, verbose=verbose)
+            theta, X, MX, info = _subspace(factor, M, start, count, sigma=sigma, tol=tol,
+                                           max_iter=max_restarts, deflate=deflate,
+                                           start_m=start_m, verbose=verbose)
             timings["eigensolve"] = time.perf_counter() - t
             if not info["converged"]:
                 _log(verbose, f"subspace iteration did not converge in {info['iterations']} "
                               "steps: block Lanczos")
-                method, refine_steps, failed = "lanczos", 1, info
+                method, refine_steps, failed, MX = "lanczos", 1, info, None
         if method in ("lanczos", "arpack"):
             if factor is None:
                 _log(verbose, f"factorising K - sigma M, n = {n}, sigma = {sigma:.6g}")
@@ -781,7 +798,7 @@ def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, re
         refine_with = factor if method != "dense" else "exact"
         omega2, X, n_rigid, res, floor, rho = _finish(K, M, omega2, X, rigid_tol=rigid_tol,
                                                       factor=refine_with,
-                                                      refine_steps=refine_steps)
+                                                      refine_steps=refine_steps, MX=MX)
         timings["refine"] = time.perf_counter() - t
         if factor is not None:
             info["finish_solves"] = refine_steps * count
@@ -797,7 +814,8 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
           max_restarts: int = 20, refine_steps: int = 1, dense_below: int = 600,
           near_null: np.ndarray | None = None, maxiter: int = 200, seed: int = 0,
           start: np.ndarray | None = None, deflate: np.ndarray | None = None,
-          scale_check: bool = True, verbose: bool = False) -> Modes:
+          start_m: np.ndarray | None = None, scale_check: bool = True,
+          verbose: bool = False) -> Modes:
     """The ``count`` lowest modes of ``(K, M)``, rigid-body modes included.
 
     Solves ``K phi = omega^2 M phi`` with ``Phi^T M Phi = I`` by shift-invert on
@@ -856,6 +874,8 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
         e.g. of a component-mode synthesis (:class:`reduction.warmstart.ComponentModeStart`).
     deflate : ndarray (n, r), optional
         ``"subspace"``: the exact ``M``-orthonormal rigid-body modes, kept out of the iteration.
+    start_m : ndarray (n, b), optional
+        ``"subspace"``: ``M @ start``, when the caller has it (saves a product with ``M``).
     scale_check : bool
         :func:`check_scale` first (a sweep checks its first configuration only: the joints
         change no entry's magnitude).
@@ -904,7 +924,7 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
                residual_tol=residual_tol, block=block, max_basis=max_basis,
                max_restarts=max_restarts, refine_steps=refine_steps, near_null=near_null,
                maxiter=maxiter, seed=seed, verbose=verbose, user_shift=user_shift)
-    r = _solve_at(K, M, sigma, factor, **run, start=start, deflate=deflate)
+    r = _solve_at(K, M, sigma, factor, **run, start=start, deflate=deflate, start_m=start_m)
     method = r["method"]
     retry = None if user_shift or given_factor is not None else _reshift(r, method, residual_tol,
                                                                         rigid_residual_tol)

@@ -270,13 +270,13 @@ class Sweep:
             if q.shape[1] < nmodes + 16:
                 w, q = start.ritz(asm, min(asm.n - 1, nmodes + max(16, nmodes // 4)))
             guard = max(16, (nmodes - (nr or 0)) // 4)
-            X = start.lift(asm, q[:, :min(nmodes + guard, q.shape[1])])  # only those
+            X, MX = start.lift(asm, q[:, :min(nmodes + guard, q.shape[1])], mass=True)
             rigid = exact is not None and nr is not None and exact.shape[1] == nr
             # the first block solve finds the synthesis converged when its shift-inverted
             # residual is within WARM_TOL (block Lanczos: 1e-10 and then a refinement): the
             # returned pairs are one inverse iteration beyond it
             kw.update(start=X[:, nr:] if rigid else X, deflate=exact if rigid else None,
-                      tol=WARM_TOL)
+                      start_m=MX[:, nr:] if rigid else MX, tol=WARM_TOL)
         md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr, factor=factor,
                          sigma=self.parts.sigma if self.parts is not None else None,
                          scale_check=not self._scale_checked, **kw)

@@ -67,7 +67,7 @@ class ComponentModeStart:
         self.blocks, self.sigma = parts.blocks, parts.sigma
         J = np.asarray(joint_dofs, dtype=np.int64)
         Z = parts.columns(J)
-        self.bases, Kr, Mr, self.info = [], [], [], {}
+        self.bases, self.mass_bases, Kr, Mr, self.info = [], [], [], [], {}
         for (name, comp), blk, f in zip(system.components.items(), parts.blocks, parts.factors,
                                         strict=True):
             if comp.n <= small:
@@ -79,10 +79,12 @@ class ComponentModeStart:
                 V = np.hstack([Phi, *_deflated_krylov(f, comp.M, Phi, Zc, levels)])
                 self.info[name] = {"dofs": comp.n, "modes": Phi.shape[1], "top_hz": top,
                                    "attachment": Zc.shape[1], "levels": levels}
-            V = _m_basis(V, comp.M)  # the pencil takes V^T M V as it is: one pass will do
+            # the pencil takes V^T M V as it is: one pass will do
+            V, MV = _m_basis(V, comp.M, with_mv=True)
             self.bases.append(V)
+            self.mass_bases.append(MV)  # M_c V_c: the start's M X at any angle (lift)
             Kr.append(V.T @ (comp.K @ V))
-            Mr.append(V.T @ (comp.M @ V))
+            Mr.append(V.T @ MV)
         self.Kr = sla.block_diag(*[0.5 * (k + k.T) for k in Kr])
         self.Mr = sla.block_diag(*[0.5 * (m + m.T) for m in Mr])
         self.build_s = time.perf_counter() - t0
@@ -124,14 +126,26 @@ class ComponentModeStart:
         theta, Y = theta[::-1], Y[:, ::-1]
         return self.sigma + 1.0 / theta, N @ (Y / np.sqrt(theta))
 
-    def lift(self, asm: Assembled, q: np.ndarray) -> np.ndarray:
-        """``X = (V q)[masters]`` (n x q's columns): synthesis vectors in full order."""
+    def lift(self, asm: Assembled, q: np.ndarray, mass: bool = False):
+        """``X = (V q)[masters]`` (n x q's columns): synthesis vectors in full order.
+
+        With ``mass``, ``(X, M X)``: ``V q`` satisfies the joints' constraints, so it is
+        ``P X`` and ``M X = P^T M_s P X = P^T (M_c V_c q_c)_c`` (``M_s`` the stacked component
+        masses), from the components' ``M_c V_c`` kept since the basis was built, where a
+        product with the system's ``M`` would stream all of it.
+        """
         u = np.zeros((self.system.p, q.shape[1]))
+        mu = np.zeros_like(u) if mass else None
         off = 0
-        for blk, V in zip(self.blocks, self.bases, strict=True):
-            u[blk] = V @ q[off:off + V.shape[1]]
+        for blk, V, MV in zip(self.blocks, self.bases, self.mass_bases, strict=True):
+            qc = q[off:off + V.shape[1]]
+            u[blk] = V @ qc
+            if mass:
+                mu[blk] = MV @ qc
             off += V.shape[1]
-        return u[asm.masters]
+        if not mass:
+            return u[asm.masters]
+        return u[asm.masters], np.asarray(asm.P.T @ mu)
 
 
 def _deflated_krylov(factor, M, Phi: np.ndarray, Z: np.ndarray, levels: int) -> list:
@@ -152,11 +166,13 @@ def _deflated_krylov(factor, M, Phi: np.ndarray, Z: np.ndarray, levels: int) -> 
     return out
 
 
-def _m_basis(V: np.ndarray, M, rtol: float = 1e-10) -> np.ndarray:
-    """An ``M``-orthonormal basis of ``span V`` (dependent columns dropped)."""
-    MV = M @ V
+def _m_basis(V: np.ndarray, M, rtol: float = 1e-10, with_mv: bool = False):
+    """An ``M``-orthonormal basis of ``span V`` (dependent columns dropped); with ``with_mv``
+    also its product with ``M`` (the same rotation of ``M V``)."""
+    MV = np.asarray(M @ V)
     G = V.T @ MV
     d = np.sqrt(np.maximum(np.diag(G), 1e-300))
     w, U = np.linalg.eigh(0.5 * (G + G.T) / np.outer(d, d))
     keep = w > rtol * w.max()
-    return V @ ((U[:, keep] / np.sqrt(w[keep])) / d[:, None])
+    S = (U[:, keep] / np.sqrt(w[keep])) / d[:, None]
+    return (V @ S, MV @ S) if with_mv else V @ S
