@@ -84,6 +84,35 @@ def test_synthesis_start_is_close_and_the_warm_solve_equals_lanczos_and_arpack(c
     parts.free()
 
 
+def test_the_synthesis_lifts_m_x_exactly_and_the_warm_solve_takes_it(craft):
+    """``M X = P^T (M_c V_c q_c)``: the system's product to round-off at any angle, and the warm
+    solve from it is as accurate as the one that forms ``M X`` itself."""
+    asm = assemble(craft, {"clock": 73.0})
+    sigma = eigen.default_shift(asm.K, asm.M)
+    parts = coupled.component_factors(craft, sigma)
+    start = ComponentModeStart(craft, parts, coupled.joint_dofs(craft), cutoff_hz=300.0)
+    w, q = start.ritz(asm, 44)
+    X, MX = start.lift(asm, q, mass=True)
+    assert np.array_equal(X, start.lift(asm, q))
+    ref = asm.M @ X
+    assert np.abs(MX - ref).max() <= 1e-12 * np.abs(ref).max()
+    f = parts.at(asm)
+    R = rigid_modes(craft, asm)
+    kw = dict(expected_rigid=8, factor=f, deflate=R, tol=1e-9)
+    own = eigen.modes(asm.K, asm.M, 28, start=X[:, 8:], **kw)
+    lifted = eigen.modes(asm.K, asm.M, 28, start=X[:, 8:], start_m=MX[:, 8:], **kw)
+    ref = eigen.modes(asm.K, asm.M, 28, expected_rigid=8, factor=f, method="lanczos")
+    assert lifted.method == "subspace" and lifted.info["block_solves"] == 1
+    # both within the warm solve's accuracy of block Lanczos (the previous test's 1e-10)
+    for warm in (own, lifted):
+        assert np.abs(warm.omega2[8:] / ref.omega2[8:] - 1).max() < 1e-10
+    assert lifted.residuals[8:].max() < 1e-7
+    # the returned M X is a true product: M-orthonormal modes to round-off
+    PMP = lifted.Phi.T @ (asm.M @ lifted.Phi)
+    assert np.abs(PMP - np.eye(28)).max() < 1e-10
+    parts.free()
+
+
 def test_sweep_with_each_eigensolver_gives_the_same_full_order(craft):
     results = {}
     for solver in ("warm", "lanczos", "arpack"):
