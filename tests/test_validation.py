@@ -234,6 +234,9 @@ COMPONENT_CASES = [
      r"\[materials.bus\]: nu must lie in \(-1, 0.5\)"),
     ("nan-point", "stator.toml", "point = [0.0, 0.0, -0.8]", "point = [0.0, nan, -0.8]",
      r"\[\[mass\]\] #1: point must be a list of 3 numbers"),
+    ("overflowing-mass-offset", "stator.toml", "center = [0.0, 0.0, -0.9]",
+     "center = [0.0, 1e200, -0.9]",
+     r"\[\[mass\]\] #1: the mass matrix of mass .* is not finite"),
     ("unused-cells-value", "rotor.toml", 'name = "rotor"', 'name = "rotor"\nunused_cells = "yes"',
      r'unused_cells must be "error" or "ignore"'),
 ]

@@ -30,10 +30,15 @@ def rigid_mass_matrix(mass: float, inertia, offset=(0.0, 0.0, 0.0)) -> np.ndarra
         raise ModelError(f"inertia tensor is not positive semidefinite: {J.tolist()}")
     r = skew(offset)
     M = np.zeros((6, 6))
-    M[:3, :3] = mass * np.eye(3)
-    M[:3, 3:] = -mass * r
-    M[3:, :3] = mass * r
-    M[3:, 3:] = J - mass * r @ r
+    with np.errstate(over="ignore", invalid="ignore"):  # checked below, with a clear message
+        M[:3, :3] = mass * np.eye(3)
+        M[:3, 3:] = -mass * r
+        M[3:, :3] = mass * r
+        M[3:, 3:] = J - mass * r @ r
+    if not np.all(np.isfinite(M)):
+        raise ModelError(f"the mass matrix of mass {mass:g} at offset "
+                         f"{np.asarray(offset, float).tolist()} with inertia {J.tolist()} is not "
+                         "finite (a value too large)")
     return M
 
 
