@@ -9,7 +9,8 @@ what makes block eigensolvers cheap. Backends, probed once at import:
 ``"pardiso"``
     MKL PARDISO through ctypes on the ``libmkl_rt`` of the ``mkl`` wheel (``pip install
     epa-reduction[fast]``): matrix type 2 (real SPD, Cholesky of the upper triangle) or -2
-    (symmetric indefinite, Bunch-Kaufman), METIS ordering, no iterative refinement.
+    (symmetric indefinite, Bunch-Kaufman), METIS ordering (of the node graph where the DOFs
+    come in node runs), no iterative refinement.
 ``"cholmod"``
     scikit-sparse's CHOLMOD, if it imports.
 ``"superlu"``
@@ -438,7 +439,9 @@ class PardisoFactor(Factor):
     """MKL PARDISO: ``A = L L^T`` (mtype 2, SPD) or ``A = L D L^T`` (mtype -2, indefinite).
 
     The upper triangle is passed as 0-based CSR with 64-bit indices (``pardiso_64``);
-    ``iparm[1] = 2`` (METIS nested dissection), ``iparm[7] = 0`` (no iterative refinement: each
+    ``iparm[1] = 2`` (METIS nested dissection; from :data:`ORDER_GROUPS_FROM` DOFs on the graph
+    of the nodes, :func:`dof_groups` and :func:`_pardiso_order`, given as ``iparm[4] = 1``),
+    ``iparm[7] = 0`` (no iterative refinement: each
     solve is one forward and one backward substitution, so solves are exactly symmetric and a
     block of right-hand sides costs one pass over the factor). Memory is released (phase -1) when
     the object is collected.
