@@ -36,11 +36,15 @@ def connected_parts(component: Component) -> tuple[int, np.ndarray]:
     """
     owner = dof_owner(component)
     N = len(component.nodes)
-    pattern = (abs(sp.csr_matrix(component.K)) + abs(sp.csr_matrix(component.M))).tocoo()
+    rows, cols = [], []
+    for A in (sp.csr_matrix(component.K), sp.csr_matrix(component.M)):  # stored nonzeros
+        nz = A.data != 0
+        rows.append(np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))[nz])
+        cols.append(A.indices[nz])
     nodes = np.unique(owner)
     local = -np.ones(N, dtype=np.int64)
     local[nodes] = np.arange(len(nodes))
-    r, c = local[owner[pattern.row]], local[owner[pattern.col]]
+    r, c = local[owner[np.concatenate(rows)]], local[owner[np.concatenate(cols)]]
     graph = sp.coo_matrix((np.ones(len(r)), (r, c)), shape=(len(nodes), len(nodes)))
     count, lab = connected_components(graph, directed=False)
     labels = -np.ones(N, dtype=np.int64)
