@@ -396,14 +396,15 @@ def dof_groups(A, largest: int = 6) -> np.ndarray:
     return np.cumsum(new) - 1
 
 
-def _pardiso_order(A, groups: np.ndarray, mtype: int) -> np.ndarray | None:
+def _pardiso_order(A, groups: np.ndarray) -> np.ndarray | None:
     """A fill-reducing ordering of ``A`` from METIS on its quotient graph over ``groups``.
 
     PARDISO's own METIS orders the graph of every DOF; for shells (six DOFs a node) the node
-    graph has 36 times fewer edges. Measured on a 1e6-DOF shell cylinder: 2.7 s to order the node
-    graph and 3.7 s of analysis with that ordering, against 21.9 s of analysis on the DOF graph,
-    and a 8% smaller factor (324 against 353 million entries). The DOFs of a group stay together
-    in group order. Returns ``perm`` as PARDISO takes it (``perm[k]``: the row put ``k``-th), or
+    graph has 36 times fewer edges. Measured on a 1e6-DOF shell cylinder, side by side: 1.5 s to
+    order the node graph and 2.8 s of analysis with that ordering, against 17.4 s of analysis on
+    the DOF graph, and an 8% smaller factor (324 against 353 million entries). The DOFs of a
+    group stay together in group order. The ordering phase reads the pattern only, so it runs
+    as matrix type 2 whatever the factorisation's type. Returns ``perm`` as PARDISO takes it (``perm[k]``: the row put ``k``-th), or
     ``None`` where grouping would not shrink the graph (or the ordering call fails).
     """
     ng = int(groups.max()) + 1 if len(groups) else 0
@@ -418,7 +419,7 @@ def _pardiso_order(A, groups: np.ndarray, mtype: int) -> np.ndarray | None:
     iparm = PardisoFactor._default_iparm(True)
     iparm[4] = 2  # return the ordering it computes
     order = np.zeros(ng, np.int64)
-    err = _pardiso_call(pt, mtype if mtype == 2 else 2, 11, ng, np.ascontiguousarray(G.data),
+    err = _pardiso_call(pt, 2, 11, ng, np.ascontiguousarray(G.data),
                         G.indptr.astype(np.int64), G.indices.astype(np.int64), iparm,
                         perm=order)
     _pardiso_release(pt, 2, iparm)
@@ -478,8 +479,7 @@ class PardisoFactor(Factor):
         self._iparm = self._default_iparm(spd)
         self.timings_s = {}
         t = time.perf_counter()
-        self._perm = _pardiso_order(U, dof_groups(A), self._mtype) if n >= ORDER_GROUPS_FROM \
-            else None
+        self._perm = _pardiso_order(U, dof_groups(A)) if n >= ORDER_GROUPS_FROM else None
         self.timings_s["ordering"] = time.perf_counter() - t
         if self._perm is not None:
             self._iparm[4] = 1  # the node-graph ordering above
