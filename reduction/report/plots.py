@@ -23,9 +23,12 @@ def _plt():
     return plt
 
 
+DPI = 110  # every figure of a report
+
+
 def save(fig, path: Path) -> str:
     """Save and close ``fig`` as ``path`` (inside the run's temporary folder)."""
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=DPI)
     _plt().close(fig)
     return str(path)
 
@@ -71,7 +74,7 @@ class BodeCanvas:
             ax.autoscale_view()
         a1.set_title(title)
         self._drawn.append(a1.legend(fontsize=8, loc="best"))
-        self.fig.savefig(path, dpi=110)
+        self.fig.savefig(path, dpi=DPI)
         return str(path)
 
     def close(self) -> None:
