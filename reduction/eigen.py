@@ -66,7 +66,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .factor import Factor, blas_threads, factorize
+from .factor import Factor, blas_threads, factorize, spmm
 
 
 class RigidBodyCountError(RuntimeError):
@@ -303,7 +303,7 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
     p = X.shape[1]
     R = np.eye(p)
     if MX is None:
-        MX = _dot(M, X)
+        MX = spmm(M, X)
     if p == 0:
         return (X, R, MX) if with_mx else (X, R)
     for _ in range(passes):
@@ -325,15 +325,11 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
             Z = rng.standard_normal((X.shape[0], int(bad.sum())))
             for B in (basis, X[:, ~bad]):
                 if B is not None and B.shape[1]:
-                    Z -= B @ (B.T @ _dot(M, Z))
+                    Z -= B @ (B.T @ spmm(M, Z))
             X[:, bad] = _m_orthonormalize(Z, M, drop_tol, rng, passes=2)[0]
-            MX[:, bad] = _dot(M, X[:, bad])
+            MX[:, bad] = spmm(M, X[:, bad])
     return (X, R, MX) if with_mx else (X, R)
 
-
-def _dot(A, X: np.ndarray) -> np.ndarray:
-    """``A @ X`` for sparse ``A``: scipy's CSR product is 2-3x faster on a C-ordered block."""
-    return A @ np.ascontiguousarray(X)
 
 
 def _start_block(n: int, p: int, seed: int = 0) -> np.ndarray:
@@ -373,9 +369,9 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
     L = 0 if locked is None else locked.shape[1]  # locked columns at the front of Q
     if L:
         Q[:, :L] = locked
-    X0 = factor.solve(_dot(M, _start_block(n, p, seed) if start is None else start))
+    X0 = factor.solve(spmm(M, _start_block(n, p, seed) if start is None else start))
     if L:  # one solve: start in the range of OP, M-orthogonal to the locked vectors
-        X0 -= locked @ (locked.T @ _dot(M, X0))
+        X0 -= locked @ (locked.T @ spmm(M, X0))
     Q[:, L:L + p], _, MQj = _m_orthonormalize(X0, M, rng=rng, with_mx=True,
                                               basis=Q[:, :L] if L else None)
     MQprev = None
@@ -390,7 +386,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
         t_solve += time.perf_counter() - t
         solves += p
         block_solves += 1
-        MW = _dot(M, W)
+        MW = spmm(M, W)
         lo = max(0, m - p) if MQprev is not None else m
         Ql = Q[:, lo:m + p]
         MQl = MQj if MQprev is None else np.hstack([MQprev, MQj])
@@ -405,7 +401,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
             h = basis.T @ MW
             W -= basis @ h
             coef += h
-            MW = _dot(M, W)
+            MW = spmm(M, W)
             if np.all(np.linalg.norm(W, axis=0) > 0.5 * before):
                 break
         Wq, R, MWq = _m_orthonormalize(W, M, rng=rng, basis=basis, MX=MW, with_mx=True)
@@ -484,7 +480,7 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
     ``converged``); ``converged`` is ``False`` when ``max_iter`` steps did not reach ``tol``.
     """
     r = 0 if deflate is None else deflate.shape[1]
-    MD = None if not r else _dot(M, deflate)
+    MD = None if not r else spmm(M, deflate)
     X = np.array(start, dtype=float, order="F")
     MX = None if start_m is None else np.array(start_m, dtype=float)
     if r:
@@ -506,7 +502,7 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
         solves += Y.shape[1]
         if r:
             Y -= deflate @ (MD.T @ Y)
-        MY = _dot(M, Y)
+        MY = spmm(M, Y)
         if theta is not None:  # the residual of the pairs this block came from
             R, MR = Y[:, :want] - X[:, :want] * theta[:want], MY[:, :want] - MX[:, :want] * theta[:want]
             res = np.sqrt(np.abs(np.einsum("ij,ij->j", R, MR))) / np.abs(theta[:want])
@@ -563,8 +559,8 @@ def _rayleigh_ritz(K, M, X, MX=None):
     Returns ``omega2``, ``X S``, ``K X S``, ``M X S``: the products serve the residuals too.
     ``MX`` (``M X``, if known from a true product) saves one.
     """
-    KX = _dot(K, X)
-    MX = _dot(M, X) if MX is None else MX
+    KX = spmm(K, X)
+    MX = spmm(M, X) if MX is None else MX
     Kp = X.T @ KX
     Mp = X.T @ MX
     try:
@@ -584,9 +580,9 @@ def energy_ratio(K, X, KX=None, Kabs=None) -> np.ndarray:
     K = sp.csr_matrix(K)
     if Kabs is None:
         Kabs = sp.csr_matrix((np.abs(K.data), K.indices, K.indptr), shape=K.shape)
-    KX = _dot(K, X) if KX is None else KX
+    KX = spmm(K, X) if KX is None else KX
     num = np.abs(np.einsum("ij,ij->j", X, KX))
-    den = np.einsum("ij,ij->j", np.abs(X), _dot(Kabs, np.abs(X)))
+    den = np.einsum("ij,ij->j", np.abs(X), spmm(Kabs, np.abs(X)))
     return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
 
 
@@ -612,11 +608,11 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=
     X = X[:, order]
     MX = None if MX is None else MX[:, order]
     if factor == "exact":  # dense eigenvectors: M-orthonormal, K-orthogonal already
-        w, KX, MX = omega2[order], _dot(K, X), _dot(M, X)
+        w, KX, MX = omega2[order], spmm(K, X), spmm(M, X)
     else:
         steps = refine_steps if factor is not None else 0
         for _ in range(steps):
-            X = factor.solve(_dot(M, X))
+            X = factor.solve(spmm(M, X))
         w, X, KX, MX = _rayleigh_ritz(K, M, X, MX if not steps else None)
     Kabs = sp.csr_matrix((np.abs(K.data), K.indices, K.indptr), shape=K.shape)
     rho = energy_ratio(K, X, KX, Kabs)
@@ -1055,7 +1051,7 @@ def _lobpcg(K, M, count, sigma, near_null, maxiter, target, seed, verbose, chunk
                 _log(verbose, f"lobpcg stopped after {done} iterations: {exc}")
                 break
         done += it
-        KX, MX = _dot(K, X[:, :count]), _dot(M, X[:, :count])
+        KX, MX = spmm(K, X[:, :count]), spmm(M, X[:, :count])
         xn = np.linalg.norm(X[:, :count], axis=0)
         scale = np.maximum(np.linalg.norm(KX, axis=0), 1e-8 * k_norm * xn)
         rel = np.linalg.norm(KX - MX * w[:count], axis=0) / scale

@@ -539,6 +539,127 @@ class PardisoFactor(Factor):
 _CLASSES = {"superlu": SuperLUFactor, "pardiso": PardisoFactor, "cholmod": CholmodFactor}
 
 
+# -- sparse times dense block --------------------------------------------------------------------
+# MKL's inspector-executor sparse BLAS takes scipy's CSR arrays as they are (no copy) and splits
+# the rows over MKL's threads; each row's sum runs in one thread in a fixed order, so the result
+# does not depend on the thread count. Below SPMM_FROM stored entries the call costs more than
+# scipy's product.
+SPMM_FROM = 20_000
+_SPARSE_OPERATION_NON_TRANSPOSE, _SPARSE_OPERATION_TRANSPOSE = 10, 11
+_SPARSE_MATRIX_TYPE_GENERAL = 20
+_SPARSE_LAYOUT_ROW_MAJOR, _SPARSE_LAYOUT_COLUMN_MAJOR = 101, 102
+
+
+class _MatrixDescr(ctypes.Structure):
+    _fields_ = [("type", ctypes.c_int), ("mode", ctypes.c_int), ("diag", ctypes.c_int)]
+
+
+def _mkl_sparse_api(index: type) -> dict | None:
+    """``{"create", "mm", "destroy"}`` of MKL's sparse BLAS for ``index`` (``np.int32``: the
+    LP64 names, ``np.int64``: the ``_64`` ones), or ``None`` without them."""
+    if _MKL is None:
+        return None
+    suffix, c_int = ("", ctypes.c_int) if index == np.int32 else ("_64", ctypes.c_int64)
+    try:
+        create = getattr(_MKL, f"mkl_sparse_d_create_csr{suffix}")
+        mm = getattr(_MKL, f"mkl_sparse_d_mm{suffix}")
+        destroy = getattr(_MKL, f"mkl_sparse_destroy{suffix}" if suffix else "mkl_sparse_destroy")
+    except AttributeError:
+        return None
+    create.restype = mm.restype = destroy.restype = ctypes.c_int
+    create.argtypes = [ctypes.POINTER(ctypes.c_void_p), ctypes.c_int, c_int, c_int] + \
+        [ctypes.c_void_p] * 4
+    mm.argtypes = [ctypes.c_int, ctypes.c_double, ctypes.c_void_p, _MatrixDescr, ctypes.c_int,
+                   ctypes.c_void_p, c_int, c_int, ctypes.c_double, ctypes.c_void_p, c_int]
+    destroy.argtypes = [ctypes.c_void_p]
+    return {"create": create, "mm": mm, "destroy": destroy}
+
+
+_SPARSE_API = {t: _mkl_sparse_api(t) for t in (np.int32, np.int64)}
+HAVE_MKL_SPMM = all(v is not None for v in _SPARSE_API.values())
+
+
+def spmm_backend(backend: str = "auto") -> str:
+    """``"mkl"`` or ``"scipy"``: what ``backend`` means here (``EPA_SPMM`` overrides ``"auto"``)."""
+    name = (backend or "auto").lower()
+    if name == "auto":
+        name = os.environ.get("EPA_SPMM", "auto").strip().lower() or "auto"
+    if name == "auto":
+        return "mkl" if HAVE_MKL_SPMM else "scipy"
+    if name not in ("mkl", "scipy"):
+        raise ValueError(f"unknown sparse product backend {name!r}: expected auto, mkl, scipy")
+    if name == "mkl" and not HAVE_MKL_SPMM:
+        raise BackendUnavailableError(f"MKL's sparse BLAS is not available here: install it "
+                                      f"with `{FAST_EXTRA}`")
+    return name
+
+
+def spmm(A, X, backend: str = "auto") -> np.ndarray:
+    """``Y = A X`` for a sparse ``A`` (m, n) and a dense ``X`` (n,) or (n, k), real or complex.
+
+    MKL's ``mkl_sparse_d_mm`` on scipy's own CSR (or CSC, as the transpose of a CSR) arrays where
+    MKL is loaded and ``A`` has at least :data:`SPMM_FROM` stored entries (2-5x scipy's
+    single-threaded product on 2 cores, measured on the 93k-DOF Galileo system for 4-44
+    columns); scipy's ``A @ X`` otherwise. ``Y`` is C-ordered for a C-ordered ``X`` and
+    F-ordered for an F-ordered one; a complex ``X`` is one product of ``[Re X, Im X]``.
+    """
+    X = np.asarray(X)
+    if np.iscomplexobj(X):
+        m = X.shape[-1] if X.ndim == 2 else 1
+        Y = spmm(A, np.hstack([X.real, X.imag]) if X.ndim == 2
+                 else np.column_stack([X.real, X.imag]), backend)
+        Z = Y[:, :m] + 1j * Y[:, m:]
+        return Z if X.ndim == 2 else Z[:, 0]
+    use_mkl = (sp.issparse(A) and A.format in ("csr", "csc") and A.nnz >= SPMM_FROM
+               and A.dtype == np.float64 and X.dtype == np.float64 and X.ndim in (1, 2)
+               and A.indices.dtype == A.indptr.dtype and A.indices.dtype in (np.int32, np.int64)
+               and spmm_backend(backend) == "mkl")
+    if not use_mkl:
+        if not sp.issparse(A):
+            return np.asarray(A @ X)
+        # scipy's CSR product is 2-3x faster on a C-ordered block
+        return np.asarray(A @ (X if X.ndim == 1 else np.ascontiguousarray(X)))
+    return _mkl_spmm(A, X)
+
+
+def _mkl_spmm(A, X: np.ndarray) -> np.ndarray:
+    api = _SPARSE_API[A.indices.dtype.type]
+    vector = X.ndim == 1
+    X = X[:, None] if vector else X
+    if not (X.flags.c_contiguous or X.flags.f_contiguous):
+        X = np.ascontiguousarray(X)
+    # a CSC matrix's arrays are the CSR arrays of its transpose
+    rows, cols = A.shape if A.format == "csr" else A.shape[::-1]
+    op = _SPARSE_OPERATION_NON_TRANSPOSE if A.format == "csr" else _SPARSE_OPERATION_TRANSPOSE
+    m, k = A.shape[0], X.shape[1]
+    if X.shape[0] != A.shape[1]:
+        raise ValueError(f"dimension mismatch: {A.shape} times {X.shape}")
+    row_major = X.flags.c_contiguous
+    Y = np.empty((m, k), order="C" if row_major else "F")
+    if m == 0 or k == 0:
+        Y[...] = 0.0
+        return Y[:, 0] if vector else Y
+    ip, ix, data = A.indptr, A.indices, np.ascontiguousarray(A.data)
+    handle = ctypes.c_void_p()
+    status = api["create"](ctypes.byref(handle), 0, rows, cols, ip.ctypes.data,
+                           ip.ctypes.data + ip.itemsize, ix.ctypes.data, data.ctypes.data)
+    if status != 0:
+        raise FactorizationError(f"mkl_sparse_d_create_csr failed: status {status}")
+    try:
+        descr = _MatrixDescr(_SPARSE_MATRIX_TYPE_GENERAL, 0, 0)
+        if row_major:
+            status = api["mm"](op, 1.0, handle, descr, _SPARSE_LAYOUT_ROW_MAJOR, X.ctypes.data,
+                               k, k, 0.0, Y.ctypes.data, k)
+        else:
+            status = api["mm"](op, 1.0, handle, descr, _SPARSE_LAYOUT_COLUMN_MAJOR,
+                               X.ctypes.data, k, X.shape[0], 0.0, Y.ctypes.data, m)
+    finally:
+        api["destroy"](handle)
+    if status != 0:
+        raise FactorizationError(f"mkl_sparse_d_mm failed: status {status}")
+    return Y[:, 0] if vector else Y
+
+
 def factorize(A, backend: str = "auto", spd: bool = True) -> Factor:
     """Factorise a sparse symmetric matrix ``A`` for repeated solves ``x = A^{-1} b``.
 

@@ -34,14 +34,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-
-def _apply(A, X: np.ndarray) -> np.ndarray:
-    """``A X`` for a real sparse ``A`` and a real or complex ``X``, in one product."""
-    if not np.iscomplexobj(X):
-        return np.asarray(A @ np.ascontiguousarray(X))
-    m = X.shape[1]
-    Y = np.asarray(A @ np.ascontiguousarray(np.hstack([X.real, X.imag])))
-    return Y[:, :m] + 1j * Y[:, m:]
+from .factor import spmm
 
 
 class RemainderBasis:
@@ -79,7 +72,7 @@ class RemainderBasis:
         self.Kr = np.diag(self.omega2)
         PMP = np.empty((k, k))
         for c in range(0, k, 64):  # Phi^T M Phi (~ I) in slices of columns
-            PMP[:, c:c + 64] = Phi.T @ _apply(M, Phi[:, c:c + 64])
+            PMP[:, c:c + 64] = Phi.T @ spmm(M, Phi[:, c:c + 64])
         self.Mr = 0.5 * (PMP + PMP.T)
         self.Br = Phi.T @ self.B
         self.next = self.B
@@ -108,13 +101,13 @@ class RemainderBasis:
         self.blocks += 1
         self.solves += X.shape[1]
         Phi, W = self.Phi, self.W[:, :self.m]
-        MX = _apply(self.M, X)
+        MX = spmm(self.M, X)
         d = np.sqrt(np.abs(np.einsum("ij,ij->j", X, MX)))
         d = np.where(d > 0, d, 1.0)
         X, MX = X / d, MX / d  # unit M-norm: "dependent" is relative to each column
         for _ in range(2):  # CGS2 in the M inner product
             X = X - Phi @ (Phi.T @ MX) - W @ (W.T @ MX)
-            MX = _apply(self.M, X)
+            MX = spmm(self.M, X)
             X, MX = self._svqb(X, MX)
             if X.shape[1] == 0:
                 break
@@ -123,7 +116,7 @@ class RemainderBasis:
         if X.shape[1] == 0:  # an invariant subspace: the remainder is represented exactly
             self.exhausted = True
             return
-        KX = _apply(self.K, X)
+        KX = spmm(self.K, X)
         Vt = (Phi, W, X)
         Kc = np.vstack([V.T @ KX for V in Vt])
         Mc = np.vstack([V.T @ MX for V in Vt])

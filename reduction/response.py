@@ -29,8 +29,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import linear_sum_assignment
 
-from .factor import FactorizationError, blas_threads, factorize
-from .remainder import RemainderBasis, _apply
+from .factor import FactorizationError, blas_threads, factorize, spmm
+from .remainder import RemainderBasis
 from .statics import _at, _dense, elastic_flexibility_apply
 
 TWO_PI = 2.0 * np.pi
@@ -113,7 +113,7 @@ def static_residual(K, M, G, H, Phi_r, Phi_kf, omega2_kf, order: int = 0, suppor
     X = _dense(G)
     terms = []
     for q in range(order + 1):
-        X = elastic_flexibility_apply(K, M, Phi_r, X if q == 0 else M @ X, factor=factor)
+        X = elastic_flexibility_apply(K, M, Phi_r, X if q == 0 else spmm(M, X), factor=factor)
         X = X.reshape(X.shape[0], -1)
         kept = Phi_kf @ (g / omega2_kf[:, None] ** (q + 1))
         terms.append(np.asarray(H @ (X - kept)))
@@ -416,8 +416,8 @@ def _decoupled(K, M, g, lam, X, mu, lam_ref: float, tol=1e-8, cluster_rtol=1e-8,
                 KX[:, c] = KX[:, c] @ Q
                 MX[:, c] = MX[:, c] @ Q
     if not known:
-        KX = np.asarray(K @ X).reshape(X.shape)
-        MX = np.asarray(M @ X).reshape(X.shape)
+        KX = spmm(K, X).reshape(X.shape)
+        MX = spmm(M, X).reshape(X.shape)
     scale = np.linalg.norm(KX, axis=0) + (np.abs(lam) + lam_ref) * np.linalg.norm(MX, axis=0)
     return np.abs(mu) * np.linalg.norm(g) <= tol * scale
 
@@ -525,7 +525,7 @@ def _sparse_zeros(K, M, g, h, band, symmetric, sigma, count, zero_tol, backend,
         k = min(2 * k, n - 2)
     # the border entry from the solves (no cancellation in K x): mu = (lambda - sigma) nu,
     # nu = h (K - sigma M)^-1 M x / (h u)
-    mu = (lam - sigma) * (h @ _solve(factor, np.asarray(M @ X))) / hu
+    mu = (lam - sigma) * (h @ _solve(factor, spmm(M, X))) / hu
     return _finish(K, M, g, lam, X, mu, band, "sparse", symmetric, zero_tol)
 
 
@@ -668,7 +668,7 @@ def _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi, zero_tol
             continue
         if settled:  # the values have settled: are the vectors (in full order) as good?
             X = basis.lift(Y)
-            KX, MX = _apply(K, X), _apply(M, X)
+            KX, MX = spmm(K, X), spmm(M, X)
             worst = _zero_residual(K, g, h, lam, X, mu, KX, MX, hi)
             checks += 1
             if worst <= residual_tol:

@@ -26,7 +26,7 @@ import scipy.sparse as sp
 
 from fe import ModelError
 
-from .factor import factorize
+from .factor import factorize, spmm
 
 
 class SupportError(ModelError):
@@ -305,7 +305,7 @@ def elastic_flexibility_apply(K, M, Phi_r, F, support=None, factor=None, *, meth
             factor = pseudo_flexibility(K, c, backend=backend)
         X = relief.displacements(factor.solve(PF))
         for _ in range(refine):
-            X = X + relief.displacements(factor.solve(relief.loads(PF - K @ X)))
+            X = X + relief.displacements(factor.solve(relief.loads(PF - spmm(K, X))))
         return X
     if method == "shifted":
         if sigma is None:
@@ -313,7 +313,7 @@ def elastic_flexibility_apply(K, M, Phi_r, F, support=None, factor=None, *, meth
             sigma = default_shift(K, M)
         if factor is None:
             factor = factorize(_csr(K - sigma * M), backend=backend, spd=sigma < 0)
-        X = _pcg(lambda p: np.asarray(K @ p),
+        X = _pcg(lambda p: spmm(K, p),
                  lambda r: relief.displacements(factor.solve(relief.loads(r))),
                  PF, tol=tol, maxiter=maxiter)
         return relief.displacements(X)

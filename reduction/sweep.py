@@ -31,6 +31,7 @@ import scipy.sparse as sp
 from fe import ModelError
 
 from . import coupled, eigen, projection, response, selection, statics
+from .factor import spmm
 from .remainder import RemainderBasis
 from .settings import WARM_DOFS, WARM_FROM, Settings
 from .system import Assembled, AssemblyCache, System, assemble, rigid_modes
@@ -316,8 +317,8 @@ class Sweep:
         fo = FullOrder(config, design, asm, md, md.frequencies_hz.copy(),
                        np.asarray(asm.H @ F_e_G), sel, score, s.count, F_e_G, G,
                        float(np.max(res)) if len(res) else 0.0)
-        fo.X_targets = np.asarray(asm.P @ md.Phi[:, sel])
-        fo.MX_targets = np.asarray(self.stacked_mass @ fo.X_targets)
+        fo.X_targets = spmm(asm.P, md.Phi[:, sel])
+        fo.MX_targets = spmm(self.stacked_mass, fo.X_targets)
         return fo
 
     def _responses(self, fo: FullOrder, t: dict, basis=None) -> None:

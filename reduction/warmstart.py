@@ -37,6 +37,7 @@ import scipy.linalg as sla
 
 from . import eigen
 from .coupled import ComponentFactors
+from .factor import spmm
 from .system import Assembled, System
 
 
@@ -145,13 +146,13 @@ class ComponentModeStart:
             off += V.shape[1]
         if not mass:
             return u[asm.masters]
-        return u[asm.masters], np.asarray(asm.P.T @ mu)
+        return u[asm.masters], spmm(asm.P.T, mu)
 
 
 def _deflated_krylov(factor, M, Phi: np.ndarray, Z: np.ndarray, levels: int) -> list:
     """``[Z_0, ..., Z_levels]`` of the module text: each block ``M``-orthogonal to ``Phi`` and
     ``M``-orthonormal in itself (so that the next level's new part is not lost to round-off)."""
-    MPhi = M @ Phi
+    MPhi = spmm(M, Phi)
 
     def deflate(W):
         for _ in range(2):  # twice is enough (Kahan): the modes' part to round-off
@@ -162,14 +163,14 @@ def _deflated_krylov(factor, M, Phi: np.ndarray, Z: np.ndarray, levels: int) -> 
     for _ in range(levels):
         if not out[-1].shape[1]:
             break
-        out.append(deflate(factor.solve(M @ out[-1])))
+        out.append(deflate(factor.solve(spmm(M, out[-1]))))
     return out
 
 
 def _m_basis(V: np.ndarray, M, rtol: float = 1e-10, with_mv: bool = False):
     """An ``M``-orthonormal basis of ``span V`` (dependent columns dropped); with ``with_mv``
     also its product with ``M`` (the same rotation of ``M V``)."""
-    MV = np.asarray(M @ V)
+    MV = spmm(M, V)
     G = V.T @ MV
     d = np.sqrt(np.maximum(np.diag(G), 1e-300))
     w, U = np.linalg.eigh(0.5 * (G + G.T) / np.outer(d, d))

@@ -239,3 +239,66 @@ def test_scrambled_numbering_falls_back_to_the_dof_graph(pencil, monkeypatch):
     assert F._perm is None
     x = np.random.default_rng(9).standard_normal(A.shape[0])
     assert np.linalg.norm(F.solve(A @ x) - x) <= 1e-6 * np.linalg.norm(x)
+
+
+# -- sparse times dense block -----------------------------------------------------------------
+needs_mkl = pytest.mark.skipif(not fac.HAVE_MKL_SPMM, reason="MKL's sparse BLAS not installed")
+
+
+@needs_mkl
+@pytest.mark.parametrize("fmt", ["csr", "csc"])
+@pytest.mark.parametrize("index", [np.int32, np.int64])
+def test_mkl_product_equals_scipys(pencil, fmt, index):
+    """``A X`` through MKL's sparse BLAS is scipy's product to round-off, for a C- or F-ordered
+    block, a vector, a complex block, a strided view and a rectangular matrix (its transpose
+    as a CSC matrix takes MKL's transposed product)."""
+    K, M = pencil
+    A = sp.vstack([K, M[:100]]).asformat(fmt)  # 1180 x 1080: rows and columns differ
+    A.indices, A.indptr = A.indices.astype(index), A.indptr.astype(index)
+    rng = np.random.default_rng(3)
+    X = rng.standard_normal((A.shape[1], 9))
+    for Xi in (X, np.asfortranarray(X), X[:, 0], X[:, ::2], X + 1j * X[:, ::-1]):
+        ref = A @ Xi
+        Y = fac.spmm(A, Xi, "mkl")
+        assert Y.shape == ref.shape and Y.dtype == ref.dtype
+        np.testing.assert_allclose(Y, ref, rtol=0, atol=1e-13 * np.abs(ref).max())
+        np.testing.assert_array_equal(fac.spmm(A, Xi, "scipy"), ref)
+    # the transpose of a CSR matrix is CSC: A^T X through MKL's transposed product
+    Z = rng.standard_normal((A.shape[0], 4))
+    np.testing.assert_allclose(fac.spmm(A.T, Z, "mkl"), A.T @ Z, rtol=0,
+                               atol=1e-13 * np.abs(A.T @ Z).max())
+
+
+@needs_mkl
+def test_mkl_product_does_not_depend_on_the_thread_count(pencil):
+    """Each row's sum runs in one thread: the bits do not depend on MKL's thread count (what a
+    Dask sweep's bit-identity with the serial run needs)."""
+    K, _ = pencil
+    X = np.random.default_rng(4).standard_normal((K.shape[0], 16))
+    with fac.pinned_threads(1):
+        one = fac.spmm(K, X, "mkl")
+    with fac.pinned_threads(2):
+        two = fac.spmm(K, X, "mkl")
+    np.testing.assert_array_equal(one, two)
+
+
+def test_small_and_unsupported_matrices_take_scipys_product(pencil, monkeypatch):
+    """Below SPMM_FROM stored entries, for a float32 or COO matrix and a dense matrix, the
+    product is scipy's (or numpy's) own; ``EPA_SPMM`` selects the backend."""
+    K, _ = pencil
+    X = np.random.default_rng(5).standard_normal((K.shape[0], 3))
+    small = sp.random(50, K.shape[0], density=0.01, random_state=0, format="csr")
+    assert small.nnz < fac.SPMM_FROM
+    for A in (small, K.tocoo(), K.astype(np.float32), K.toarray()):
+        np.testing.assert_array_equal(fac.spmm(A, X), A @ X)
+    monkeypatch.setenv("EPA_SPMM", "scipy")
+    assert fac.spmm_backend() == "scipy"
+    np.testing.assert_array_equal(fac.spmm(K, X), K @ X)
+    monkeypatch.setenv("EPA_SPMM", "nonsense")
+    with pytest.raises(ValueError, match="EPA_SPMM|sparse product backend"):
+        fac.spmm(K, X)
+    monkeypatch.setattr(fac, "HAVE_MKL_SPMM", False)
+    monkeypatch.setenv("EPA_SPMM", "auto")
+    assert fac.spmm_backend() == "scipy"
+    with pytest.raises(BackendUnavailableError, match="epa-reduction\\[fast\\]"):
+        fac.spmm_backend("mkl")
