@@ -620,3 +620,23 @@ def _capture(argv):
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         code = main(argv)
     return (code, out.getvalue(), err.getvalue()), None
+
+
+def test_a_section_that_overflows_is_an_error_naming_the_beam(tmp_path):
+    """An area of 1e-300 passes the positivity check, but the shear parameter ``12 E I / (G A
+    L^2)`` overflows: exit 2 naming the file, the beam item and the section, and no overflow
+    warning on the way (a hypothesis draw found the warning)."""
+    import copy
+    import warnings
+
+    specs = copy.deepcopy(SMALL)
+    specs["bar.toml"]["beam"][0]["A"] = 1e-300
+    (tmp_path / "bar.inp").write_text(BAR_INP)
+    for file, spec in specs.items():
+        (tmp_path / file).write_text(_toml(spec))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        (code, out, err), _ = _capture(["modes", str(tmp_path / "bar.toml"), "--count", "8"])
+    assert code == 2 and out == "", err
+    assert re.match(r"epa: error: \S*bar\.toml: ", err), err
+    assert "not finite" in err and "A = 1e-300" in err, err

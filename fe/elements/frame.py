@@ -338,9 +338,23 @@ def add_beams(builder: ComponentBuilder, conn, *, E, rho, A, Iy, Iz, J, nu=None,
     Gv = _shear_modulus(builder, what, vals["E"], nu, G, n)
     X1, X2 = builder.nodes[conn[:, 0]], builder.nodes[conn[:, 1]]
     _check_geometry(builder, what, X1, X2, orientation)
-    Ke, Me = frame_matrices(X1, X2, G=Gv, orientation=orientation, theory=theory, mass=mass,
-                            **vals, **shear)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # checked just below
+        Ke, Me = frame_matrices(X1, X2, G=Gv, orientation=orientation, theory=theory, mass=mass,
+                                **vals, **shear)
+    _check_finite(builder, what, Ke, Me, {**vals, "G": Gv})
     builder.add_elements(element_dofs(conn), Ke, Me)
+
+
+def _check_finite(builder, what, Ke, Me, props: dict) -> None:
+    """Finite element matrices, else a ModelError naming the first element and its section (a
+    value so large or small that a product overflows, e.g. ``12 E I / (G A L^2)`` for an area
+    of 1e-300, passes the positivity checks)."""
+    bad = ~(np.isfinite(Ke).all(axis=(1, 2)) & np.isfinite(Me).all(axis=(1, 2)))
+    if np.any(bad):
+        e = int(np.flatnonzero(bad)[0])
+        section = ", ".join(f"{k} = {float(v[e]):g}" for k, v in props.items())
+        raise _fail(builder, what, f"the matrices of element {e} are not finite ({section}): a "
+                    "value too large or too small for floating point")
 
 
 # -- bars and beams of a Nastran deck: offsets, pin flags, per-element shear, Nastran lumping ---
