@@ -257,7 +257,7 @@ class ComponentBuilder:
         p = np.asarray(point, float)
         if len(self.nodes) == 0:
             raise ModelError(f"{self.source}: component {self.name!r} has no nodes for {what} {p.tolist()}")
-        d = np.linalg.norm(self.nodes - p, axis=1)
+        d = np.hypot.reduce(self.nodes - p, axis=1)  # no overflow to inf for a point at 1e154
         i = int(np.argmin(d))
         if tol is None:
             tol = 1e-6 * max(float(np.ptp(self.nodes, axis=0).max()), 1.0)

@@ -520,6 +520,12 @@ def _vector(v, n, source, label, key) -> np.ndarray:
     return a
 
 
+def _moments(ev: np.ndarray, tol: float) -> list[float]:
+    """Principal moments as quoted in an error: round-off (within ``tol``) shown as 0, the
+    rest to 12 digits (``np.round(ev, 12)`` overflowed for moments of 1e300)."""
+    return [0.0 if abs(x) <= tol else float(f"{x:.12g}") for x in ev]
+
+
 def _inertia(block, source, label, definite: bool = False) -> np.ndarray:
     """``[Ixx, Iyy, Izz, Ixy, Iyz, Ixz]`` of a real body: principal moments ``I1..I3 >= 0``
     (``> 0`` with ``definite``) with ``Ii + Ij >= Ik`` for every permutation (``Ii + Ij - Ik =
@@ -535,15 +541,15 @@ def _inertia(block, source, label, definite: bool = False) -> np.ndarray:
     tol = 1e-12 * max(1.0, float(abs(ev).max()))
     if ev.min() < -tol or np.any(J6[:3] < 0):
         raise ModelError(f"{source}: {label}: inertia {J6.tolist()} is not a physical inertia "
-                         f"tensor (principal moments {np.round(ev, 12).tolist()} must be >= 0)")
+                         f"tensor (principal moments {_moments(ev, tol)} must be >= 0)")
     if ev[0] + ev[1] < ev[2] - 1e-9 * max(float(ev[2]), 1e-300):
         raise ModelError(f"{source}: {label}: inertia {J6.tolist()}: principal moments "
-                         f"{np.round(ev, 12).tolist()} violate the triangle inequality "
+                         f"{_moments(ev, tol)} violate the triangle inequality "
                          f"I1 + I2 >= I3 ({ev[0]:.6g} + {ev[1]:.6g} < {ev[2]:.6g}): no body "
                          "has them (check the order Ixx Iyy Izz Ixy Iyz Ixz and the units)")
     if definite and not ev.min() > tol:
         raise ModelError(f"{source}: {label}: inertia {J6.tolist()} has principal moments "
-                         f"{np.round(ev, 12).tolist()}: a rigid body's must all be > 0, else "
+                         f"{_moments(ev, tol)}: a rigid body's must all be > 0, else "
                          "its 6x6 mass matrix is singular")
     return J6
 
@@ -719,7 +725,8 @@ class _Blocks:
             return v
         p = _vector(v, 3, self.src, label, key if key != "node" else "point")
         cand = np.flatnonzero(self.used)
-        d = np.linalg.norm(self.b.nodes[cand] - p, axis=1)
+        # hypot, not the sum of squares: a point at 1e154 must not overflow to inf
+        d = np.hypot.reduce(self.b.nodes[cand] - p, axis=1)
         i = int(np.argmin(d))
         if d[i] > self.tol:
             raise ModelError(f"{self.src}: {label}: no mesh node within {self.tol:.3g} of "

@@ -261,10 +261,11 @@ def check_system(system: System) -> None:
                              f"length, got {np.asarray(j.axis).tolist()}")
         pa = comps[j.a[0]].connection(j.a[1]).point
         pb = comps[j.b[0]].connection(j.b[1]).point
-        if np.linalg.norm(pa - pb) > 1e-6 * scale:
+        gap = float(np.hypot.reduce(pa - pb))  # no overflow for points at 1e154
+        if gap > 1e-6 * scale:
             raise ModelError(f"{src}: joint {j.name!r}: connection points do not coincide at angle "
                              f"zero: {j.a[0]}.{j.a[1]} at {pa.tolist()}, {j.b[0]}.{j.b[1]} at "
-                             f"{pb.tolist()} (distance {np.linalg.norm(pa - pb):.4g})")
+                             f"{pb.tolist()} (distance {gap:.4g})")
     for s in system.inputs + system.outputs:
         for t in s.terms:
             if t.component not in comps:

@@ -622,21 +622,36 @@ def _capture(argv):
     return (code, out.getvalue(), err.getvalue()), None
 
 
-def test_a_section_that_overflows_is_an_error_naming_the_beam(tmp_path):
-    """An area of 1e-300 passes the positivity check, but the shear parameter ``12 E I / (G A
-    L^2)`` overflows: exit 2 naming the file, the beam item and the section, and no overflow
-    warning on the way (a hypothesis draw found the warning)."""
+@pytest.mark.parametrize("file, path, value, target, message", [
+    # passes the positivity check, but the shear parameter 12 E I / (G A L^2) overflows
+    ("bar.toml", ("beam", 0, "A"), 1e-300, "bar.toml",
+     r"\[\[beam\]\] #1 .*: the matrices of element 0 are not finite \(.*A = 1e-300"),
+    # the error's principal moments overflowed np.round(ev, 12)
+    ("bar.toml", ("mass", 0, "inertia", 0), 1e300, "bar.toml",
+     r"\[\[mass\]\] #1: inertia .* violate the triangle inequality"),
+    # the distance to the nearest node overflowed its sum of squares
+    ("bar.toml", ("mass", 0, "point", 0), 1.4e154, "bar.toml",
+     r"\[\[mass\]\] #1: no mesh node within .* distance 1.4e\+154"),
+    # a rigid body's mass offset that overflows named the mass but not the file
+    ("box.toml", ("connection", 0, "point", 0), 6e153, "system.toml",
+     r"box\.toml: rigid component 'box': the mass matrix of mass 5 .* is not finite"),
+])
+def test_values_that_overflow_are_errors_naming_the_file_and_item(tmp_path, file, path, value,
+                                                                  target, message):
+    """Values that pass every range check but overflow in a product: exit 2 naming the file
+    and the item, and no overflow warning on the way (hypothesis draws found each one as a
+    RuntimeWarning, an internal error under ``-W error``)."""
     import copy
     import warnings
 
     specs = copy.deepcopy(SMALL)
-    specs["bar.toml"]["beam"][0]["A"] = 1e-300
+    _set(specs[file], path, value)
     (tmp_path / "bar.inp").write_text(BAR_INP)
-    for file, spec in specs.items():
-        (tmp_path / file).write_text(_toml(spec))
+    for name, spec in specs.items():
+        (tmp_path / name).write_text(_toml(spec))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        (code, out, err), _ = _capture(["modes", str(tmp_path / "bar.toml"), "--count", "8"])
+        (code, out, err), _ = _capture(["modes", str(tmp_path / target), "--count", "8"])
     assert code == 2 and out == "", err
-    assert re.match(r"epa: error: \S*bar\.toml: ", err), err
-    assert "not finite" in err and "A = 1e-300" in err, err
+    assert re.match(r"epa: error: \S+\.toml: ", err), err
+    assert re.search(message, err), err

@@ -77,7 +77,10 @@ def rigid_component(name: str, mass: float, inertia, center, connections: dict,
     pts = np.array([connections[n] for n in names], float).reshape(-1, 3)
     b = ComponentBuilder(name, pts, source=source)
     c = np.asarray(center, float)
-    add_mass(b, 0, mass, inertia, offset=c - pts[0])
+    try:
+        add_mass(b, 0, mass, inertia, offset=c - pts[0])
+    except ModelError as e:
+        raise ModelError(f"{source}: rigid component {name!r}: {e}") from None
     b.add_elements(np.arange(6), np.zeros((1, 6, 6)), None)
     b.connections[names[0]] = Connection(names[0], 0, pts[0].copy())
     for i, n in enumerate(names[1:], start=1):
