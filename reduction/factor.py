@@ -19,6 +19,9 @@ what makes block eigensolvers cheap. Backends, probed once at import:
 
 ``"auto"`` takes the first available in the order pardiso, cholmod, superlu; the environment
 variable ``EPA_FACTOR`` (``superlu``, ``pardiso``, ``cholmod``, ``auto``) overrides ``"auto"``.
+:func:`spmm` multiplies a sparse matrix by a dense block through MKL's sparse BLAS where MKL is
+loaded (``EPA_SPMM=scipy`` keeps scipy's product), for the same reason the factorisations live
+here: this module alone knows what is installed.
 Threads: :func:`blas_threads` keeps OpenBLAS to one thread beside MKL's (measured: two OpenBLAS
 threads made a 1e5-DOF block Lanczos 3x slower here); see :class:`PardisoFactor` for MKL's.
 """
