@@ -589,10 +589,13 @@ def _project(Amm, Ams, Ass, Ps) -> sp.csr_matrix:
 
         A_nn = A_mm + A_ms P_s + (A_ms P_s)^T + P_s^T A_ss P_s
 
-    (the slaves are a few connection DOFs: every term but ``A_mm`` is tiny).
+    (the slaves are a few connection DOFs: every term but ``A_mm`` is tiny, so they are summed
+    first and ``A_mm`` takes part in one sparse sum, not three: at 1e6 DOFs each sum copies all
+    of it).
     """
     T = (Ams @ Ps).tocsr()
-    return (Amm + T + T.T + Ps.T @ (sp.csr_matrix(Ass) @ Ps)).tocsr()
+    D = T + T.T + Ps.T @ (sp.csr_matrix(Ass) @ Ps)
+    return (Amm + D).tocsr()
 
 
 def assemble(system: System, config: dict | None = None,
