@@ -40,6 +40,8 @@ from .coupled import ComponentFactors
 from .factor import spmm
 from .system import Assembled, System
 
+COMPONENT_TOL = 1e-8  # the component modes' block Lanczos tolerance (no refinement step)
+
 
 class ComponentModeStart:
     """Component bases ``V_c`` (module text) and the start they give at any configuration.
@@ -84,7 +86,7 @@ class ComponentModeStart:
             V, MV = _m_basis(V, comp.M, with_mv=True)
             self.bases.append(V)
             self.mass_bases.append(MV)  # M_c V_c: the start's M X at any angle (lift)
-            Kr.append(V.T @ (comp.K @ V))
+            Kr.append(V.T @ spmm(comp.K, V))
             Mr.append(V.T @ MV)
         self.Kr = sla.block_diag(*[0.5 * (k + k.T) for k in Kr])
         self.Mr = sla.block_diag(*[0.5 * (m + m.T) for m in Mr])
@@ -93,8 +95,12 @@ class ComponentModeStart:
     def _modes(self, comp, factor, sigma: float, max_modes: int):
         count = min(40, comp.n - 1)
         while True:
+            # the synthesis is a start, checked at every configuration by the first block
+            # solve (reduction.eigen._subspace): its component modes need a span good to the
+            # start's tolerance, not eigenpairs refined to 1e-10 (measured on `medium`: the
+            # same one block solve and accuracy, the build 6.1 s to 4.9 s)
             md = eigen.modes(comp.K, comp.M, count, factor=factor, sigma=sigma,
-                             on_residual="ignore")
+                             on_residual="ignore", tol=COMPONENT_TOL, refine_steps=0)
             top = float(md.frequencies_hz[-1])
             if top >= self.cutoff_hz or count >= min(max_modes, comp.n - 1):
                 return md.Phi, top
