@@ -332,6 +332,15 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
 
 
 
+def _tall(A: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """``A S`` for a tall ``A`` and a small ``S``, F-ordered when ``A`` is: numpy writes a
+    C-ordered product and takes a slower kernel for an F-ordered ``A`` (1e6 x 240 times 240 x
+    16: 0.39 s against 0.16 s for ``(S^T A^T)^T``, the same product written F-ordered)."""
+    if A.flags.f_contiguous and not A.flags.c_contiguous:
+        return (S.T @ A.T).T
+    return A @ S
+
+
 def _start_block(n: int, p: int, seed: int = 0) -> np.ndarray:
     """A fixed (seeded) random start block: results are reproducible run to run."""
     return np.random.default_rng(seed).standard_normal((n, p))
@@ -392,14 +401,14 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
         MQl = MQj if MQprev is None else np.hstack([MQprev, MQj])
         coef = np.zeros((m + p, p))
         h = Ql.T @ MW  # the three-term recurrence
-        W -= Ql @ h
+        W -= _tall(Ql, h)
         MW -= MQl @ h
         coef[lo:] = h
         basis = Q[:, :m + p]
         for _ in range(2):  # full reorthogonalisation, repeated only if it removed much
             before = np.linalg.norm(W, axis=0)
             h = basis.T @ MW
-            W -= basis @ h
+            W -= _tall(basis, h)
             coef += h
             MW = spmm(M, W)
             if np.all(np.linalg.norm(W, axis=0) > 0.5 * before):
@@ -424,7 +433,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
         stats = dict(solves=solves, block_solves=block_solves, basis=m, restarts=restarts,
                      converged=L + int(ok.sum()), solve_s=t_solve)
         if ok.all() or (m + p > max_basis and restarts >= max_restarts):
-            X = np.hstack([Q[:, :L], Q[:, L:m] @ S[:, :want]])
+            X = np.hstack([Q[:, :L], _tall(Q[:, L:m], S[:, :want])])
             return np.concatenate([theta_locked, theta[:want]]), X, stats
         if m + p <= max_basis:
             continue
@@ -433,7 +442,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
         lock = np.flatnonzero(ok)
         rest = np.setdiff1d(np.arange(n_keep), lock)
         Sk = S[:, np.concatenate([lock, rest])]
-        Y = Q[:, L:m] @ Sk
+        Y = _tall(Q[:, L:m], Sk)
         E = H[m:m + p, L:m] @ S[:, rest]
         Qnext = Q[:, m:m + p].copy()
         Q[:, L:L + n_keep] = Y
