@@ -820,7 +820,7 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
           near_null: np.ndarray | None = None, maxiter: int = 200, seed: int = 0,
           start: np.ndarray | None = None, deflate: np.ndarray | None = None,
           start_m: np.ndarray | None = None, scale_check: bool = True,
-          verbose: bool = False) -> Modes:
+          split_check: bool = True, verbose: bool = False) -> Modes:
     """The ``count`` lowest modes of ``(K, M)``, rigid-body modes included.
 
     Solves ``K phi = omega^2 M phi`` with ``Phi^T M Phi = I`` by shift-invert on
@@ -884,6 +884,9 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
     scale_check : bool
         :func:`check_scale` first (a sweep checks its first configuration only: the joints
         change no entry's magnitude).
+    split_check : bool
+        :func:`check_split` on the result (a sweep that may double the count checks the modes
+        it keeps, not a solve it redoes).
     verbose : bool
         Progress on stderr.
 
@@ -949,7 +952,8 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
                 sigma=None if factor is None else float(sigma), factor=factor, method=method,
                 info=info, energy_ratio=rho)
     _log(verbose, f"{method}: {count} modes ({n_rigid} rigid) in {timings['total']:.2f} s")
-    _check_split(out, rigid_tol)
+    if split_check:
+        check_split(out, rigid_tol)
     _check_rigid_count(out, expected_rigid, rigid_tol)
     _check_residuals(out, residual_tol, rigid_residual_tol, floor, on_residual)
     return out
@@ -969,7 +973,7 @@ def _ratios(rho, idx) -> str:
                                                                           else "")
 
 
-def _check_split(md: Modes, rigid_tol: float, margin: float = 100.0) -> None:
+def check_split(md: Modes, rigid_tol: float = 1e-12, margin: float = 100.0) -> None:
     """Warn when a mode's energy ratio lies within ``margin`` of ``rigid_tol`` on either side: a
     near-mechanism whose frequency has few correct digits, or a rigid-body mode polluted."""
     rho = md.energy_ratio

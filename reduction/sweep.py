@@ -280,12 +280,17 @@ class Sweep:
                       start_m=MX[:, nr:] if rigid else MX, tol=WARM_TOL)
         md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr, factor=factor,
                          sigma=self.parts.sigma if self.parts is not None else None,
-                         scale_check=not self._scale_checked, **kw)
+                         scale_check=not self._scale_checked, split_check=False, **kw)
         self._scale_checked = True  # the joints change no entry's magnitude: once a sweep
         while s.modes is None and md.frequencies_hz[-1] < top and nmodes < asm.n - 1:
             nmodes = min(2 * nmodes, asm.n - 1)
             md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr, factor=md.factor,
-                             sigma=md.sigma, method=kw["method"], scale_check=False)
+                             sigma=md.sigma, method=kw["method"], scale_check=False,
+                             split_check=False)
+        # warn of the modes kept, not of a solve whose count was then doubled: in it a soft
+        # near-mechanism may still carry a trace of the rigid-body modes that the larger
+        # solve removes (the test stand's 0.24 Hz mode, 1.5e-13 against 2.7e-10)
+        eigen.check_split(md)
         if exact is not None and exact.shape[1] == md.n_rigid:
             # the eigensolver's near-zero cluster is accurate to its tolerance only; the
             # geometric rigid-body modes are exact, and the gains and residuals depend on them

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import scipy.linalg as sla
+import scipy.sparse as sp
 
 import fe
 from fe.elements.solid import add_solids
@@ -244,3 +245,26 @@ def test_verbose_reports_progress_on_stderr_only(cyl, capsys):
     assert out == "" and "converged" in err
     modes(cyl.K, cyl.M, COUNT, method="lanczos", backend="superlu")
     assert capsys.readouterr() == ("", "")
+
+
+def test_split_check_warns_of_a_near_mechanism_and_can_wait_for_the_final_solve():
+    """Two stiff spring chains joined by a spring 1e-12 of theirs: the soft mode's energy
+    ratio (about 1e-12 too) lies at the rigid-body limit, and :func:`eigen.modes` warns; with
+    ``split_check=False`` it does not (a sweep checks only the modes it keeps, with
+    :func:`eigen.check_split`)."""
+    import warnings
+
+    n, k, soft = 40, 1e6, 1e-6
+    springs = np.full(n - 1, k)
+    springs[n // 2 - 1] = soft  # between DOF n/2 - 1 and n/2
+    main = np.r_[springs, 0.0] + np.r_[0.0, springs]
+    K = sp.diags([main, -springs, -springs], [0, 1, -1], format="csr")
+    M = sp.identity(n, format="csr")
+    with pytest.warns(eigen.RigidBodyWarning, match="split is uncertain"):
+        md = eigen.modes(K, M, 4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        quiet = eigen.modes(K, M, 4, split_check=False)
+    np.testing.assert_array_equal(quiet.energy_ratio, md.energy_ratio)
+    with pytest.warns(eigen.RigidBodyWarning, match="split is uncertain"):
+        eigen.check_split(quiet)
