@@ -331,7 +331,6 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
     return (X, R, MX) if with_mx else (X, R)
 
 
-
 def _tall(A: np.ndarray, S: np.ndarray) -> np.ndarray:
     """``A S`` for a tall ``A`` and a small ``S``, F-ordered when ``A`` is: numpy writes a
     C-ordered product and takes a slower kernel for an F-ordered ``A`` (1e6 x 240 times 240 x
