@@ -18,13 +18,18 @@ BACKENDS = [pytest.param(b, marks=pytest.mark.skipif(b not in fac.available(),
 
 
 @pytest.fixture(scope="module")
-def pencil():
-    """A free-free aluminium shell cylinder (singular K, SPD M), 1080 DOFs."""
+def shell_cylinder():
+    """A free-free aluminium shell cylinder component, 1080 DOFs."""
     mesh = cylinder(0.5, 1.0, 20, 8)
     b = fe.ComponentBuilder("cyl", mesh.points)
     add_shells(b, mesh.cells[0].data, E=70e9, nu=0.33, rho=2700.0, thickness=0.005)
-    c = b.build()
-    return c.K, c.M
+    return b.build()
+
+
+@pytest.fixture(scope="module")
+def pencil(shell_cylinder):
+    """Its pencil: singular K, SPD M."""
+    return shell_cylinder.K, shell_cylinder.M
 
 
 @pytest.fixture(scope="module")
@@ -188,13 +193,10 @@ def galileo_small():
     return galileo_system("small")
 
 
-def test_dof_groups_are_the_nodes(pencil, galileo_small):
+def test_dof_groups_are_the_nodes(shell_cylinder, galileo_small):
     """Shells (6 DOFs a node), a mixed rotor (shells, beams, solids, spiders): every group lies in
     one node, and there are hardly more groups than nodes (a node may split, never merge)."""
-    mesh = cylinder(0.5, 1.0, 20, 8)
-    b = fe.ComponentBuilder("cyl", mesh.points)
-    add_shells(b, mesh.cells[0].data, E=70e9, nu=0.33, rho=2700.0, thickness=0.005)
-    comps = [b.build()] + list(galileo_small.components.values())
+    comps = [shell_cylinder] + list(galileo_small.components.values())
     for c in comps:
         node = _node_of_dof(c)
         g = fac.dof_groups(c.K + c.M)

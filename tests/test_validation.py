@@ -558,6 +558,16 @@ def _set(obj, path, value):
         obj[path[-1]] = value
 
 
+def _write_small(d, specs: dict) -> None:
+    """The small model's files (``specs``, mutated or not) and its Abaqus mesh into ``d``."""
+    (d / "bar.inp").write_text(BAR_INP)
+    for file, spec in specs.items():
+        try:
+            (d / file).write_text(_toml(spec))
+        except Exception:  # noqa: BLE001 - not representable in TOML (nan in a key, ...)
+            (d / file).write_text("= not toml")
+
+
 _DELETE = object()
 JUNK = st.one_of(st.booleans(), st.integers(-10, 10), st.floats(allow_nan=True),
                  st.sampled_from(["", "x", "rz", "bar.tip", "1e-300", "al"]),
@@ -593,12 +603,7 @@ def test_malformed_files_meet_the_error_contract(tmp_path_factory, muts):
             _set(specs[file], path, value)
         except (KeyError, IndexError, TypeError):
             pass  # an earlier mutation removed or replaced the parent
-    (d / "bar.inp").write_text(BAR_INP)
-    for file, spec in specs.items():
-        try:
-            (d / file).write_text(_toml(spec))
-        except Exception:  # noqa: BLE001 - not representable in TOML (nan in a key, ...)
-            (d / file).write_text("= not toml")
+    _write_small(d, specs)
     for target in ("system.toml", "bar.toml"):
         argv = ["modes", str(d / target), "--count", "8", "--json"]
         p_out, p_err = _capture(argv)
@@ -646,9 +651,7 @@ def test_values_that_overflow_are_errors_naming_the_file_and_item(tmp_path, file
 
     specs = copy.deepcopy(SMALL)
     _set(specs[file], path, value)
-    (tmp_path / "bar.inp").write_text(BAR_INP)
-    for name, spec in specs.items():
-        (tmp_path / name).write_text(_toml(spec))
+    _write_small(tmp_path, specs)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         (code, out, err), _ = _capture(["modes", str(tmp_path / target), "--count", "8"])
