@@ -46,6 +46,7 @@ def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     try:
+        _check_environment()
         code = args.run(args)
         sys.stdout.flush()
         return code
@@ -64,6 +65,18 @@ def main(argv=None) -> int:
         print(f"epa: internal error: {type(e).__name__}: {e}", file=sys.stderr)
         print(BUG_HINT, file=sys.stderr)
         return EXIT_INTERNAL
+
+
+def _check_environment() -> None:
+    """``EPA_FACTOR`` and ``EPA_SPMM``, where set, name a backend that exists here: checked before
+    any work, since a small model never reaches the code that reads them (a bad value would be
+    ignored) and a large one would reach it only after its files were read."""
+    if not any(os.environ.get(v, "").strip() for v in ("EPA_FACTOR", "EPA_SPMM")):
+        return  # the common case imports nothing
+    from .factor import resolve_backend, spmm_backend
+
+    resolve_backend()
+    spmm_backend()
 
 
 def _silence_stdout() -> None:

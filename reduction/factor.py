@@ -48,8 +48,9 @@ ORDER_GROUPS_FROM = 20_000
 FAST_EXTRA = "pip install epa-reduction[fast]"
 
 
-class BackendUnavailableError(ImportError):
-    """A factorisation backend was requested that cannot be loaded here."""
+class BackendUnavailableError(ImportError, ValueError):
+    """A backend was requested that cannot be loaded here (a ``ValueError`` too: the request,
+    not the program, is what is wrong, and the command line reports it as bad input)."""
 
 
 class FactorizationError(RuntimeError):
@@ -111,21 +112,29 @@ def available() -> list[str]:
     return [b for b in BACKENDS if have[b]]
 
 
+def _requested(backend: str, variable: str) -> tuple[str, str]:
+    """``(name, origin)``: ``backend`` lower-cased, or for ``"auto"`` the environment
+    ``variable``'s value if set; ``origin`` begins an error about it (``"EPA_FACTOR=x: "``)."""
+    name = (backend or "auto").lower()
+    if name != "auto":
+        return name, ""
+    value = os.environ.get(variable, "").strip().lower()
+    return (value, f"{variable}={value}: ") if value else ("auto", "")
+
+
 def resolve_backend(backend: str = "auto") -> str:
     """The backend that ``backend`` means here (``EPA_FACTOR`` overrides ``"auto"``)."""
-    name = (backend or "auto").lower()
-    if name == "auto":
-        name = os.environ.get("EPA_FACTOR", "auto").strip().lower() or "auto"
+    name, origin = _requested(backend, "EPA_FACTOR")
     if name == "auto":
         return available()[0]
     if name not in BACKENDS:
-        raise ValueError(f"unknown factorisation backend {name!r}: expected one of "
+        raise ValueError(f"{origin}unknown factorisation backend {name!r}: expected one of "
                          f"auto, {', '.join(BACKENDS)}")
     if name not in available():
         hint = (f"install it with `{FAST_EXTRA}` (MKL from the package index)" if name == "pardiso"
                 else "install scikit-sparse (needs SuiteSparse headers)")
-        raise BackendUnavailableError(f"factorisation backend {name!r} is not available here: "
-                                      f"{hint}; available: {', '.join(available())}")
+        raise BackendUnavailableError(f"{origin}factorisation backend {name!r} is not available "
+                                      f"here: {hint}; available: {', '.join(available())}")
     return name
 
 
@@ -584,16 +593,15 @@ HAVE_MKL_SPMM = all(v is not None for v in _SPARSE_API.values())
 
 def spmm_backend(backend: str = "auto") -> str:
     """``"mkl"`` or ``"scipy"``: what ``backend`` means here (``EPA_SPMM`` overrides ``"auto"``)."""
-    name = (backend or "auto").lower()
-    if name == "auto":
-        name = os.environ.get("EPA_SPMM", "auto").strip().lower() or "auto"
+    name, origin = _requested(backend, "EPA_SPMM")
     if name == "auto":
         return "mkl" if HAVE_MKL_SPMM else "scipy"
     if name not in ("mkl", "scipy"):
-        raise ValueError(f"unknown sparse product backend {name!r}: expected auto, mkl, scipy")
+        raise ValueError(f"{origin}unknown sparse product backend {name!r}: expected auto, "
+                         "mkl, scipy")
     if name == "mkl" and not HAVE_MKL_SPMM:
-        raise BackendUnavailableError(f"MKL's sparse BLAS is not available here: install it "
-                                      f"with `{FAST_EXTRA}`")
+        raise BackendUnavailableError(f"{origin}MKL's sparse BLAS is not available here: "
+                                      f"install it with `{FAST_EXTRA}`")
     return name
 
 

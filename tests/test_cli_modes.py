@@ -199,6 +199,33 @@ def test_missing_file_and_bad_count_exit_2(tmp_path, capsys):
     assert code == 2 and out == "" and "--count must be >= 1" in err
 
 
+@pytest.mark.parametrize("variable, value, message", [
+    ("EPA_SPMM", "bogus", "EPA_SPMM=bogus: unknown sparse product backend 'bogus'"),
+    ("EPA_FACTOR", "bogus", "EPA_FACTOR=bogus: unknown factorisation backend 'bogus'"),
+])
+def test_a_bad_backend_variable_exits_2_before_any_work(tmp_path, capsys, monkeypatch, variable,
+                                                        value, message):
+    """Even on a model too small to reach the products or factorisations that read it: exit 2
+    naming the variable, nothing on stdout."""
+    path = write_example(tmp_path)
+    monkeypatch.setenv(variable, value)
+    code, out, err = run(capsys, "modes", path, "--count", 3, "--json")
+    assert code == 2 and out == "" and err.startswith(f"epa: error: {message}"), err
+
+
+def test_an_unavailable_backend_is_bad_input_not_a_bug(tmp_path, capsys, monkeypatch):
+    """A backend asked for that is not installed here: exit 2 with the way to install it (it was
+    an internal error, exit 3)."""
+    from reduction import factor as fac
+
+    monkeypatch.setattr(fac, "HAVE_CHOLMOD", False)
+    monkeypatch.setenv("EPA_FACTOR", "cholmod")
+    code, out, err = run(capsys, "modes", write_example(tmp_path), "--count", 3)
+    assert code == 2 and out == "", err
+    assert err.startswith("epa: error: EPA_FACTOR=cholmod: factorisation backend 'cholmod' is not "
+                          "available here: install scikit-sparse"), err
+
+
 def test_system_file_of_one_component_has_the_component_modes(tmp_path, capsys):
     """A TOML with ``components`` is a system file; one free component: the same modes."""
     write_example(tmp_path, "inp")

@@ -297,7 +297,7 @@ def test_small_and_unsupported_matrices_take_scipys_product(pencil, monkeypatch)
     assert fac.spmm_backend() == "scipy"
     np.testing.assert_array_equal(fac.spmm(K, X), K @ X)
     monkeypatch.setenv("EPA_SPMM", "nonsense")
-    with pytest.raises(ValueError, match="EPA_SPMM|sparse product backend"):
+    with pytest.raises(ValueError, match="EPA_SPMM=nonsense: unknown sparse product backend 'nonsense'"):
         fac.spmm(K, X)
     monkeypatch.setattr(fac, "HAVE_MKL_SPMM", False)
     monkeypatch.setenv("EPA_SPMM", "auto")
