@@ -317,8 +317,8 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
         S = (V / np.sqrt(w)) / d[:, None]
         Rk = (np.sqrt(w)[:, None] * V.T) * d[None, :]
         Rk[bad] = 0.0
-        X = X @ S
-        MX = MX @ S
+        X = _tall(X, S)
+        MX = _tall(MX, S)
         R = Rk @ R
         if np.any(bad):
             rng = rng or np.random.default_rng(12345)
@@ -397,11 +397,12 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
         MW = spmm(M, W)
         lo = max(0, m - p) if MQprev is not None else m
         Ql = Q[:, lo:m + p]
-        MQl = MQj if MQprev is None else np.hstack([MQprev, MQj])
         coef = np.zeros((m + p, p))
         h = Ql.T @ MW  # the three-term recurrence
         W -= _tall(Ql, h)
-        MW -= MQl @ h
+        if MQprev is not None:
+            MW -= _tall(MQprev, h[:p])
+        MW -= _tall(MQj, h[-p:])
         coef[lo:] = h
         basis = Q[:, :m + p]
         for _ in range(2):  # full reorthogonalisation, repeated only if it removed much
@@ -576,7 +577,7 @@ def _rayleigh_ritz(K, M, X, MX=None):
     except np.linalg.LinAlgError:  # dependent columns (an unconverged solve): orthonormalise
         X = _m_orthonormalize(X, M, MX=MX)[0]
         return _rayleigh_ritz(K, M, X)
-    return w, X @ S, KX @ S, MX @ S
+    return w, _tall(X, S), _tall(KX, S), _tall(MX, S)
 
 
 def energy_ratio(K, X, KX=None, Kabs=None) -> np.ndarray:
