@@ -66,7 +66,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .factor import Factor, blas_threads, factorize, spmm
+from .factor import Factor, blas_threads, factorize, spmm, tall
 
 
 class RigidBodyCountError(RuntimeError):
@@ -317,8 +317,8 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
         S = (V / np.sqrt(w)) / d[:, None]
         Rk = (np.sqrt(w)[:, None] * V.T) * d[None, :]
         Rk[bad] = 0.0
-        X = _tall(X, S)
-        MX = _tall(MX, S)
+        X = tall(X, S)
+        MX = tall(MX, S)
         R = Rk @ R
         if np.any(bad):
             rng = rng or np.random.default_rng(12345)
@@ -329,15 +329,6 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
             X[:, bad] = _m_orthonormalize(Z, M, drop_tol, rng, passes=2)[0]
             MX[:, bad] = spmm(M, X[:, bad])
     return (X, R, MX) if with_mx else (X, R)
-
-
-def _tall(A: np.ndarray, S: np.ndarray) -> np.ndarray:
-    """``A S`` for a tall ``A`` and a small ``S``, F-ordered when ``A`` is: numpy writes a
-    C-ordered product and takes a slower kernel for an F-ordered ``A`` (1e6 x 240 times 240 x
-    16: 0.39 s against 0.16 s for ``(S^T A^T)^T``, the same product written F-ordered)."""
-    if A.flags.f_contiguous and not A.flags.c_contiguous:
-        return (S.T @ A.T).T
-    return A @ S
 
 
 def _start_block(n: int, p: int, seed: int = 0) -> np.ndarray:
@@ -399,16 +390,16 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
         Ql = Q[:, lo:m + p]
         coef = np.zeros((m + p, p))
         h = Ql.T @ MW  # the three-term recurrence
-        W -= _tall(Ql, h)
+        W -= tall(Ql, h)
         if MQprev is not None:
-            MW -= _tall(MQprev, h[:p])
-        MW -= _tall(MQj, h[-p:])
+            MW -= tall(MQprev, h[:p])
+        MW -= tall(MQj, h[-p:])
         coef[lo:] = h
         basis = Q[:, :m + p]
         for _ in range(2):  # full reorthogonalisation, repeated only if it removed much
             before = np.linalg.norm(W, axis=0)
             h = basis.T @ MW
-            W -= _tall(basis, h)
+            W -= tall(basis, h)
             coef += h
             MW = spmm(M, W)
             if np.all(np.linalg.norm(W, axis=0) > 0.5 * before):
@@ -425,7 +416,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
         want = count - L
         T = H[L:m, L:m]
         theta, S = np.linalg.eigh(0.5 * (T + T.T))
-        theta, S = theta[::-1], S[:, ::-1]
+        theta, S = theta[::-1], S[:, ::-1]  # reversed: tall() copies it for BLAS
         res = np.linalg.norm(H[m:m + p, L:m] @ S[:, :want], axis=0)
         ok = res <= tol * np.abs(theta[:want])
         _log(verbose, f"basis {m}: {L + int(ok.sum())}/{count} converged ({L} locked, worst "
@@ -433,7 +424,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
         stats = dict(solves=solves, block_solves=block_solves, basis=m, restarts=restarts,
                      converged=L + int(ok.sum()), solve_s=t_solve)
         if ok.all() or (m + p > max_basis and restarts >= max_restarts):
-            X = np.hstack([Q[:, :L], _tall(Q[:, L:m], S[:, :want])])
+            X = np.hstack([Q[:, :L], tall(Q[:, L:m], S[:, :want])])
             return np.concatenate([theta_locked, theta[:want]]), X, stats
         if m + p <= max_basis:
             continue
@@ -442,7 +433,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
         lock = np.flatnonzero(ok)
         rest = np.setdiff1d(np.arange(n_keep), lock)
         Sk = S[:, np.concatenate([lock, rest])]
-        Y = _tall(Q[:, L:m], Sk)
+        Y = tall(Q[:, L:m], Sk)
         E = H[m:m + p, L:m] @ S[:, rest]
         Qnext = Q[:, m:m + p].copy()
         Q[:, L:L + n_keep] = Y
@@ -510,7 +501,7 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
         t_solve += time.perf_counter() - t
         solves += Y.shape[1]
         if r:
-            Y -= deflate @ (MD.T @ Y)
+            Y -= tall(deflate, MD.T @ Y)
         MY = spmm(M, Y)
         if theta is not None:  # the residual of the pairs this block came from
             R, MR = Y[:, :want] - X[:, :want] * theta[:want], MY[:, :want] - MX[:, :want] * theta[:want]
@@ -519,7 +510,7 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
             H = MX.T @ Y
             th, U = np.linalg.eigh(0.5 * (H + H.T))
             th, U = th[::-1][:want], U[:, ::-1][:, :want]
-            R, MR = Y @ U - (X @ U) * th, MY @ U - (MX @ U) * th
+            R, MR = tall(Y, U) - tall(X, U) * th, tall(MY, U) - tall(MX, U) * th
             res = np.sqrt(np.abs(np.einsum("ij,ij->j", R, MR))) / np.abs(th)
         KY = MX + sigma * MY
         # M-orthonormal basis of the span (SVQB, dependent columns dropped); K, M along
@@ -531,7 +522,7 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
         Kp = S.T @ (Y.T @ KY) @ S
         w, U = np.linalg.eigh(0.5 * (Kp + Kp.T))
         S = (S @ U)[:, :b]
-        X, MX = Y @ S, MY @ S
+        X, MX = tall(Y, S), tall(MY, S)
         w = w[:b]
         theta = 1.0 / (w - sigma)
         _log(verbose, f"subspace step {it}: worst residual {np.max(res, initial=0):.2e}, "
@@ -577,7 +568,7 @@ def _rayleigh_ritz(K, M, X, MX=None):
     except np.linalg.LinAlgError:  # dependent columns (an unconverged solve): orthonormalise
         X = _m_orthonormalize(X, M, MX=MX)[0]
         return _rayleigh_ritz(K, M, X)
-    return w, _tall(X, S), _tall(KX, S), _tall(MX, S)
+    return w, tall(X, S), tall(KX, S), tall(MX, S)
 
 
 def energy_ratio(K, X, KX=None, Kabs=None) -> np.ndarray:

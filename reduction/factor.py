@@ -671,6 +671,22 @@ def _mkl_spmm(A, X: np.ndarray) -> np.ndarray:
     return Y[:, 0] if vector else Y
 
 
+def tall(A: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """``A S`` for a tall dense ``A`` and a small ``S``, F-ordered when ``A`` is.
+
+    Numpy writes a C-ordered product and takes a slower kernel for an F-ordered ``A`` (the
+    factor's solves and the Krylov bases are F-ordered): 1e6 x 240 times 240 x 16 took 0.39 s
+    against 0.16 s for ``(S^T A^T)^T``, the same product written F-ordered; 1e6 x 16 times
+    16 x 16, 0.13 s against 0.04 s. ``S`` is copied if it is not contiguous: numpy multiplies a
+    reversed (negative-stride) operand without BLAS (26 s against 0.7 s for 1e6 x 240 times
+    240 x 56).
+    """
+    S = np.ascontiguousarray(S)
+    if A.flags.f_contiguous and not A.flags.c_contiguous:
+        return (S.T @ A.T).T
+    return A @ S
+
+
 def factorize(A, backend: str = "auto", spd: bool = True) -> Factor:
     """Factorise a sparse symmetric matrix ``A`` for repeated solves ``x = A^{-1} b``.
 

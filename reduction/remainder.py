@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-from .factor import spmm
+from .factor import spmm, tall
 
 
 class RemainderBasis:
@@ -91,7 +91,7 @@ class RemainderBasis:
         w, U = np.linalg.eigh(0.5 * (G + G.T))
         keep = w > self.drop_tol**2
         S = U[:, keep] / np.sqrt(w[keep])
-        return X @ S, MX @ S
+        return tall(X, S), tall(MX, S)
 
     def step(self) -> None:
         """One block ``A^-1 M W_j``, orthogonalised and appended; the reduced matrices grown."""
@@ -106,7 +106,7 @@ class RemainderBasis:
         d = np.where(d > 0, d, 1.0)
         X, MX = X / d, MX / d  # unit M-norm: "dependent" is relative to each column
         for _ in range(2):  # CGS2 in the M inner product
-            X = X - Phi @ (Phi.T @ MX) - W @ (W.T @ MX)
+            X = X - tall(Phi, Phi.T @ MX) - tall(W, W.T @ MX)
             MX = spmm(self.M, X)
             X, MX = self._svqb(X, MX)
             if X.shape[1] == 0:
@@ -145,7 +145,7 @@ class RemainderBasis:
         if np.iscomplexobj(Y):
             return self.lift(Y.real) + 1j * self.lift(Y.imag)
         k = self.k
-        return self.Phi @ Y[:k] + self.W[:, :self.m] @ Y[k:]
+        return tall(self.Phi, Y[:k]) + tall(self.W[:, :self.m], Y[k:])
 
     def elastic_response(self, columns, n_rigid: int, *, tol: float = 1e-10,
                          min_blocks: int = 2, max_blocks: int = 40) -> tuple[np.ndarray, dict]:

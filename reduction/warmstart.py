@@ -37,7 +37,7 @@ import scipy.linalg as sla
 
 from . import eigen
 from .coupled import ComponentFactors
-from .factor import spmm
+from .factor import spmm, tall
 from .system import Assembled, System
 
 COMPONENT_TOL = 1e-8  # the component modes' block Lanczos tolerance (no refinement step)
@@ -146,9 +146,9 @@ class ComponentModeStart:
         off = 0
         for blk, V, MV in zip(self.blocks, self.bases, self.mass_bases, strict=True):
             qc = q[off:off + V.shape[1]]
-            u[blk] = V @ qc
+            u[blk] = tall(V, qc)
             if mass:
-                mu[blk] = MV @ qc
+                mu[blk] = tall(MV, qc)
             off += V.shape[1]
         if not mass:
             return u[asm.masters]
@@ -162,7 +162,7 @@ def _deflated_krylov(factor, M, Phi: np.ndarray, Z: np.ndarray, levels: int) -> 
 
     def deflate(W):
         for _ in range(2):  # twice is enough (Kahan): the modes' part to round-off
-            W = W - Phi @ (MPhi.T @ W)
+            W = W - tall(Phi, MPhi.T @ W)
         return _m_basis(W, M) if W.shape[1] else W
 
     out = [deflate(Z)]
@@ -182,4 +182,4 @@ def _m_basis(V: np.ndarray, M, rtol: float = 1e-10, with_mv: bool = False):
     w, U = np.linalg.eigh(0.5 * (G + G.T) / np.outer(d, d))
     keep = w > rtol * w.max()
     S = (U[:, keep] / np.sqrt(w[keep])) / d[:, None]
-    return (V @ S, MV @ S) if with_mv else V @ S
+    return (tall(V, S), tall(MV, S)) if with_mv else tall(V, S)

@@ -304,3 +304,20 @@ def test_small_and_unsupported_matrices_take_scipys_product(pencil, monkeypatch)
     assert fac.spmm_backend() == "scipy"
     with pytest.raises(BackendUnavailableError, match="epa-reduction\\[fast\\]"):
         fac.spmm_backend("mkl")
+
+
+@pytest.mark.parametrize("order", ["C", "F"])
+def test_tall_product_equals_matmul_for_every_layout(order):
+    """``tall(A, S) = A S`` to round-off whatever the layouts: a reversed (negative-stride) ``S``
+    as ``eigh`` results are used, a strided column slice, complex ``S``; F-ordered ``A`` gives an
+    F-ordered result (the Krylov bases stay F-ordered)."""
+    rng = np.random.default_rng(3)
+    A = np.asarray(rng.standard_normal((500, 12)), order=order)
+    S = np.linalg.eigh(np.cov(rng.standard_normal((12, 40))))[1]
+    for Sk in (S, S[:, ::-1], S[:, ::2], S[:, ::-1][:, :5], S + 1j * S[::-1]):
+        R = fac.tall(A, Sk)
+        ref = np.einsum("ik,kj->ij", A, Sk)
+        assert R.shape == ref.shape
+        assert np.max(np.abs(R - ref)) <= 1e-13 * np.max(np.abs(ref))
+        if order == "F":
+            assert R.flags.f_contiguous
