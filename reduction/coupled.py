@@ -158,25 +158,31 @@ class CoupledFactor(Factor):
                    for c in np.unique(comp)]
         self.nnz_factor = sum(f.nnz_factor or 0 for f in parts.factors) or None
 
-    def _component(self, c: int, b: np.ndarray) -> np.ndarray:
-        """``A_c^-1`` of the component's part of ``f~`` (its slave rows zero)."""
+    def _rhs(self, c: int, b: np.ndarray) -> np.ndarray:
+        """Component ``c``'s part of ``f~`` (its slave rows zero)."""
         a, e, runs, full = self._maps[c]
-        f = self.parts.factors[c]
         if full:
-            return f.solve(b[a:e])
-        F = np.zeros((f.n, b.shape[1]), order="F")
+            return b[a:e]
+        F = np.zeros((self.parts.factors[c].n, b.shape[1]), order="F")
         for lo, hi, x0 in runs:
             F[lo:hi] = b[x0:x0 + hi - lo]
-        return f.solve(F)
+        return F
+
+    def _component(self, c: int, b: np.ndarray) -> np.ndarray:
+        """``A_c^-1`` of the component's part of ``f~``."""
+        return self.parts.factors[c].solve(self._rhs(c, b))
 
     def _solve(self, b):
         b = np.asfortranarray(b, dtype=float)
-        W = self.parts.map(self._component, b)
-        CW = np.zeros((self.C.shape[1], b.shape[1]))
+        return self._couple(self.parts.map(self._component, b), b.shape[1])
+
+    def _couple(self, W: list, k: int) -> np.ndarray:
+        """``x = (w - Z lambda)[masters]`` from the components' solves ``W`` (module text)."""
+        CW = np.zeros((self.C.shape[1], k))
         for c, local, cols in self._J:
             CW[cols] = W[c][local]
         lam = self._Sinv @ (self.C @ CW)
-        x = np.empty((self.n, b.shape[1]), order="F")
+        x = np.empty((self.n, k), order="F")
         for c, (a, e, runs, full) in enumerate(self._maps):
             if full:
                 x[a:e] = W[c]
@@ -187,6 +193,31 @@ class CoupledFactor(Factor):
 
     def free(self) -> None:
         """Nothing to release here: the component factors serve the other configurations."""
+
+
+def solve_together(factors: list[CoupledFactor], B: list[np.ndarray]) -> list[np.ndarray]:
+    """``[f.solve(b) for f, b in zip(factors, B)]`` with one block solve per component for all.
+
+    The configurations of a sweep share the components' factors (``factors[i].parts``): their
+    right-hand sides are solved side by side, one pass over each factor for every column. A
+    solve of a few columns streams the whole factor from memory for little arithmetic (at 1e6
+    DOFs two columns took 1.0 s, sixteen 2.3-3.9 s), so several configurations' Krylov steps
+    (two columns each for one input and one output) cost about one.
+    """
+    parts = factors[0].parts
+    if any(f.parts is not parts for f in factors):
+        raise ValueError("solve_together: the factors do not share their components' factors")
+    B = [np.asfortranarray(np.asarray(b, dtype=float).reshape(f.n, -1)) for f, b in
+         zip(factors, B, strict=True)]
+    widths = np.cumsum([0] + [b.shape[1] for b in B])
+
+    def component(c, _):
+        F = np.hstack([f._rhs(c, b) for f, b in zip(factors, B, strict=True)])
+        return parts.factors[c].solve(np.asfortranarray(F))
+
+    W = parts.map(component, None)
+    return [f._couple([w[:, widths[i]:widths[i + 1]] for w in W], B[i].shape[1])
+            for i, f in enumerate(factors)]
 
 
 def joint_dofs(system: System) -> np.ndarray:

@@ -1,7 +1,8 @@
 """A sweep's full-order configurations as Dask tasks (``epa reduce --workers N``).
 
 :class:`DaskSweep` is a :class:`reduction.sweep.Sweep` whose :meth:`~DaskSweep.run` sends each
-configuration to a ``dask.distributed`` cluster as one task and returns the
+group of configurations (:meth:`reduction.sweep.Sweep.full_orders`, whose statics and zeros solve
+together) to a ``dask.distributed`` cluster as one task and returns the
 :class:`~reduction.sweep.FullOrder` results in configuration order. Each worker re-creates the
 system once from a :class:`SystemRecipe` (a system file, a model-building function and its
 arguments, or the pickled :class:`~reduction.system.System`, scattered once), builds its own
@@ -9,8 +10,9 @@ arguments, or the pickled :class:`~reduction.system.System`, scattered once), bu
 ``K_c - sigma M_c``) on its first task and reuses it for every later one.
 
 **Bit-identical to the serial run.** A configuration's result depends on the shift, on the
-thread counts of the floating-point kernels and on the sweep's warm-start source, never on which
-configurations ran before it on the same worker:
+thread counts of the floating-point kernels, on the sweep's warm-start source and on the
+configurations of its lockstep group (one task, grouped as the serial run groups them), never
+on which configurations ran before it on the same worker:
 
 * the shift is fixed by the driver (:meth:`Sweep.fix_shift`: :func:`reduction.eigen.default_shift`
   of the first configuration's assembled pencil, the value a serial sweep takes too);
@@ -43,7 +45,7 @@ from fe import ModelError
 
 from .factor import pinned_threads
 from .settings import Settings
-from .sweep import FullOrder, Sweep, describe
+from .sweep import LOCKSTEP, FullOrder, Sweep, describe
 from .system import System
 
 DASK_EXTRA = "pip install 'epa-reduction[dask]'"
@@ -127,21 +129,22 @@ _SWEEPS: dict[str, tuple[Sweep, threading.Lock]] = {}  # token -> this worker's 
 _LOCK = threading.Lock()
 
 
-def _worker_sweep(token, recipe, settings, configurations, shift):
+def _worker_sweep(token, recipe, settings, configurations, shift, group):
     with _LOCK:
         if token not in _SWEEPS:
-            _SWEEPS[token] = (Sweep(recipe(), settings, configurations, shift=shift),
-                              threading.Lock())
+            _SWEEPS[token] = (Sweep(recipe(), settings, configurations, shift=shift,
+                                    group=group), threading.Lock())
         return _SWEEPS[token]
 
 
-def _full_order_task(token, recipe, settings, configurations, shift, threads, config,
-                     design) -> FullOrder:
-    """One configuration on a worker: its sweep built on the first task, reused after (one
-    task at a time per sweep: a worker with several threads serialises them)."""
-    sweep, lock = _worker_sweep(token, recipe, settings, configurations, shift)
+def _full_order_task(token, recipe, settings, configurations, shift, group, threads, configs,
+                     design) -> list[FullOrder]:
+    """One group of configurations on a worker (:meth:`Sweep.full_orders`): its sweep built on
+    the first task, reused after (one task at a time per sweep: a worker with several threads
+    serialises them)."""
+    sweep, lock = _worker_sweep(token, recipe, settings, configurations, shift, group)
     with lock, pinned_threads(threads):
-        return sweep.full_order(config, design)
+        return sweep.full_orders(configs, design)
 
 
 def _release(token) -> None:
@@ -158,8 +161,9 @@ class DaskSweep(Sweep):
 
     Parameters
     ----------
-    system, settings, configurations, dense_below, shift : as :class:`~reduction.sweep.Sweep`
-        (``shift=None``: fixed here from the first configuration run).
+    system, settings, configurations, dense_below, shift, group : as
+        :class:`~reduction.sweep.Sweep` (``shift=None``: fixed here from the first configuration
+        run; each task is one ``group`` of configurations, as the serial run groups them).
     client : distributed.Client
     recipe : SystemRecipe
         How a worker re-creates ``system`` (default: the pickled system, scattered once).
@@ -172,8 +176,9 @@ class DaskSweep(Sweep):
 
     def __init__(self, system: System, settings: Settings, configurations: int = 2,
                  dense_below: int = 600, shift: float | None = None, *, client,
-                 recipe: SystemRecipe | None = None, threads: int | None = 1):
-        super().__init__(system, settings, configurations, dense_below, shift)
+                 recipe: SystemRecipe | None = None, threads: int | None = 1,
+                 group: int = LOCKSTEP):
+        super().__init__(system, settings, configurations, dense_below, shift, group)
         self.client = client
         self.recipe = recipe or SystemRecipe.of(system)
         self.threads = threads
@@ -182,7 +187,8 @@ class DaskSweep(Sweep):
         self.task_s = 0.0
 
     def run(self, configs: list[dict], design: bool = True, progress=None) -> list[FullOrder]:
-        """Every configuration as one task; the results in configuration order."""
+        """Every group of :attr:`group` configurations (the serial run's) as one task; the
+        results in configuration order."""
         if not configs:
             return []
         distributed = _distributed()
@@ -190,18 +196,20 @@ class DaskSweep(Sweep):
         self.fix_shift(configs[0])
         if self._recipe_future is None:
             self._recipe_future = self.client.scatter(self.recipe, broadcast=True)
+        groups = [configs[i:i + self.group] for i in range(0, len(configs), self.group)]
         futures = [self.client.submit(_full_order_task, self.token, self._recipe_future,
                                       self.settings, self.configurations, self.shift,
-                                      self.threads, c, design, pure=False) for c in configs]
+                                      self.group, self.threads, g, design, pure=False)
+                   for g in groups]
         index = {f.key: k for k, f in enumerate(futures)}
-        out: list[FullOrder | None] = [None] * len(configs)
+        out: list[list[FullOrder] | None] = [None] * len(groups)
         for fut in distributed.as_completed(futures):
-            fo = fut.result()
-            out[index[fut.key]] = fo
+            out[index[fut.key]] = fut.result()
             if progress:
-                progress(describe(fo) + " (dask)")
+                for fo in out[index[fut.key]]:
+                    progress(describe(fo) + " (dask)")
         self.task_s += time.perf_counter() - t0
-        return out
+        return [fo for g in out for fo in g]
 
     def free(self) -> None:
         """Free every worker's sweep and the scattered system."""

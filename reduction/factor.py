@@ -230,6 +230,25 @@ def blas_threads(n: int = 1):
             put(ctypes.c_int(k))
 
 
+def thread_state(handles=None) -> tuple:
+    """The thread counts :func:`blas_threads` and :func:`pinned_threads` change (every OpenBLAS,
+    MKL, the concurrent component solves' limit), for :func:`set_thread_state`. ``handles``:
+    the OpenBLAS handles, if already found (finding them reads the process's memory map: 3 ms)."""
+    handles = _openblas_handles() if handles is None else handles
+    return (handles, tuple(get() for get, _ in handles),
+            _MKL.MKL_Get_Max_Threads() if _MKL is not None else None, _THREAD_LIMIT)
+
+
+def set_thread_state(state: tuple) -> None:
+    """Restore what :func:`thread_state` returned."""
+    global _THREAD_LIMIT
+    handles, blas, mkl, _THREAD_LIMIT = state
+    for (_, put), k in zip(handles, blas, strict=True):
+        put(ctypes.c_int(k))
+    if mkl is not None and _MKL is not None:
+        _MKL.MKL_Set_Num_Threads(ctypes.c_int(mkl))
+
+
 # -- the common interface ----------------------------------------------------------------------------
 class Factor:
     """A factorisation of a sparse symmetric ``A`` (n x n): ``solve(b)`` returns ``A^{-1} b``.

@@ -12,8 +12,11 @@ configuration's factorisation at a time.
 
 A configuration's result never depends on which configurations came before it (every eigensolve
 starts from the same seeded block or the same synthesis; the factors' joint columns are solved in
-one block up front): :class:`reduction.distributed.DaskSweep` runs them as Dask tasks and gets the
-serial run's bits at the same thread counts.
+one block up front), only on the others of its group: :meth:`Sweep.run` takes the configurations
+:data:`LOCKSTEP` at a time, and a group's statics and zeros solve together
+(:meth:`Sweep.full_orders`), a block solve's columns differing in the last bits with its width.
+:class:`reduction.distributed.DaskSweep` runs the same groups as Dask tasks and gets the serial
+run's bits at the same thread counts.
 
     >>> sweep = Sweep(system, settings_of(system))              # doctest: +SKIP
     >>> fulls = sweep.run(system.design_configurations())       # doctest: +SKIP
@@ -32,12 +35,14 @@ from fe import ModelError
 
 from . import coupled, eigen, projection, response, selection, statics
 from .factor import spmm
+from .lockstep import Lockstep
 from .remainder import RemainderBasis
 from .settings import WARM_DOFS, WARM_FROM, Settings
 from .system import Assembled, AssemblyCache, System, assemble, rigid_modes
 from .warmstart import ComponentModeStart
 
 VANISHING = 1e-6  # a gain below this fraction of its Cauchy-Schwarz bound vanishes
+LOCKSTEP = 4  # configurations whose statics and zeros solve together (Sweep.full_orders)
 WARM_TOL = 1e-9  # the warm start's convergence (reduction.eigen._subspace; and the Lanczos it falls back to)
 
 
@@ -107,8 +112,9 @@ class Sweep:
     """
 
     def __init__(self, system: System, settings: Settings, configurations: int = 2,
-                 dense_below: int = 600, shift: float | None = None):
+                 dense_below: int = 600, shift: float | None = None, group: int = LOCKSTEP):
         self.system, self.settings = system, settings
+        self.group = max(1, int(group))
         self.configurations = configurations
         self.dense_below = dense_below
         self.shift = shift
@@ -202,11 +208,48 @@ class Sweep:
 
     # -- the configurations --------------------------------------------------------------------
     def run(self, configs: list[dict], design: bool = True, progress=None) -> list[FullOrder]:
-        """:meth:`full_order` at every configuration, in order."""
-        return [self.full_order(c, design, progress) for c in configs]
+        """:meth:`full_orders` of every :attr:`group` configurations, in order."""
+        return [fo for i in range(0, len(configs), self.group)
+                for fo in self.full_orders(configs[i:i + self.group], design, progress)]
 
     def full_order(self, config: dict, design: bool = True, progress=None) -> FullOrder:
         """Assemble, solve modes, pseudo-static gain, MIC selection, FRF and zeros at one angle."""
+        return self.full_orders([config], design, progress)[0]
+
+    def full_orders(self, configs: list[dict], design: bool = True,
+                    progress=None) -> list[FullOrder]:
+        """:meth:`full_order` of a group of configurations, their statics and zeros in lockstep.
+
+        The eigensolves run one after the other; then, when the configurations solve through
+        the shared component factors, their statics and zeros (a sequence of Krylov block
+        solves of ``a + m`` columns each, :mod:`reduction.remainder`) run as turn-taking tasks
+        whose solves are made together (:class:`reduction.lockstep.Lockstep`,
+        :func:`reduction.coupled.solve_together`): one pass over the factors for the group's
+        step. A configuration's result depends on the configurations of its group only.
+        """
+        heads = [self._head(c) for c in configs]
+        if len(heads) < 2 or not all(isinstance(md.factor, coupled.CoupledFactor)
+                                     for _, _, md in heads):
+            return [self._tail(c, design, asm, md, t, time.perf_counter, progress)
+                    for c, (t, asm, md) in zip(configs, heads, strict=True)]
+        ls = Lockstep(_solve_many)
+
+        def task(k):
+            t, asm, md = heads[k]
+            own = md.factor
+            md.factor = ls.factor(k, own)
+            try:
+                return self._tail(configs[k], design, asm, md, t, lambda: ls.clock(k), progress)
+            finally:
+                md.factor = None if md.factor is None else own
+
+        fulls = ls.run([task] * len(heads))
+        for fo in fulls:
+            fo.modes.info["lockstep"] = {"group": len(heads), "batches": ls.batches}
+        return fulls
+
+    def _head(self, config: dict):
+        """``(timings, Assembled, Modes)``: the assembly and the eigensolve at ``config``."""
         t = {}
         t0 = time.perf_counter()
         asm = self.assemble(config)
@@ -219,7 +262,12 @@ class Sweep:
             t["eigensolve"] -= self.factorisation_s + self.start_s
             t["factorisation"] = self.factorisation_s
             t["warm_start"] = self.start_s
-        t0 = time.perf_counter()
+        return t, asm, md
+
+    def _tail(self, config, design, asm, md, t, clock, progress=None) -> FullOrder:
+        """Pseudo-static gain, MIC selection, FRF and zeros after the eigensolve (``clock``
+        times the stages)."""
+        t0 = clock()
         G = asm.G.toarray()
         Ht = asm.H.T.toarray()
         basis = self._remainder(asm, md, G, Ht)
@@ -234,12 +282,12 @@ class Sweep:
                 "the Krylov space did not settle"
             F_e_G = statics.elastic_response(asm.K, asm.M, md, G)
             F_e_H = statics.elastic_response(asm.K, asm.M, md, Ht)
-        t["statics"] = time.perf_counter() - t0
+        t["statics"] = clock() - t0
         fo = self._select(config, design, asm, md, G, F_e_G)
         fo.gain_scale = np.sqrt(np.abs(np.outer(np.einsum("ij,ij->j", Ht, F_e_H),
                                                 np.einsum("ij,ij->j", G, F_e_G))))
         if self.settings.responses:
-            self._responses(fo, t, basis)
+            self._responses(fo, t, basis, clock)
         fo.timings_s = t
         del basis
         self._drop(fo)
@@ -326,10 +374,10 @@ class Sweep:
         fo.MX_targets = spmm(self.stacked_mass, fo.X_targets)
         return fo
 
-    def _responses(self, fo: FullOrder, t: dict, basis=None) -> None:
+    def _responses(self, fo: FullOrder, t: dict, basis=None, clock=time.perf_counter) -> None:
         """The modal + residual FRF over the settings' grid, and the zeros in the band."""
         s, md, asm = self.settings, fo.modes, fo.asm
-        t0 = time.perf_counter()
+        t0 = clock()
         fl = slice(md.n_rigid, None)
         R = fo.F_e_G - md.Phi[:, fl] @ ((md.Phi[:, fl].T @ fo.G) / md.omega2[fl][:, None])
         om = np.sqrt(np.clip(md.omega2, 0.0, None))
@@ -338,8 +386,8 @@ class Sweep:
                                     s.damping.ratios(om), md.n_rigid,
                                     residual=np.asarray(asm.H @ R),
                                     modal_damping=s.damping.coefficients(om))
-        t["frf"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
+        t["frf"] = clock() - t0
+        t0 = clock()
         if {"all": True, "design": fo.design, "none": False}[s.zeros_at]:
             try:
                 zeros = response.pair_zeros(asm.K, asm.M, fo.G, asm.H, s.band_hz, md, basis)
@@ -347,7 +395,7 @@ class Sweep:
                 fo.zeros = {p: (None if gone[p] else z) for p, z in zeros.items()}
             except Exception as e:  # noqa: BLE001 - a failed zero solve must not lose the study
                 fo.zeros, fo.zeros_error = None, f"{type(e).__name__}: {e}"
-        t["zeros"] = time.perf_counter() - t0
+        t["zeros"] = clock() - t0
 
     def _drop(self, fo: FullOrder) -> None:
         """Drop ``K``, ``M``, the factorisation and the modes neither rigid nor selected (at 1e6
@@ -362,6 +410,16 @@ class Sweep:
         md.Phi = md.Phi[:, keep] if fo.design else None
         md.omega2 = md.omega2[keep]
         fo.selected_local = np.arange(md.n_rigid, len(keep))
+
+
+def _solve_many(factors, B) -> list:
+    """:func:`reduction.coupled.solve_together` for factors sharing their components' factors,
+    else one solve each."""
+    parts = getattr(factors[0], "parts", None)
+    if len(factors) > 1 and all(isinstance(f, coupled.CoupledFactor) and f.parts is parts
+                                for f in factors):
+        return coupled.solve_together(factors, B)
+    return [f.solve(b) for f, b in zip(factors, B, strict=True)]
 
 
 def describe(fo: FullOrder) -> str:

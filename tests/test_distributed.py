@@ -2,8 +2,9 @@
 
 A configuration's full-order result must not depend on which configurations ran before it in the
 same process (every eigensolve warm-starts from the same component-mode synthesis, the joint
-columns of the components' factors are solved in one block up front), so a Dask sweep whose
-workers each see some of the configurations gives the serial run's bits at the same threads.
+columns of the components' factors are solved in one block up front), only on the others of its
+lockstep group, so a Dask sweep whose workers each take some of the serial run's groups gives the
+serial run's bits at the same threads.
 """
 
 import functools
@@ -68,16 +69,20 @@ def test_a_configuration_gives_the_same_bits_whatever_ran_before_it(craft, solve
 def test_dask_sweep_with_two_workers_is_bit_identical_to_the_serial_run(craft, solver):
     pytest.importorskip("distributed")
     s = settings_of(craft, {"eigensolver": solver})
+    # groups of 2 (statics and zeros in lockstep): the 4 designs are two tasks, one per worker
     with pinned_threads(1):
-        designs, evals, _ = full_order_sweep(craft, s)
+        designs, evals, _ = full_order_sweep(craft, s,
+                                             sweep_factory=functools.partial(Sweep, group=2))
     with distributed.cluster(workers=2, threads=1) as client:
-        factory = functools.partial(distributed.DaskSweep, client=client,
+        factory = functools.partial(distributed.DaskSweep, client=client, group=2,
                                     recipe=distributed.SystemRecipe.of(craft), threads=1)
         d_designs, d_evals, sweep = full_order_sweep(craft, s, sweep_factory=factory)
         assert len(client.scheduler_info()["workers"]) == 2
     assert [fo.config for fo in d_designs + d_evals] == [fo.config for fo in designs + evals]
     for a, b in zip(designs + evals, d_designs + d_evals, strict=True):
         _same_bits(a, b)
+        assert a.modes.info["lockstep"] == b.modes.info["lockstep"] == {
+            "group": 2, "batches": a.modes.info["lockstep"]["batches"]}
     assert sweep.shift is not None and sweep.shift < 0  # fixed by the driver
 
 
