@@ -45,7 +45,7 @@ from fe import ModelError
 
 from .factor import pinned_threads
 from .settings import Settings
-from .sweep import LOCKSTEP, FullOrder, Sweep, describe
+from .sweep import FullOrder, Sweep, describe
 from .system import System
 
 DASK_EXTRA = "pip install 'epa-reduction[dask]'"
@@ -177,7 +177,7 @@ class DaskSweep(Sweep):
     def __init__(self, system: System, settings: Settings, configurations: int = 2,
                  dense_below: int = 600, shift: float | None = None, *, client,
                  recipe: SystemRecipe | None = None, threads: int | None = 1,
-                 group: int = LOCKSTEP):
+                 group: int | None = None):
         super().__init__(system, settings, configurations, dense_below, shift, group)
         self.client = client
         self.recipe = recipe or SystemRecipe.of(system)

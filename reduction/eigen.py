@@ -605,8 +605,9 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=
     floor and the energy ratios.
     """
     order = np.argsort(omega2)
-    X = X[:, order]
-    MX = None if MX is None else MX[:, order]
+    if not _identity(order):  # (a copy of n x k blocks each: only when the order changes)
+        X = X[:, order]
+        MX = None if MX is None else MX[:, order]
     if factor == "exact":  # dense eigenvectors: M-orthonormal, K-orthogonal already
         w, KX, MX = omega2[order], spmm(K, X), spmm(M, X)
     else:
@@ -618,7 +619,8 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=
     rho = energy_ratio(K, X, KX, Kabs)
     rigid = rho <= rigid_tol
     order = np.argsort(~rigid, kind="stable")  # rigid first, each group ascending
-    w, X, KX, MX, rho = w[order], X[:, order], KX[:, order], MX[:, order], rho[order]
+    if not _identity(order):
+        w, X, KX, MX, rho = w[order], X[:, order], KX[:, order], MX[:, order], rho[order]
     n_rigid = int(rigid.sum())
     w[:n_rigid] = 0.0
     # flexible: ||K x - w M x|| / ||K x||; rigid: ||K x|| / (||K|| ||x||)
@@ -632,6 +634,10 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=
     floor = np.finfo(float).eps * k_norm * xn / kx
     floor[:n_rigid] = 0.0
     return w, X, n_rigid, res, floor, rho
+
+
+def _identity(order: np.ndarray) -> bool:
+    return bool(np.array_equal(order, np.arange(len(order))))
 
 
 def _null_stiffness_modes(M, count: int):

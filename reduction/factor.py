@@ -630,7 +630,8 @@ def spmm(A, X, backend: str = "auto") -> np.ndarray:
     MKL's ``mkl_sparse_d_mm`` on scipy's own CSR (or CSC, as the transpose of a CSR) arrays where
     MKL is loaded and ``A`` has at least :data:`SPMM_FROM` stored entries (2-5x scipy's
     single-threaded product on 2 cores, measured on the 93k-DOF Galileo system for 4-44
-    columns); scipy's ``A @ X`` otherwise. ``Y`` is C-ordered for a C-ordered ``X`` and
+    columns); scipy's ``A @ X`` otherwise, on the rows of ``X`` that ``A`` touches when they are
+    few (a sensor's or a joint's: ``A[:, J] X[J]``). A dense ``A``: ``A @ X``. ``Y`` is C-ordered for a C-ordered ``X`` and
     F-ordered for an F-ordered one; a complex ``X`` is one product of ``[Re X, Im X]``.
     """
     X = np.asarray(X)
@@ -647,6 +648,12 @@ def spmm(A, X, backend: str = "auto") -> np.ndarray:
     if not use_mkl:
         if not sp.issparse(A):
             return np.asarray(A @ X)
+        if X.ndim == 2 and A.nnz * 8 < X.shape[0]:
+            # a few rows of X are all that A touches (an output's DOFs, a joint's): take them,
+            # where scipy would copy the whole block to C order (800 MB for 1e6 x 100 modes)
+            A = sp.csr_matrix(A)
+            J = np.unique(A.indices)
+            return np.asarray(A[:, J] @ np.ascontiguousarray(X[J]))
         # scipy's CSR product is 2-3x faster on a C-ordered block
         return np.asarray(A @ (X if X.ndim == 1 else np.ascontiguousarray(X)))
     return _mkl_spmm(A, X)

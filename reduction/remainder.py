@@ -36,6 +36,10 @@ import scipy.linalg as sla
 
 from .factor import spmm, tall
 
+# a first pass whose coefficients along the modes are below _CLEAN (unit columns) and that
+# leaves at least _KEPT of every column's M-norm needs no second pass against the modes
+_CLEAN, _KEPT = 1e-6, 1e-2
+
 
 class RemainderBasis:
     """``V = [Phi, W]``: the modes and an ``M``-orthonormal block Krylov basis ``W`` of the rest.
@@ -57,7 +61,9 @@ class RemainderBasis:
     ----------
     Kr, Mr : ``V^T K V``, ``V^T M V``; ``Br`` : ``V^T B``; ``blocks``, ``solves``, ``m``
     (Krylov vectors), ``exhausted`` (the Krylov space is invariant or the whole complement: the
-    projection is exact), ``full`` (no room for another vector).
+    projection is exact), ``full`` (no room for another vector), ``modal_passes`` (blocks whose
+    second orthogonalisation pass went against ``Phi`` too; with eigenvectors for ``Phi`` only
+    the first block's does).
     """
 
     def __init__(self, K, M, factor, omega2, Phi, B, max_vectors: int, drop_tol: float = 1e-8):
@@ -76,7 +82,7 @@ class RemainderBasis:
         self.Mr = 0.5 * (PMP + PMP.T)
         self.Br = Phi.T @ self.B
         self.next = self.B
-        self.blocks = self.solves = 0
+        self.blocks = self.solves = self.modal_passes = 0
         self.exhausted = self.rest <= 0
         self.full = self.W.shape[1] == 0
 
@@ -105,9 +111,23 @@ class RemainderBasis:
         d = np.sqrt(np.abs(np.einsum("ij,ij->j", X, MX)))
         d = np.where(d > 0, d, 1.0)
         X, MX = X / d, MX / d  # unit M-norm: "dependent" is relative to each column
-        for _ in range(2):  # CGS2 in the M inner product
-            X = X - tall(Phi, Phi.T @ MX) - tall(W, W.T @ MX)
+        modal = True
+        for it in range(2):  # CGS2 in the M inner product
+            if modal:
+                c = Phi.T @ MX
+                X = X - tall(Phi, c) - tall(W, W.T @ MX)
+            else:
+                X = X - tall(W, W.T @ MX)
             MX = spmm(self.M, X)
+            if it == 0:
+                # A^-1 M W_j has only the modes' residuals' and round-off's part along Phi
+                # (W_j is orthogonal to it): a pass that removes so little and leaves most of
+                # each column leaves it orthogonal to Phi to round-off (an error of eps times
+                # the cancellation), and the second pass skips Phi, the largest block read
+                left = np.sqrt(np.abs(np.einsum("ij,ij->j", X, MX)))
+                modal = not (np.abs(c).max(initial=0.0) <= _CLEAN
+                             and left.min(initial=1.0) >= _KEPT)
+                self.modal_passes += modal
             X, MX = self._svqb(X, MX)
             if X.shape[1] == 0:
                 break
@@ -117,9 +137,11 @@ class RemainderBasis:
             self.exhausted = True
             return
         KX = spmm(self.K, X)
-        Vt = (Phi, W, X)
-        Kc = np.vstack([V.T @ KX for V in Vt])
-        Mc = np.vstack([V.T @ MX for V in Vt])
+        # V^T [K X, M X]: one pass over Phi and W for both (at 1e6 DOFs a pass over the modes
+        # costs about what the solve of a narrow block does)
+        KM = np.hstack([KX, MX])
+        C = np.vstack([V.T @ KM for V in (Phi, W, X)])
+        Kc, Mc = C[:, :p], C[:, p:]
         self.Kr = self._grow(self.Kr, Kc)
         self.Mr = self._grow(self.Mr, Mc)
         self.Br = np.vstack([self.Br, X.T @ self.B])

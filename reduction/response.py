@@ -73,7 +73,7 @@ def modal_frf(freqs_hz, omega2, Phi, G, H, damping=0.0025, n_rigid: int | None =
     zeta = np.broadcast_to(np.asarray(damping, dtype=float), om.shape)
     Phi = np.asarray(Phi)
     g = _at(Phi, G).reshape(len(om), -1)
-    h = np.asarray(H @ Phi).reshape(-1, len(om))
+    h = spmm(H, Phi).reshape(-1, len(om))
     c = 2 * zeta * om if modal_damping is None else np.asarray(modal_damping, float)
     denom = om**2 - w[:, None] ** 2 + 1j * c * w[:, None]
     out = np.einsum("mk,fk,ka->fma", h, 1.0 / denom, g)
@@ -394,31 +394,25 @@ def _decoupled(K, M, g, lam, X, mu, lam_ref: float, tol=1e-8, cluster_rtol=1e-8,
     rigid-body modes that the pair does not see) has an eigenspace in which the eigensolver's
     vectors are arbitrary: the vectors of each cluster of equal ``lambda`` are first rotated so that
     ``mu`` is carried by one of them only, so that the others are tested as the modes they are.
-    ``KX``, ``MX``: ``K X`` and ``M X`` if known (rotated along; no product is then formed).
+    ``KX``, ``MX``: ``K X`` and ``M X`` if known (no product is then formed); only the norms of
+    the rotated columns are needed, so ``X`` itself is neither rotated nor copied.
     """
-    X = np.array(X, dtype=complex if np.iscomplexobj(X) or np.iscomplexobj(lam) else float)
-    mu = np.array(mu, dtype=X.dtype)
-    known = KX is not None and MX is not None
-    if known:
-        KX, MX = np.array(KX, dtype=X.dtype), np.array(MX, dtype=X.dtype)
+    if KX is None or MX is None:
+        KX, MX = (spmm(A, X).reshape(np.shape(X)) for A in (K, M))
+    nk, nm = (np.linalg.norm(V, axis=0) for V in (KX, MX))
+    mu = np.array(mu, dtype=complex if np.iscomplexobj(mu) or np.iscomplexobj(lam) else float)
     done = np.zeros(len(lam), bool)
     for i in range(len(lam)):
         if done[i]:
             continue
         c = np.flatnonzero(~done & (np.abs(lam - lam[i]) <= cluster_rtol * abs(lam[i])))
         done[c] = True
-        if len(c) > 1:
+        if len(c) > 1:  # K (X Q) = (K X) Q: the cluster's columns rotated, nothing else copied
             _, _, vh = np.linalg.svd(mu[c][None, :])
             Q = vh.conj().T
-            X[:, c] = X[:, c] @ Q
             mu[c] = mu[c] @ Q
-            if known:
-                KX[:, c] = KX[:, c] @ Q
-                MX[:, c] = MX[:, c] @ Q
-    if not known:
-        KX = spmm(K, X).reshape(X.shape)
-        MX = spmm(M, X).reshape(X.shape)
-    scale = np.linalg.norm(KX, axis=0) + (np.abs(lam) + lam_ref) * np.linalg.norm(MX, axis=0)
+            nk[c], nm[c] = (np.linalg.norm(V[:, c] @ Q, axis=0) for V in (KX, MX))
+    scale = nk + (np.abs(lam) + lam_ref) * nm
     return np.abs(mu) * np.linalg.norm(g) <= tol * scale
 
 
@@ -437,9 +431,10 @@ def _finish(K, M, g, lam, X, mu, band, method, symmetric, zero_tol, KX=None, MX=
     """Keep the zeros in the band, snap the ones at ``w = 0`` to 0, flag, sort."""
     hi = band[1]
     lam, keep = _in_band(lam, band, symmetric)
-    lam, X, mu = lam[keep], X[:, keep], mu[keep]
-    if KX is not None and MX is not None:
-        KX, MX = KX[:, keep], MX[:, keep]
+    if not keep.all():  # (the projection's are in the band already: no n-row copies then)
+        lam, X, mu = lam[keep], X[:, keep], mu[keep]
+        if KX is not None and MX is not None:
+            KX, MX = KX[:, keep], MX[:, keep]
     # rigid-body modes that the pair does not see: zeros at w = 0 up to round-off
     lam = np.where(np.abs(lam) <= zero_tol * hi, 0.0 * lam, lam)
     dec = _decoupled(K, M, g, lam, X, mu, lam_ref=hi, KX=KX, MX=MX)

@@ -16,12 +16,14 @@ import numpy as np
 
 from fe import ModelError
 
+from .factor import spmm
+
 
 def modal_influence(omega2, Phi, G, H, n_rigid: int) -> np.ndarray:
     """MIC of every flexible mode for every output/input pair, shape (k_flex, m, a)."""
     Phi_f = Phi[:, n_rigid:]
-    g = np.asarray((G.T @ Phi_f).T if hasattr(G, "T") else Phi_f.T @ G)  # (k, a)
-    h = np.asarray(H @ Phi_f).T  # (k, m)
+    g = spmm(G.T, Phi_f).T  # (k, a)
+    h = spmm(H, Phi_f).T  # (k, m)
     w2 = np.asarray(omega2[n_rigid:], float)
     return np.abs(h[:, :, None] * g[:, None, :] / w2[:, None, None])
 

@@ -161,6 +161,10 @@ REGISTRY = {s.name: s for s in [
             "when the sweep shares the components' factorisations), or 'auto' (the default: "
             f"'warm' for sweeps of at least {WARM_FROM} configurations of at least "
             f"{WARM_DOFS} DOFs, else 'lanczos')"),
+    Setting("reduction", "lockstep", 4, _integer(1, 64),
+            "configurations whose statics and zeros solve together, the Krylov steps of each "
+            "in one block solve through the shared component factors (a Dask task is one such "
+            "group; 1: each configuration alone)"),
     Setting("reduction", "methods", list(DEFAULT_METHODS), _methods,
             f"the reductions to build, of {', '.join(METHODS)}"),
     Setting("reduction", "projection", "own", _projection,
@@ -202,6 +206,7 @@ class Settings:
     selection_band_hz: list | None
     modes: int | None
     eigensolver: str
+    lockstep: int
     methods: list
     projection: str
     svd_rtol: float

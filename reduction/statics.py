@@ -54,7 +54,7 @@ def _csr(A) -> sp.csr_matrix:
 def _at(Phi: np.ndarray, F) -> np.ndarray:
     """``Phi^T F`` for a dense ``Phi`` (n, k) and a sparse or dense ``F`` (n, a)."""
     if sp.issparse(F):
-        return np.asarray((F.T @ Phi).T)
+        return spmm(F.T, Phi).T
     return Phi.T @ F
 
 

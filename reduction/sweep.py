@@ -13,7 +13,7 @@ configuration's factorisation at a time.
 A configuration's result never depends on which configurations came before it (every eigensolve
 starts from the same seeded block or the same synthesis; the factors' joint columns are solved in
 one block up front), only on the others of its group: :meth:`Sweep.run` takes the configurations
-:data:`LOCKSTEP` at a time, and a group's statics and zeros solve together
+``lockstep`` (a setting, default 4) at a time, and a group's statics and zeros solve together
 (:meth:`Sweep.full_orders`), a block solve's columns differing in the last bits with its width.
 :class:`reduction.distributed.DaskSweep` runs the same groups as Dask tasks and gets the serial
 run's bits at the same thread counts.
@@ -42,7 +42,6 @@ from .system import Assembled, AssemblyCache, System, assemble, rigid_modes
 from .warmstart import ComponentModeStart
 
 VANISHING = 1e-6  # a gain below this fraction of its Cauchy-Schwarz bound vanishes
-LOCKSTEP = 4  # configurations whose statics and zeros solve together (Sweep.full_orders)
 WARM_TOL = 1e-9  # the warm start's convergence (reduction.eigen._subspace; and the Lanczos it falls back to)
 
 
@@ -109,12 +108,16 @@ class Sweep:
     factorised once; each configuration then solves through a
     :class:`~reduction.coupled.CoupledFactor`. A component that cannot be factorised alone leaves
     every configuration to its own factor, and so does a sweep of one configuration.
+
+    ``group``: the configurations :meth:`run` takes together (:meth:`full_orders`); default the
+    ``lockstep`` setting.
     """
 
     def __init__(self, system: System, settings: Settings, configurations: int = 2,
-                 dense_below: int = 600, shift: float | None = None, group: int = LOCKSTEP):
+                 dense_below: int = 600, shift: float | None = None,
+                 group: int | None = None):
         self.system, self.settings = system, settings
-        self.group = max(1, int(group))
+        self.group = max(1, int(settings.lockstep if group is None else group))
         self.configurations = configurations
         self.dense_below = dense_below
         self.shift = shift

@@ -119,8 +119,8 @@ class ComponentModeStart:
     def ritz(self, asm: Assembled, count: int) -> tuple[np.ndarray, np.ndarray]:
         """``(omega2, q)``: the lowest ``count`` modes of the synthesis in its own coordinates
         (small: a sweep counts them before it lifts the few it needs, :meth:`lift`)."""
-        D = np.hstack([np.asarray(asm.C[:, blk] @ V) for blk, V in zip(self.blocks, self.bases,
-                                                                      strict=True)])
+        D = np.hstack([spmm(asm.C[:, blk], V) for blk, V in zip(self.blocks, self.bases,
+                                                                strict=True)])
         N = sla.null_space(D, rcond=1e-12) if D.shape[0] else np.eye(self.size)
         count = min(count, N.shape[1])
         Kn, Mn = N.T @ self.Kr @ N, N.T @ self.Mr @ N

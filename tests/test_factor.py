@@ -321,3 +321,20 @@ def test_tall_product_equals_matmul_for_every_layout(order):
         assert np.max(np.abs(R - ref)) <= 1e-13 * np.max(np.abs(ref))
         if order == "F":
             assert R.flags.f_contiguous
+
+
+@pytest.mark.parametrize("fmt", ["csr", "csc", "coo"])
+def test_spmm_of_a_few_touched_rows_equals_the_full_product(fmt):
+    """An output's or a joint's matrix touches a few rows of a tall block: ``spmm`` multiplies
+    those rows only (no C-ordered copy of the block) and gives the product of the whole, for
+    any sparse format, F- or C-ordered blocks, repeated and unsorted columns."""
+    rng = np.random.default_rng(4)
+    X = np.asfortranarray(rng.standard_normal((4000, 7)))
+    H = sp.coo_matrix(([1.0, -2.0, 0.5, 3.0, 1.5], ([0, 0, 1, 2, 2], [3999, 17, 17, 5, 2000])),
+                      shape=(3, 4000)).asformat(fmt)
+    assert H.nnz * 8 < X.shape[0]  # the few-rows path
+    for Xk in (X, np.ascontiguousarray(X)):
+        Y = fac.spmm(H, Xk)
+        assert Y.shape == (3, 7)
+        assert np.max(np.abs(Y - H.toarray() @ Xk)) <= 1e-14 * np.max(np.abs(Xk))
+    assert np.array_equal(fac.spmm(sp.csr_matrix((2, 4000)), X), np.zeros((2, 7)))

@@ -165,3 +165,25 @@ def test_a_rough_start_iterates_and_a_bad_one_falls_back_to_lanczos(craft):
     assert md.method == "lanczos" and not md.info["subspace"]["converged"]
     assert np.abs(md.frequencies_hz[8:] / ref.frequencies_hz[8:] - 1).max() < 1e-10
     parts.free()
+
+
+def test_the_basis_stays_m_orthonormal_with_one_pass_against_the_modes(craft, at37):
+    """With eigenvectors for ``Phi`` a Krylov block ``A^-1 M W_j`` has only round-off along
+    them, and one pass suffices: only the first block (``A^-1 B``, far from orthogonal) takes a
+    second one against ``Phi``. Whatever ``Phi`` (here also a random M-orthonormal block, not
+    modes), ``V = [Phi, W]`` stays M-orthonormal to round-off."""
+    asm, md = at37
+    B = np.hstack([asm.G.toarray(), asm.H.T.toarray()])
+    rng = np.random.default_rng(2)
+    R = rng.standard_normal(md.Phi.shape)
+    L = np.linalg.cholesky(R.T @ (asm.M @ R))
+    rough = np.linalg.solve(L, R.T).T  # M-orthonormal, no eigenvectors
+    for Phi, omega2, second in ((md.Phi, md.omega2, 1), (rough, md.omega2, 10)):
+        basis = RemainderBasis(asm.K, asm.M, md.factor, omega2, Phi, B, max_vectors=80)
+        for _ in range(10):
+            basis.step()
+        V = np.hstack([Phi, basis.W[:, :basis.m]])
+        assert basis.blocks == 10 and basis.m == 20
+        assert basis.modal_passes == second
+        VMV = V.T @ (asm.M @ V)
+        assert np.abs(VMV - np.eye(V.shape[1])).max() <= 1e-12
