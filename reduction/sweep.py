@@ -228,28 +228,40 @@ class Sweep:
         solves of ``a + m`` columns each, :mod:`reduction.remainder`) run as turn-taking tasks
         whose solves are made together (:class:`reduction.lockstep.Lockstep`,
         :func:`reduction.coupled.solve_together`): one pass over the factors for the group's
-        step. A configuration's result depends on the configurations of its group only.
+        step. A configuration's result depends on the configurations of its group only. One
+        with a factorisation of its own (no shared factors, or the dense path) is finished at
+        once, so that no two such factorisations are held together.
         """
-        heads = [self._head(c) for c in configs]
-        if len(heads) < 2 or not all(isinstance(md.factor, coupled.CoupledFactor)
-                                     for _, _, md in heads):
-            return [self._tail(c, design, asm, md, t, time.perf_counter, progress)
-                    for c, (t, asm, md) in zip(configs, heads, strict=True)]
-        ls = Lockstep(_solve_many)
+        out: list[FullOrder | None] = [None] * len(configs)
+        heads = {}
+        for k, c in enumerate(configs):
+            t, asm, md = self._head(c)
+            if isinstance(md.factor, coupled.CoupledFactor):
+                heads[k] = (t, asm, md)
+            else:
+                out[k] = self._tail(c, design, asm, md, t, time.perf_counter, progress)
+        if len(heads) == 1:
+            (k, (t, asm, md)), = heads.items()
+            out[k] = self._tail(configs[k], design, asm, md, t, time.perf_counter, progress)
+        elif heads:
+            order = sorted(heads)
+            ls = Lockstep(_solve_many)
 
-        def task(k):
-            t, asm, md = heads[k]
-            own = md.factor
-            md.factor = ls.factor(k, own)
-            try:
-                return self._tail(configs[k], design, asm, md, t, lambda: ls.clock(k), progress)
-            finally:
-                md.factor = None if md.factor is None else own
+            def task(j):
+                k = order[j]
+                t, asm, md = heads[k]
+                own = md.factor
+                md.factor = ls.factor(j, own)
+                try:
+                    return self._tail(configs[k], design, asm, md, t, lambda: ls.clock(j),
+                                      progress)
+                finally:
+                    md.factor = None if md.factor is None else own
 
-        fulls = ls.run([task] * len(heads))
-        for fo in fulls:
-            fo.modes.info["lockstep"] = {"group": len(heads), "batches": ls.batches}
-        return fulls
+            for k, fo in zip(order, ls.run([task] * len(order)), strict=True):
+                fo.modes.info["lockstep"] = {"group": len(order), "batches": ls.batches}
+                out[k] = fo
+        return out
 
     def _head(self, config: dict):
         """``(timings, Assembled, Modes)``: the assembly and the eigensolve at ``config``."""

@@ -102,6 +102,16 @@ def test_component_that_cannot_be_factorised_alone_falls_back_to_the_system_fact
     asm = assemble(system, {"clock": 20.0})
     ref = eigen.modes(asm.K, asm.M, len(fo.frequencies_hz), expected_rigid=7)
     assert np.allclose(fo.frequencies_hz[7:], ref.frequencies_hz[7:], rtol=1e-9)
+    # a group whose configurations each factorise on their own does not go in lockstep: each
+    # is finished before the next is assembled, so no two factorisations are held at once
+    sweep = Sweep(system, s, 3, group=3)
+    done, seen = [], []
+    head, tail = sweep._head, sweep._tail
+    sweep._head = lambda c: (seen.append(len(done)), head(c))[1]
+    sweep._tail = lambda *a, **k: (done.append(1), tail(*a, **k))[1]
+    fulls = sweep.run([{"clock": c} for c in (0.0, 20.0, 40.0)])
+    assert seen == [0, 1, 2] and all("lockstep" not in f.modes.info for f in fulls)
+    assert np.array_equal(fulls[1].frequencies_hz, fo.frequencies_hz)
 
 
 def test_full_order_computes_modes_past_one_and_a_half_times_the_band(craft):
