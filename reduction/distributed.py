@@ -187,7 +187,7 @@ class DaskSweep(Sweep):
         self.task_s = 0.0
 
     def run(self, configs: list[dict], design: bool = True, progress=None) -> list[FullOrder]:
-        """Every group of :attr:`group` configurations (the serial run's) as one task; the
+        """Each of :meth:`~reduction.sweep.Sweep.groups` (the serial run's) as one task; the
         results in configuration order."""
         if not configs:
             return []
@@ -196,7 +196,7 @@ class DaskSweep(Sweep):
         self.fix_shift(configs[0])
         if self._recipe_future is None:
             self._recipe_future = self.client.scatter(self.recipe, broadcast=True)
-        groups = [configs[i:i + self.group] for i in range(0, len(configs), self.group)]
+        groups = self.groups(configs)
         futures = [self.client.submit(_full_order_task, self.token, self._recipe_future,
                                       self.settings, self.configurations, self.shift,
                                       self.group, self.threads, g, design, pure=False)

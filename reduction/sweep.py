@@ -210,10 +210,15 @@ class Sweep:
             self.parts = None
 
     # -- the configurations --------------------------------------------------------------------
+    def groups(self, configs: list[dict]) -> list[list[dict]]:
+        """``configs`` in consecutive groups of :attr:`group`: what :meth:`run` takes together
+        (and a :class:`reduction.distributed.DaskSweep` sends as one task: the same groups,
+        the same bits)."""
+        return [configs[i:i + self.group] for i in range(0, len(configs), self.group)]
+
     def run(self, configs: list[dict], design: bool = True, progress=None) -> list[FullOrder]:
-        """:meth:`full_orders` of every :attr:`group` configurations, in order."""
-        return [fo for i in range(0, len(configs), self.group)
-                for fo in self.full_orders(configs[i:i + self.group], design, progress)]
+        """:meth:`full_orders` of every one of :meth:`groups`, in order."""
+        return [fo for g in self.groups(configs) for fo in self.full_orders(g, design, progress)]
 
     def full_order(self, config: dict, design: bool = True, progress=None) -> FullOrder:
         """Assemble, solve modes, pseudo-static gain, MIC selection, FRF and zeros at one angle."""

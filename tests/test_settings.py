@@ -49,6 +49,8 @@ CASES = [  # (old text, new text, what the message must say)
     ("count = 3", "count = 3\nresponses = 1", r"responses: must be true or false"),
     ("count = 3", 'count = 3\neigensolver = "fast"',
      r"\[reduction\] eigensolver: must be one of 'auto', 'lanczos', 'arpack', 'warm'"),
+    ("count = 3", "count = 3\nlockstep = 0", r"\[reduction\] lockstep: must be an integer in 1\.\.64"),
+    ("count = 3", "count = 3\nlockstep = 2.5", r"\[reduction\] lockstep: must be an integer, got 2\.5"),
     ("count = 3", "cuont = 3", r"\[reduction\]: unknown key 'cuont' \(did you mean 'count'\?\)"),
     ("band_hz = [0.0, 40.0]", "band_hz = [40.0, 0.0]", r"\[response\] band_hz: must be \[low"),
     ("band_hz = [0.0, 40.0]", "bandhz = [0.0, 40.0]",
