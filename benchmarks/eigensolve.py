@@ -195,7 +195,9 @@ def run_case(dofs: float, method: str, cache: Path, backend: str) -> dict:
 def spawn(dofs: float, method: str, cache: Path, backend: str) -> dict:
     cmd = [sys.executable, __file__, "--worker", str(dofs), method, "--cache", str(cache),
            "--backend", backend]
-    p = subprocess.run(cmd, capture_output=True, text=True)
+    from reduction import IDLE_THREADS  # as `epa` runs: idle threads sleep (reduction/__init__)
+
+    p = subprocess.run(cmd, capture_output=True, text=True, env={**IDLE_THREADS, **os.environ})
     if p.returncode:
         return {"method": method, "error": p.stderr.strip().splitlines()[-1:]}
     return json.loads(p.stdout.strip().splitlines()[-1])

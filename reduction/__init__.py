@@ -10,6 +10,18 @@ The Python API in brief (see the README)::
 """
 
 import importlib
+import os
+
+# Idle threads spin: OpenBLAS's (numpy's, scipy's) for 2^28 cycles after a call, Intel OpenMP's
+# (MKL's) for 200 ms, each on sched_yield. Beside the component solves' threads on 2 cores that
+# was a third of a `medium` run's CPU time (47 s of system time in 80 s, 3.4 million context
+# switches); sleeping at once cut it to 12 s and the wall time by 5-7% (README, Benchmarks).
+# Both libraries read these once, when they load: set before numpy is imported (the command
+# line and `import reduction` first); a value the user set wins. No result changes: the work
+# each thread does is the same.
+IDLE_THREADS = {"OPENBLAS_THREAD_TIMEOUT": "4", "KMP_BLOCKTIME": "0"}
+for _name, _value in IDLE_THREADS.items():
+    os.environ.setdefault(_name, _value)
 
 # name -> module: imported when first used (PEP 562), so that ``epa modes`` on a component does
 # not pay for the study layer's imports (scipy.signal alone is 0.6 s)

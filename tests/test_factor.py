@@ -177,6 +177,25 @@ def test_blas_threads_restores_the_thread_count():
     assert [get() for get, _ in handles] == before
 
 
+def test_idle_threads_sleep_unless_the_user_says_otherwise():
+    """`import reduction` before numpy sets the libraries' idle-thread settings, which they read
+    when they load; a value already in the environment is kept."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import reduction, os, numpy; "
+            "print(os.environ['OPENBLAS_THREAD_TIMEOUT'], os.environ['KMP_BLOCKTIME'])")
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_THREAD_TIMEOUT",
+                                                            "KMP_BLOCKTIME")}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["4", "0"]
+    out = subprocess.run([sys.executable, "-c", code], env={**env, "KMP_BLOCKTIME": "50"},
+                         capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["4", "50"]
+
+
 # -- the node-graph ordering -------------------------------------------------------------------------
 def _node_of_dof(c):
     """The node of each independent DOF of a component (from its slot table)."""
