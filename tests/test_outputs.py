@@ -188,3 +188,72 @@ def test_thread_count_changes_nothing_beyond_round_off_in_the_band(tmp_path):
                     if za is not None:
                         np.testing.assert_allclose(za, zb, rtol=1e-8)
             assert abs(ma["kept_max_rel_error"] - mb["kept_max_rel_error"]) < 1e-8
+
+
+# -- Bode figures shared with a helper process ------------------------------------------------------
+def _bode_jobs(folder, count=8):
+    """``count`` figures of a three-mode transfer function, each a little different."""
+    f = np.logspace(-1, 2, 300)
+    w = 2 * np.pi * f
+
+    def H(s):
+        return sum((1 + s * k) / ((2 * np.pi * wn) ** 2 - w**2 + 0.02j * w * 2 * np.pi * wn)
+                   for k, wn in enumerate((3.0, 15.0, 40.0)))
+
+    folder.mkdir()
+    return [(f, (0.1, 50.0), H(0.001 * i), [("reduced (9 DOFs)", H(0.01 + 0.001 * i), "tab:blue",
+                                              ":")], f"figure {i}", folder / f"b{i}.png")
+            for i in range(count)]
+
+
+def _png_bytes(paths):
+    return [open(p, "rb").read() for p in paths]
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="the helper needs two cores")
+def test_a_bode_series_shared_with_a_helper_is_the_same_files_in_order(tmp_path):
+    from contextlib import closing
+
+    from reduction.canvas import HELPER_FROM, BodeCanvas, BodeSeries
+
+    with closing(BodeCanvas()) as canvas:
+        alone = [canvas.draw(*job) for job in _bode_jobs(tmp_path / "alone")]
+    jobs = _bode_jobs(tmp_path / "shared")
+    assert len(jobs) >= HELPER_FROM
+    with BodeSeries(jobs) as series:
+        assert series._helper is not None
+        collect, theirs = series._collect, {}
+        series._collect = lambda: theirs.update(collect()) or theirs
+        time.sleep(1.5)  # other work here: the helper draws from the end meanwhile
+        shared = series.finish()
+    assert shared == [str(job[-1]) for job in jobs]
+    # the helper drew a tail of the series, this process the rest
+    assert theirs and sorted(theirs) == list(range(len(jobs) - len(theirs), len(jobs)))
+    assert _png_bytes(shared) == _png_bytes(alone)
+    assert not any(tmp_path.glob("**/*.claim"))
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="the helper needs two cores")
+@pytest.mark.parametrize("helper", [
+    "import sys; sys.exit(3)",  # fails at once
+    # claims every figure, draws none, and dies: each must be drawn here all the same
+    "import os, sys; [os.close(os.open(os.path.join(sys.argv[1], f'{i}.claim'), os.O_CREAT)) "
+    "for i in range(8)]; sys.exit(1)",
+])
+def test_a_failing_helper_costs_no_figure(tmp_path, monkeypatch, helper):
+    import subprocess as sub
+
+    from reduction import canvas as cv
+
+    real = sub.Popen
+
+    def broken(cmd, **kw):
+        return real([sys.executable, "-c", helper, cmd[-1]], **kw)
+
+    monkeypatch.setattr(cv.subprocess, "Popen", broken)
+    jobs = _bode_jobs(tmp_path / "figs")
+    with cv.BodeSeries(jobs) as series:
+        series._helper.wait()
+        paths = series.finish()
+    assert paths == [str(job[-1]) for job in jobs]
+    assert all(os.path.getsize(p) > 1000 for p in paths)

@@ -16,7 +16,6 @@ study leaves it out and its tables show the first study's CB rows.
 from __future__ import annotations
 
 import time
-from contextlib import closing
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +25,7 @@ from reduction.export import atomic_text
 from reduction.jsonsafe import dumps
 from reduction.report import check_output, staged, write_study
 from reduction.report.markdown import _fmt, extraneous
-from reduction.report.plots import NAMES, STYLES, BodeCanvas, config_label
+from reduction.report.plots import NAMES, STYLES, config_label, draw_bodes
 from reduction.settings import DEFAULT_METHODS
 from reduction.study import run_study
 
@@ -104,20 +103,18 @@ def paper_figures(system, own, paper, out: Path) -> list[str]:
                      "paper's variant"))
     jobs.append(("fig_cb_epa_150", own, 150.0, ["cb", "epa-component"],
                  "Craig-Bampton and EP&A between design angles"))
-    figs = []
-    with closing(BodeCanvas()) as canvas:
-        for name, study, clock, methods, what in jobs:
-            fo, row = _fo_at(study, clock)
-            methods = [m for m in methods if row and m in row]
-            if fo is None or fo.frf is None or not methods:
-                continue
-            curves = [(f"{NAMES[m]} ({row[m].dofs} DOFs)", row[m].frf[:, 0, 0], STYLES[m][0],
-                       "--") for m in methods]
-            figs.append(canvas.draw(freqs, band, fo.frf[:, 0, 0], curves,
-                                    f"{what}: {system.outputs[0].name} / "
-                                    f"{system.inputs[0].name}, clock = {clock:g} deg",
-                                    out / f"{name}.png"))
-    return figs
+    figures = []
+    for name, study, clock, methods, what in jobs:
+        fo, row = _fo_at(study, clock)
+        methods = [m for m in methods if row and m in row]
+        if fo is None or fo.frf is None or not methods:
+            continue
+        curves = [(f"{NAMES[m]} ({row[m].dofs} DOFs)", row[m].frf[:, 0, 0], STYLES[m][0],
+                   "--") for m in methods]
+        figures.append((freqs, band, fo.frf[:, 0, 0], curves,
+                        f"{what}: {system.outputs[0].name} / {system.inputs[0].name}, "
+                        f"clock = {clock:g} deg", out / f"{name}.png"))
+    return draw_bodes(figures)
 
 
 def _gain(e, m=None):

@@ -22,7 +22,7 @@ from fe import ModelError
 from ..export import atomic_text, safe_name, save_model
 from ..jsonsafe import dumps
 from .markdown import markdown
-from .plots import bode_plots, config_label, configuration_maps
+from .plots import BodeSeries, bode_jobs, config_label, configuration_maps
 from .summary import summary
 
 
@@ -87,7 +87,9 @@ def write_study(study, directory: Path, plots: bool = True, title: str | None = 
         files["reduced"][method] = [str(Path(f).relative_to(d)) for f in written]
     figures = []
     if plots:
-        figures = bode_plots(study, d, safe_name) + configuration_maps(study, d)
+        with BodeSeries(bode_jobs(study, d, safe_name)) as bodes:  # a helper starts on them
+            maps = configuration_maps(study, d)  # meanwhile
+            figures = bodes.finish() + maps
         files["plots"] = [Path(f).name for f in figures]
     S = summary(study, files)
     atomic_text(d / "report.md", markdown(study.system, S, title, figures))

@@ -3,82 +3,16 @@ configurations (:meth:`reduction.model.ReducedModel.over`). Matplotlib's Agg bac
 
 from __future__ import annotations
 
-from contextlib import closing
 from pathlib import Path
 
 import numpy as np
+
+from ..canvas import DPI, BodeCanvas, BodeSeries, _plt, draw_bodes, save  # noqa: F401 (the report's)
 
 STYLES = {"pa": ("tab:red", "--"), "epa-system": ("tab:green", "-."),
           "epa-component": ("tab:blue", ":"), "cb": ("tab:purple", (0, (3, 1, 1, 1)))}
 NAMES = {"pa": "P&A", "epa-system": "EP&A (system)", "epa-component": "EP&A (component)",
          "cb": "Craig-Bampton"}
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-DPI = 110  # every figure of a report
-
-
-def save(fig, path: Path) -> str:
-    """Save and close ``fig`` as ``path`` (inside the run's temporary folder)."""
-    fig.savefig(path, dpi=DPI)
-    _plt().close(fig)
-    return str(path)
-
-
-class BodeCanvas:
-    """One two-axes Bode figure drawn again for every plot of a series: building the axes,
-    ticks and grid is half of a figure's cost, and a report draws dozens of them (one per
-    configuration and pair). :meth:`draw` replaces the curves, title and legend and saves."""
-
-    def __init__(self):
-        plt = _plt()
-        # fixed margins: tight_layout measured every tick label and cost half of each figure
-        self.fig, self.axes = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True,
-                                           gridspec_kw={"left": 0.11, "right": 0.97,
-                                                        "top": 0.94, "bottom": 0.09,
-                                                        "hspace": 0.08})
-        a1, a2 = self.axes
-        for ax in (a1, a2):
-            ax.set_xscale("log")
-            ax.grid(True, which="both", lw=0.3)
-        a1.set_ylabel("magnitude [dB]")
-        a2.set_ylabel("phase [deg]")
-        a2.set_xlabel("frequency [Hz]")
-        self._drawn = []
-
-    def draw(self, freqs, band, Hf, curves, title: str, path: Path) -> str:
-        """The full-order ``Hf`` in black, ``curves = [(label, H, colour, style)]``, the band of
-        interest shaded, saved as ``path``."""
-        for artist in self._drawn:
-            artist.remove()
-        self._drawn = []
-        a1, a2 = self.axes
-        for lab, H, c, ls, lw in [("full order", Hf, "k", "-", 1.6)] + \
-                [(lab, H, c, ls, 1.2) for lab, H, c, ls in curves]:
-            self._drawn += a1.plot(freqs, 20 * np.log10(np.abs(H)), color=c, ls=ls, lw=lw,
-                                   label=lab)
-            self._drawn += a2.plot(freqs, np.degrees(np.unwrap(np.angle(H))), color=c, ls=ls,
-                                   lw=lw)
-        for ax in (a1, a2):
-            self._drawn.append(ax.axvspan(max(band[0], freqs[0]), band[1], color="0.92",
-                                          zorder=0))
-            ax.relim()
-            ax.autoscale_view()
-        a1.set_title(title)
-        self._drawn.append(a1.legend(fontsize=8, loc="best"))
-        self.fig.savefig(path, dpi=DPI)
-        return str(path)
-
-    def close(self) -> None:
-        _plt().close(self.fig)
 
 
 def config_label(config: dict) -> str:
@@ -88,25 +22,29 @@ def config_label(config: dict) -> str:
 
 def bode_plots(study, out: Path, safe=lambda s: s) -> list[str]:
     """One PNG per configuration and pair: full order against every method, band shaded."""
+    return draw_bodes(bode_jobs(study, out, safe))
+
+
+def bode_jobs(study, out: Path, safe=lambda s: s) -> list[tuple]:
+    """:func:`bode_plots`' figures as :meth:`BodeCanvas.draw`'s arguments (:class:`BodeSeries`)."""
     system, freqs, band = study.system, study.frf_hz, study.settings.band_hz
     several = len(system.outputs) * len(system.inputs) > 1
-    written = []
-    with closing(BodeCanvas()) as canvas:
-        for fo, row in study.results():
-            if fo.frf is None:
-                continue
-            at = ", ".join(f"{k} = {v:g} deg" for k, v in fo.config.items())
-            for i, o in enumerate(system.outputs):
-                for j, u in enumerate(system.inputs):
-                    curves = [(f"{NAMES.get(m, m)} ({c.dofs} DOFs)", c.frf[:, i, j],
-                               *STYLES.get(m, ("gray", "-"))) for m, c in row.items()]
-                    name = f"bode_{config_label(fo.config)}" + \
-                        (f"_{safe(o.name)}_{safe(u.name)}" if several else "")
-                    written.append(canvas.draw(
-                        freqs, band, fo.frf[:, i, j], curves,
-                        f"{system.name}: {o.name} / {u.name} at {at}"
-                        + ("" if fo.design else " (not a design angle)"), out / f"{name}.png"))
-    return written
+    jobs = []
+    for fo, row in study.results():
+        if fo.frf is None:
+            continue
+        at = ", ".join(f"{k} = {v:g} deg" for k, v in fo.config.items())
+        for i, o in enumerate(system.outputs):
+            for j, u in enumerate(system.inputs):
+                curves = [(f"{NAMES.get(m, m)} ({c.dofs} DOFs)", c.frf[:, i, j],
+                           *STYLES.get(m, ("gray", "-"))) for m, c in row.items()]
+                name = f"bode_{config_label(fo.config)}" + \
+                    (f"_{safe(o.name)}_{safe(u.name)}" if several else "")
+                jobs.append((freqs, band, fo.frf[:, i, j], curves,
+                             f"{system.name}: {o.name} / {u.name} at {at}"
+                             + ("" if fo.design else " (not a design angle)"),
+                             out / f"{name}.png"))
+    return jobs
 
 
 def configuration_maps(study, out: Path, points: int = 37) -> list[str]:
@@ -148,3 +86,4 @@ def configuration_maps(study, out: Path, points: int = 37) -> list[str]:
         fig.tight_layout()
         written.append(save(fig, out / f"configurations_{method}.png"))
     return written
+

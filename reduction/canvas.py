@@ -1,0 +1,198 @@
+"""A Bode figure drawn again and again, and a series of them shared with a helper process.
+
+Kept out of :mod:`reduction.report` (whose imports, scipy.signal among them, take 1.5 s) so that
+the helper, a fresh interpreter, starts with numpy and matplotlib only.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import subprocess
+import sys
+import tempfile
+from contextlib import closing
+from pathlib import Path
+
+import numpy as np
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+DPI = 110  # every figure of a report
+
+
+def save(fig, path: Path) -> str:
+    """Save and close ``fig`` as ``path`` (inside the run's temporary folder)."""
+    fig.savefig(path, dpi=DPI)
+    _plt().close(fig)
+    return str(path)
+
+
+class BodeCanvas:
+    """One two-axes Bode figure drawn again for every plot of a series: building the axes,
+    ticks and grid is half of a figure's cost, and a report draws dozens of them (one per
+    configuration and pair). :meth:`draw` replaces the curves, title and legend and saves."""
+
+    def __init__(self):
+        plt = _plt()
+        # fixed margins: tight_layout measured every tick label and cost half of each figure
+        self.fig, self.axes = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True,
+                                           gridspec_kw={"left": 0.11, "right": 0.97,
+                                                        "top": 0.94, "bottom": 0.09,
+                                                        "hspace": 0.08})
+        a1, a2 = self.axes
+        for ax in (a1, a2):
+            ax.set_xscale("log")
+            ax.grid(True, which="both", lw=0.3)
+        a1.set_ylabel("magnitude [dB]")
+        a2.set_ylabel("phase [deg]")
+        a2.set_xlabel("frequency [Hz]")
+        self._drawn = []
+
+    def draw(self, freqs, band, Hf, curves, title: str, path: Path) -> str:
+        """The full-order ``Hf`` in black, ``curves = [(label, H, colour, style)]``, the band of
+        interest shaded, saved as ``path``."""
+        for artist in self._drawn:
+            artist.remove()
+        self._drawn = []
+        a1, a2 = self.axes
+        for lab, H, c, ls, lw in [("full order", Hf, "k", "-", 1.6)] + \
+                [(lab, H, c, ls, 1.2) for lab, H, c, ls in curves]:
+            self._drawn += a1.plot(freqs, 20 * np.log10(np.abs(H)), color=c, ls=ls, lw=lw,
+                                   label=lab)
+            self._drawn += a2.plot(freqs, np.degrees(np.unwrap(np.angle(H))), color=c, ls=ls,
+                                   lw=lw)
+        for ax in (a1, a2):
+            self._drawn.append(ax.axvspan(max(band[0], freqs[0]), band[1], color="0.92",
+                                          zorder=0))
+            ax.relim()
+            ax.autoscale_view()
+        a1.set_title(title, y=1.0)  # where it goes anyway: saves measuring the axis (15%)
+        self._drawn.append(a1.legend(fontsize=8, loc="best"))
+        self.fig.savefig(path, dpi=DPI)
+        return str(path)
+
+    def close(self) -> None:
+        _plt().close(self.fig)
+
+
+# from this many figures a helper process shares them: a figure is about 0.2 s of one core, the
+# helper's start (an interpreter importing numpy, then matplotlib) about 0.3-0.5 s
+HELPER_FROM = 6
+
+
+class BodeSeries:
+    """A series of Bode figures drawn by this process and a helper process, from the two ends.
+
+    ``jobs``: :meth:`BodeCanvas.draw`'s arguments, one tuple a figure. On two or more cores, a
+    series of :data:`HELPER_FROM` or more starts a helper at once (``python -m reduction.canvas
+    DIR``: a fresh interpreter, not a fork of this multithreaded one, and no re-import of the
+    user's ``__main__`` as multiprocessing's spawn would do), which draws from the last figure
+    back while this process does other work (the configuration maps); :meth:`finish` draws from
+    the first on until the two meet, each figure claimed by creating its file in ``DIR``
+    (``O_EXCL``: one of the two wins), so the share follows the speed of each. The helper only
+    saves time: any figure it did not report drawn is drawn here, so a real error (a full disk)
+    is raised here. The figures are the same bytes whoever draws them.
+    """
+
+    def __init__(self, jobs):
+        self.jobs = list(jobs)
+        self._dir = self._helper = None
+        if len(self.jobs) >= HELPER_FROM and len(os.sched_getaffinity(0)) >= 2:
+            self._dir = tempfile.TemporaryDirectory(prefix="epa-plots-")
+            try:
+                self._helper = _start_helper(self.jobs, Path(self._dir.name))
+            except OSError:
+                self._helper = None
+
+    def __enter__(self) -> BodeSeries:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def finish(self) -> list[str]:
+        """Every figure's path, in order, once all are drawn."""
+        mine = {}
+        with closing(BodeCanvas()) as canvas:
+            for i, job in enumerate(self.jobs):
+                if self._helper is not None and not _claim(Path(self._dir.name), i):
+                    break  # the helper has this one and all after it
+                mine[i] = canvas.draw(*job)
+            theirs = self._collect()
+            for i, job in enumerate(self.jobs):
+                if i not in mine and i not in theirs:
+                    mine[i] = canvas.draw(*job)
+        self.close()
+        return [mine.get(i) or theirs[i] for i in range(len(self.jobs))]
+
+    def _collect(self) -> dict:
+        """``{index: path}`` of the figures the helper drew (none if it failed)."""
+        if self._helper is None:
+            return {}
+        try:
+            stdout, _ = self._helper.communicate(timeout=60.0 + 5.0 * len(self.jobs))
+            drawn = pickle.loads(stdout) if self._helper.returncode == 0 else {}
+        except (subprocess.TimeoutExpired, pickle.UnpicklingError, EOFError):
+            drawn = {}
+        return drawn if isinstance(drawn, dict) else {}
+
+    def close(self) -> None:
+        if self._helper is not None and self._helper.poll() is None:
+            self._helper.kill()
+            self._helper.communicate()
+        self._helper = None
+        if self._dir is not None:
+            self._dir.cleanup()
+            self._dir = None
+
+
+def draw_bodes(jobs) -> list[str]:
+    """Draw every one of ``jobs`` (:class:`BodeSeries`) and return the paths, in order."""
+    with BodeSeries(jobs) as series:
+        return series.finish()
+
+
+def _claim(folder: Path, i: int) -> bool:
+    """Figure ``i`` is this process's to draw (no other has claimed it)."""
+    try:
+        os.close(os.open(folder / f"{i}.claim", os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+    except FileExistsError:
+        return False
+    return True
+
+
+def _start_helper(jobs: list[tuple], folder: Path) -> subprocess.Popen:
+    """The helper process drawing ``jobs`` (pickled into ``folder``); it finds this package
+    where this process did."""
+    (folder / "jobs.pickle").write_bytes(pickle.dumps(jobs, protocol=pickle.HIGHEST_PROTOCOL))
+    root = str(Path(__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [root, *filter(None, [os.environ.get("PYTHONPATH")])])}
+    return subprocess.Popen([sys.executable, "-m", "reduction.canvas", str(folder)], env=env,
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL)
+
+
+def _help(folder: Path) -> dict:
+    """The helper's part: from the last figure back, each one it can claim; ``{index: path}``."""
+    jobs = pickle.loads((folder / "jobs.pickle").read_bytes())
+    drawn = {}
+    with closing(BodeCanvas()) as canvas:
+        for i in range(len(jobs) - 1, -1, -1):
+            if not _claim(folder, i):
+                break
+            drawn[i] = canvas.draw(*jobs[i])
+    return drawn
+
+
+if __name__ == "__main__":  # the helper of BodeSeries
+    sys.stdout.buffer.write(pickle.dumps(_help(Path(sys.argv[1]))))
