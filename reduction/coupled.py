@@ -24,7 +24,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import scipy.sparse as sp
 
-from .factor import Factor, FactorizationError, cpu_count, factorize
+from .factor import Factor, FactorizationError, cpu_count, factorize, solves_beside_others
 from .system import Assembled, System
 
 _THREADED_FROM = 20_000  # DOFs: smaller components' solves are not worth a thread
@@ -79,8 +79,13 @@ class ComponentFactors:
             return [fn(c, b) for c in range(len(self.factors))]
         if self._pool is None:
             self._pool = ThreadPoolExecutor(max_workers=min(len(big), cpu_count()))
-        futures = {c: self._pool.submit(fn, c, b) for c in big}
-        out = [None if c in futures else fn(c, b) for c in range(len(self.factors))]
+
+        def beside(c, b):  # one thread a solve: the others' solves run meanwhile
+            with solves_beside_others():
+                return fn(c, b)
+
+        futures = {c: self._pool.submit(beside, c, b) for c in big}
+        out = [None if c in futures else beside(c, b) for c in range(len(self.factors))]
         for c, fut in futures.items():
             out[c] = fut.result()
         return out

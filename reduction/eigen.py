@@ -741,10 +741,10 @@ def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, re
     info: dict = {}
     failed = None
     MX = None  # M X from the solver's own product, where it has one
-    # MKL's threads and OpenBLAS's fight over the cores between multithreaded solves (ANCHORS):
-    # one BLAS thread beside them. The solves are single-threaded by default (EPA_SOLVE_THREADS;
-    # a solve streams the factor), and then the Krylov method's dense kernels take every core:
-    # 10-15% off a 1e6-DOF eigensolve
+    # MKL's threads and OpenBLAS's fought over the cores between multithreaded solves (ANCHORS):
+    # one BLAS thread beside a factor that solves on several (a PARDISO factor alone does, on
+    # every core). With idle threads that sleep (reduction.IDLE_THREADS) it no longer matters:
+    # the 1e6-DOF benchmark took 52.0 and 58.0 s with two BLAS threads, 53.9 and 54.9 s with one
     threaded = max(getattr(factor, "solve_threads", 1),
                    int(os.environ.get("EPA_SOLVE_THREADS", 1) or 1)) > 1
     threads = blas_threads(1) if method in ("lanczos", "arpack", "subspace") and threaded else \

@@ -33,6 +33,7 @@ import ctypes
 import os
 import re
 import sys
+import threading
 import time
 import weakref
 from pathlib import Path
@@ -210,6 +211,22 @@ def pinned_threads(n: int | None):
         _THREAD_LIMIT = old_limit
         if old_mkl is not None:
             set_mkl_threads(old_mkl)
+
+
+_BESIDE = threading.local()  # .on: this thread's solves run beside other threads' solves
+
+
+@contextlib.contextmanager
+def solves_beside_others():
+    """Inside the block this thread's solves run beside other threads' (the components' solves
+    of :meth:`reduction.coupled.ComponentFactors.map`): a :class:`PardisoFactor` without a set
+    thread count then solves on one thread, as each streams its own factor."""
+    old = getattr(_BESIDE, "on", False)
+    _BESIDE.on = True
+    try:
+        yield
+    finally:
+        _BESIDE.on = old
 
 
 @contextlib.contextmanager
@@ -479,9 +496,13 @@ class PardisoFactor(Factor):
     the object is collected.
 
     The factorisation runs on ``threads`` MKL threads (default ``MKL_NUM_THREADS`` or every
-    core), the solves on ``solve_threads`` (default ``EPA_SOLVE_THREADS`` or 1): on the shared
-    2-core machine the 18 block solves of a 1e6-DOF eigensolve took 34 s on one thread and 51 s
-    on two (a solve streams the factor; its per-supernode barriers suffer from any other load).
+    core), the solves on ``solve_threads`` (default ``EPA_SOLVE_THREADS``, else every core,
+    :func:`cpu_count`, for a solve that runs alone and one thread for a solve beside other
+    threads' solves, :func:`solves_beside_others`). With idle threads that sleep
+    (:data:`reduction.IDLE_THREADS`) two threads took the 1e6-DOF eigensolve benchmark from
+    66.0-69.8 s to 56.0-60.4 s (three alternating pairs); with idle threads spinning, two had
+    been slower than one (51 s against 34 s for its 18 block solves). A thread count gives the
+    same bits every time; two counts differ by round-off.
     """
 
     backend = "pardiso"
@@ -491,7 +512,7 @@ class PardisoFactor(Factor):
         A = _check_square(A)
         super().__init__(A.shape[0], spd)
         set_mkl_threads(threads)
-        self.solve_threads = max(1, int(solve_threads or os.environ.get("EPA_SOLVE_THREADS", 1)))
+        self._solve_threads = int(solve_threads or os.environ.get("EPA_SOLVE_THREADS", 0) or 0)
         n = self.n
         U = sp.triu(A, format="csr")
         U.sum_duplicates()  # also sorts the column indices
@@ -532,6 +553,17 @@ class PardisoFactor(Factor):
         self.peak_memory_kb = int(max(self._iparm[14], self._iparm[15] + self._iparm[16]))
         self.perturbed_pivots = int(self._iparm[13])
         self.inertia = (int(self._iparm[21]), int(self._iparm[22]))
+
+    @property
+    def solve_threads(self) -> int:
+        """The threads of a solve called now, from this thread (class docstring)."""
+        if self._solve_threads > 0:
+            return self._solve_threads
+        return 1 if getattr(_BESIDE, "on", False) else cpu_count()
+
+    @solve_threads.setter
+    def solve_threads(self, n: int | None) -> None:
+        self._solve_threads = max(0, int(n or 0))
 
     @staticmethod
     def _default_iparm(spd: bool) -> np.ndarray:

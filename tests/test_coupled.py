@@ -10,6 +10,7 @@ import pytest
 from models import RZ, random_system, spacecraft
 
 from reduction import coupled, eigen
+from reduction import factor as fac
 from reduction.compare import typed_zeros
 from reduction.factor import factorize
 from reduction.settings import settings_of
@@ -128,3 +129,25 @@ def test_full_order_computes_modes_past_one_and_a_half_times_the_band(craft):
     assert len(f) > default and f[-1] >= 1.5 * top
     inband = ref.frequencies_hz[ref.frequencies_hz <= top]
     assert np.allclose(f[:len(inband)], inband, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.skipif(not fac.HAVE_PARDISO, reason="MKL PARDISO not installed")
+def test_components_solved_side_by_side_take_one_thread_each(craft, monkeypatch):
+    """Concurrent component solves stream a factor each on one thread; a solve alone takes every
+    core (reduction.factor.PardisoFactor), and the two give the same solution to round-off."""
+    monkeypatch.delenv("EPA_SOLVE_THREADS", raising=False)
+    monkeypatch.setattr(coupled, "_THREADED_FROM", 0)  # thread the small test components too
+    parts = coupled.ComponentFactors(craft, _sigma(craft), backend="pardiso")
+    try:
+        if len(parts.factors) < 2 or fac.cpu_count() < 2:
+            pytest.skip("needs two components and two cores")
+        seen = parts.map(lambda c, b: parts.factors[c].solve_threads, None)
+        assert seen == [1] * len(parts.factors)
+        assert [f.solve_threads for f in parts.factors] == [fac.cpu_count()] * len(seen)
+        B = np.random.default_rng(5).standard_normal((parts.p, 4))
+        side_by_side = parts.solve(B)
+        monkeypatch.setattr(coupled, "_THREADED_FROM", 10**9)  # one after the other, alone
+        alone = parts.solve(B)
+        assert np.abs(side_by_side - alone).max() <= 1e-12 * np.abs(alone).max()
+    finally:
+        parts.free()

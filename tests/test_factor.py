@@ -120,6 +120,33 @@ def test_pardiso_reports_inertia_of_indefinite_matrix(pencil, inside):
     F.free()  # idempotent
 
 
+@pytest.mark.skipif(not fac.HAVE_PARDISO, reason="MKL PARDISO not installed")
+def test_pardiso_solves_on_every_core_alone_and_on_one_beside_other_solves(pencil, monkeypatch):
+    """The solve's thread count (PardisoFactor's docstring); every count solves to round-off."""
+    K, M = pencil
+    monkeypatch.delenv("EPA_SOLVE_THREADS", raising=False)
+    A = shifted(K, M, -1.0)
+    F = factorize(A, backend="pardiso", spd=True)
+    b = np.random.default_rng(3).standard_normal((A.shape[0], 5))
+    assert F.solve_threads == fac.cpu_count()
+    alone = F.solve(b)
+    with fac.solves_beside_others():
+        assert F.solve_threads == 1
+        beside = F.solve(b)
+    with fac.pinned_threads(1):
+        assert F.solve_threads == 1
+    assert F.solve_threads == fac.cpu_count()
+    scale = np.abs(alone).max()
+    assert np.abs(beside - alone).max() <= 1e-12 * scale
+    norm_A = abs(A).sum(axis=1).max()  # a backward error of round-off
+    assert np.abs(A @ alone - b).max() <= 1e-12 * norm_A * scale
+    F.solve_threads = 2  # a count set is kept, beside others too
+    with fac.solves_beside_others():
+        assert F.solve_threads == 2
+    monkeypatch.setenv("EPA_SOLVE_THREADS", "1")
+    assert factorize(A, backend="pardiso", spd=True).solve_threads == 1
+
+
 def test_superlu_symmetric_ordering_fills_less_than_default(pencil):
     """Minimum degree on A^T + A with diagonal pivots fills less than scipy's default COLAMD."""
     K, M = pencil
