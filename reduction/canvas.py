@@ -106,7 +106,7 @@ class BodeSeries:
     def __init__(self, jobs):
         self.jobs = list(jobs)
         self._dir = self._helper = None
-        if len(self.jobs) >= HELPER_FROM and len(os.sched_getaffinity(0)) >= 2:
+        if len(self.jobs) >= HELPER_FROM and _cores() >= 2:
             self._dir = tempfile.TemporaryDirectory(prefix="epa-plots-")
             try:
                 self._helper = _start_helper(self.jobs, Path(self._dir.name))
@@ -159,6 +159,14 @@ def draw_bodes(jobs) -> list[str]:
     """Draw every one of ``jobs`` (:class:`BodeSeries`) and return the paths, in order."""
     with BodeSeries(jobs) as series:
         return series.finish()
+
+
+def _cores() -> int:
+    """Cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
 
 
 def _claim(folder: Path, i: int) -> bool:

@@ -18,7 +18,7 @@ import pytest
 from arm import write_arm
 from models import spacecraft
 
-from reduction import export, report, run_study
+from reduction import canvas, export, report, run_study
 from reduction.cli import main
 
 
@@ -210,14 +210,14 @@ def _png_bytes(paths):
     return [open(p, "rb").read() for p in paths]
 
 
-@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="the helper needs two cores")
+@pytest.mark.skipif(canvas._cores() < 2, reason="the helper needs two cores")
 def test_a_bode_series_shared_with_a_helper_is_the_same_files_in_order(tmp_path):
     from contextlib import closing
 
     from reduction.canvas import HELPER_FROM, BodeCanvas, BodeSeries
 
-    with closing(BodeCanvas()) as canvas:
-        alone = [canvas.draw(*job) for job in _bode_jobs(tmp_path / "alone")]
+    with closing(BodeCanvas()) as one:
+        alone = [one.draw(*job) for job in _bode_jobs(tmp_path / "alone")]
     jobs = _bode_jobs(tmp_path / "shared")
     assert len(jobs) >= HELPER_FROM
     with BodeSeries(jobs) as series:
@@ -233,7 +233,7 @@ def test_a_bode_series_shared_with_a_helper_is_the_same_files_in_order(tmp_path)
     assert not any(tmp_path.glob("**/*.claim"))
 
 
-@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="the helper needs two cores")
+@pytest.mark.skipif(canvas._cores() < 2, reason="the helper needs two cores")
 @pytest.mark.parametrize("helper", [
     "import sys; sys.exit(3)",  # fails at once
     # claims every figure, draws none, and dies: each must be drawn here all the same
@@ -241,18 +241,14 @@ def test_a_bode_series_shared_with_a_helper_is_the_same_files_in_order(tmp_path)
     "for i in range(8)]; sys.exit(1)",
 ])
 def test_a_failing_helper_costs_no_figure(tmp_path, monkeypatch, helper):
-    import subprocess as sub
-
-    from reduction import canvas as cv
-
-    real = sub.Popen
+    real = subprocess.Popen
 
     def broken(cmd, **kw):
         return real([sys.executable, "-c", helper, cmd[-1]], **kw)
 
-    monkeypatch.setattr(cv.subprocess, "Popen", broken)
+    monkeypatch.setattr(canvas.subprocess, "Popen", broken)
     jobs = _bode_jobs(tmp_path / "figs")
-    with cv.BodeSeries(jobs) as series:
+    with canvas.BodeSeries(jobs) as series:
         series._helper.wait()
         paths = series.finish()
     assert paths == [str(job[-1]) for job in jobs]
