@@ -110,7 +110,7 @@ class BodeSeries:
             self._dir = tempfile.TemporaryDirectory(prefix="epa-plots-")
             try:
                 self._helper = _start_helper(self.jobs, Path(self._dir.name))
-            except OSError:
+            except (OSError, ValueError, TypeError):  # no interpreter to start (embedded)
                 self._helper = None
 
     def __enter__(self) -> BodeSeries:

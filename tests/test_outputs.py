@@ -239,17 +239,21 @@ def test_a_bode_series_shared_with_a_helper_is_the_same_files_in_order(tmp_path)
     # claims every figure, draws none, and dies: each must be drawn here all the same
     "import os, sys; [os.close(os.open(os.path.join(sys.argv[1], f'{i}.claim'), os.O_CREAT)) "
     "for i in range(8)]; sys.exit(1)",
+    None,  # no interpreter to start
 ])
 def test_a_failing_helper_costs_no_figure(tmp_path, monkeypatch, helper):
     real = subprocess.Popen
 
     def broken(cmd, **kw):
+        if helper is None:
+            raise FileNotFoundError(cmd[0])
         return real([sys.executable, "-c", helper, cmd[-1]], **kw)
 
     monkeypatch.setattr(canvas.subprocess, "Popen", broken)
     jobs = _bode_jobs(tmp_path / "figs")
     with canvas.BodeSeries(jobs) as series:
-        series._helper.wait()
+        if series._helper is not None:
+            series._helper.wait()
         paths = series.finish()
     assert paths == [str(job[-1]) for job in jobs]
     assert all(os.path.getsize(p) > 1000 for p in paths)
