@@ -121,12 +121,10 @@ class BodeSeries:
 
     def finish(self) -> list[str]:
         """Every figure's path, in order, once all are drawn."""
-        mine = {}
         with closing(BodeCanvas()) as canvas:
-            for i, job in enumerate(self.jobs):
-                if self._helper is not None and not _claim(Path(self._dir.name), i):
-                    break  # the helper has this one and all after it
-                mine[i] = canvas.draw(*job)
+            # with a helper, from the first figure on until one the helper has (and all after)
+            mine = {} if self._helper is None else _draw_claimed(
+                canvas, self.jobs, range(len(self.jobs)), Path(self._dir.name))
             theirs = self._collect()
             for i, job in enumerate(self.jobs):
                 if i not in mine and i not in theirs:
@@ -190,16 +188,21 @@ def _start_helper(jobs: list[tuple], folder: Path) -> subprocess.Popen:
                             stderr=subprocess.DEVNULL)
 
 
+def _draw_claimed(canvas: BodeCanvas, jobs: list[tuple], order, folder: Path) -> dict:
+    """``{index: path}``: the figures drawn in ``order`` up to the first one claimed already."""
+    drawn = {}
+    for i in order:
+        if not _claim(folder, i):
+            break
+        drawn[i] = canvas.draw(*jobs[i])
+    return drawn
+
+
 def _help(folder: Path) -> dict:
     """The helper's part: from the last figure back, each one it can claim; ``{index: path}``."""
     jobs = pickle.loads((folder / "jobs.pickle").read_bytes())
-    drawn = {}
     with closing(BodeCanvas()) as canvas:
-        for i in range(len(jobs) - 1, -1, -1):
-            if not _claim(folder, i):
-                break
-            drawn[i] = canvas.draw(*jobs[i])
-    return drawn
+        return _draw_claimed(canvas, jobs, range(len(jobs) - 1, -1, -1), folder)
 
 
 if __name__ == "__main__":  # the helper of BodeSeries

@@ -663,8 +663,9 @@ def spmm(A, X, backend: str = "auto") -> np.ndarray:
     MKL is loaded and ``A`` has at least :data:`SPMM_FROM` stored entries (2-5x scipy's
     single-threaded product on 2 cores, measured on the 93k-DOF Galileo system for 4-44
     columns); scipy's ``A @ X`` otherwise, on the rows of ``X`` that ``A`` touches when they are
-    few (a sensor's or a joint's: ``A[:, J] X[J]``). A dense ``A``: ``A @ X``. ``Y`` is C-ordered for a C-ordered ``X`` and
-    F-ordered for an F-ordered one; a complex ``X`` is one product of ``[Re X, Im X]``.
+    few (a sensor's or a joint's: ``A[:, J] X[J]``). A dense ``A``: ``A @ X``. ``Y`` is C-ordered
+    for a C-ordered ``X`` and F-ordered for an F-ordered one; a complex ``X`` is one product of
+    ``[Re X, Im X]``.
     """
     X = np.asarray(X)
     if np.iscomplexobj(X):

@@ -20,12 +20,13 @@ from pathlib import Path
 
 import numpy as np
 
+from reduction.canvas import draw_bodes
 from reduction.damping import parse as parse_damping
 from reduction.export import atomic_text
 from reduction.jsonsafe import dumps
 from reduction.report import check_output, staged, write_study
 from reduction.report.markdown import _fmt, extraneous
-from reduction.report.plots import NAMES, STYLES, config_label, draw_bodes
+from reduction.report.plots import NAMES, STYLES, config_label
 from reduction.settings import DEFAULT_METHODS
 from reduction.study import run_study
 

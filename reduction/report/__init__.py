@@ -19,10 +19,11 @@ from pathlib import Path
 
 from fe import ModelError
 
+from ..canvas import BodeSeries
 from ..export import atomic_text, safe_name, save_model
 from ..jsonsafe import dumps
 from .markdown import markdown
-from .plots import BodeSeries, bode_jobs, config_label, configuration_maps
+from .plots import bode_jobs, config_label, configuration_maps
 from .summary import summary
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..canvas import DPI, BodeCanvas, BodeSeries, _plt, draw_bodes, save  # noqa: F401 (the report's)
+from ..canvas import _plt, save
 
 STYLES = {"pa": ("tab:red", "--"), "epa-system": ("tab:green", "-."),
           "epa-component": ("tab:blue", ":"), "cb": ("tab:purple", (0, (3, 1, 1, 1)))}
@@ -20,13 +20,9 @@ def config_label(config: dict) -> str:
     return "_".join(f"{k}={float(v):g}" for k, v in sorted(config.items())) or "base"
 
 
-def bode_plots(study, out: Path, safe=lambda s: s) -> list[str]:
-    """One PNG per configuration and pair: full order against every method, band shaded."""
-    return draw_bodes(bode_jobs(study, out, safe))
-
-
 def bode_jobs(study, out: Path, safe=lambda s: s) -> list[tuple]:
-    """:func:`bode_plots`' figures as :meth:`BodeCanvas.draw`'s arguments (:class:`BodeSeries`)."""
+    """One figure per configuration and pair, full order against every method, band shaded:
+    :meth:`reduction.canvas.BodeCanvas.draw`'s arguments (:class:`reduction.canvas.BodeSeries`)."""
     system, freqs, band = study.system, study.frf_hz, study.settings.band_hz
     several = len(system.outputs) * len(system.inputs) > 1
     jobs = []
@@ -86,4 +82,3 @@ def configuration_maps(study, out: Path, points: int = 37) -> list[str]:
         fig.tight_layout()
         written.append(save(fig, out / f"configurations_{method}.png"))
     return written
-
