@@ -211,6 +211,10 @@ class DaskSweep(Sweep):
         self.task_s += time.perf_counter() - t0
         return [fo for g in out for fo in g]
 
+    def stream_count(self, jobs: list) -> int:
+        """1: the groups are the cluster's tasks, and the driver holds no factorisation."""
+        return 1
+
     def free(self) -> None:
         """Free every worker's sweep and the scattered system."""
         with contextlib.suppress(Exception):  # a cluster already gone has nothing to free

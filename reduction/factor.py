@@ -213,6 +213,11 @@ def pinned_threads(n: int | None):
             set_mkl_threads(old_mkl)
 
 
+def threads_pinned() -> bool:
+    """Whether the caller runs inside :func:`pinned_threads` (whose counts it must keep)."""
+    return _THREAD_LIMIT is not None
+
+
 _BESIDE = threading.local()  # .on: this thread's solves run beside other threads' solves
 
 
@@ -284,11 +289,13 @@ class Factor:
 
     backend = "none"
     sigma: float | None = None
+    exclusive = False  # a backend whose solves must not overlap (see solve)
 
     def __init__(self, n: int, spd: bool):
         self.n = int(n)
         self.spd = bool(spd)
         self.nnz_factor: int | None = None
+        self._lock = threading.Lock()
 
     def solve(self, b) -> np.ndarray:
         """``x = A^{-1} b`` for ``b`` of shape ``(n,)`` or ``(n, k)`` (one block solve)."""
@@ -296,11 +303,19 @@ class Factor:
         if b.shape[0] != self.n or b.ndim > 2:
             raise ValueError(f"right-hand side of shape {b.shape}, should be ({self.n},) or "
                              f"({self.n}, k)")
-        if b.ndim == 1:
-            return self._solve(b[:, None])[:, 0]
-        if b.shape[1] == 0:
+        if b.ndim == 2 and b.shape[1] == 0:
             return np.zeros_like(b)
-        return self._solve(b)
+        B = b[:, None] if b.ndim == 1 else b
+        if self.exclusive:
+            # one solve at a time: PARDISO's solve phase works in the handle's own buffers, and
+            # two threads solving through one handle at once corrupt each other's columns
+            # (measured: 12 of 60 concurrent pairs wrong, by up to O(1)); solves through
+            # different factors still run side by side
+            with self._lock:
+                X = self._solve(B)
+        else:
+            X = self._solve(B)
+        return X[:, 0] if b.ndim == 1 else X
 
     def _solve(self, b: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -333,6 +348,7 @@ class SuperLUFactor(Factor):
     """
 
     backend = "superlu"
+    exclusive = True
 
     def __init__(self, A, spd: bool = True):
         A = _check_square(A)
@@ -356,6 +372,7 @@ class CholmodFactor(Factor):
     """scikit-sparse CHOLMOD: supernodal ``P A P^T = L L^T`` (``spd=False``: ``L D L^T``)."""
 
     backend = "cholmod"
+    exclusive = True
 
     def __init__(self, A, spd: bool = True):
         A = _check_square(A)
@@ -506,6 +523,7 @@ class PardisoFactor(Factor):
     """
 
     backend = "pardiso"
+    exclusive = True
 
     def __init__(self, A, spd: bool = True, threads: int | None = None,
                  solve_threads: int | None = None):

@@ -122,7 +122,8 @@ def full_order_sweep(system: System, s: Settings, progress=None, shift=None,
     make = sweep_factory or Sweep
     sweep = make(system, s, len(designs) + len(evals), shift=shift)
     try:
-        return (sweep.run(designs, True, progress), sweep.run(evals, False, progress), sweep)
+        d, e = sweep.run_all([(designs, True), (evals, False)], progress)
+        return d, e, sweep
     finally:
         sweep.free()
 

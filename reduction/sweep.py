@@ -18,6 +18,22 @@ one block up front), only on the others of its group: :meth:`Sweep.run` takes th
 :class:`reduction.distributed.DaskSweep` runs the same groups as Dask tasks and gets the serial
 run's bits at the same thread counts.
 
+**Streams.** On a machine of several cores, :meth:`Sweep.run_all` runs the groups on
+:meth:`Sweep.stream_count` concurrent threads, each on one core's worth of threads (inside
+:func:`reduction.factor.pinned_threads`). At ``medium`` a component's solve does not get faster on
+a second thread (the same bits and the same time on one and two), and a solve through one
+factor cannot be split (its handle allows one solve at a time, :attr:`reduction.factor.Factor.
+exclusive`): with one group at a time a core waits whenever the rotor's factor is being
+streamed. Two streams keep both busy: one stream's eigensolve (products and dense work) runs
+beside the other's statics and zeros (solves). Each configuration takes longer than alone (the
+two share the memory bandwidth and take turns at the rotor's factor), the sweep less: at
+``medium`` the 23 configurations after the first took 35.0 and 30.4 s on one stream, 30.0 and
+26.6 s on two (alternating runs). The components are factorised, and the warm start built, before the streams start, on every core.
+A configuration's bits then depend on its group and on the per-stream thread count only, never
+on the timing: the same as a serial run inside ``pinned_threads(1)`` (tested). Under pinned
+threads (``epa reduce --threads``, a Dask worker) or with ``EPA_SWEEP_STREAMS=1`` the groups run
+one at a time, as before.
+
     >>> sweep = Sweep(system, settings_of(system))              # doctest: +SKIP
     >>> fulls = sweep.run(system.design_configurations())       # doctest: +SKIP
 """
@@ -25,7 +41,9 @@ run's bits at the same thread counts.
 from __future__ import annotations
 
 import gc
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -34,7 +52,7 @@ import scipy.sparse as sp
 from fe import ModelError
 
 from . import coupled, eigen, projection, response, selection, statics
-from .factor import spmm
+from .factor import cpu_count, pinned_threads, spmm, threads_pinned
 from .lockstep import Lockstep
 from .remainder import RemainderBasis
 from .settings import WARM_DOFS, WARM_FROM, Settings
@@ -43,6 +61,11 @@ from .warmstart import ComponentModeStart
 
 VANISHING = 1e-6  # a gain below this fraction of its Cauchy-Schwarz bound vanishes
 WARM_TOL = 1e-9  # the warm start's convergence (reduction.eigen._subspace; and the Lanczos it falls back to)
+STREAMS = 2  # concurrent groups of a sweep (module text), at most one per core
+# dense n x COLUMNS_IN_FLIGHT doubles a configuration holds at most while it runs (modes, their
+# products, the remainder's Krylov basis; measured peak at `medium`, with a margin): streams
+# start only when every group in flight fits in half the memory available
+COLUMNS_IN_FLIGHT = 600
 
 
 @dataclass
@@ -219,6 +242,67 @@ class Sweep:
     def run(self, configs: list[dict], design: bool = True, progress=None) -> list[FullOrder]:
         """:meth:`full_orders` of every one of :meth:`groups`, in order."""
         return [fo for g in self.groups(configs) for fo in self.full_orders(g, design, progress)]
+
+    def run_all(self, batches: list[tuple[list[dict], bool]], progress=None) -> list:
+        """``[run(configs, design) for configs, design in batches]``, every batch's groups on
+        :meth:`stream_count` concurrent streams (module text); the results in order."""
+        jobs = [(g, design) for configs, design in batches for g in self.groups(configs)]
+        k = self.stream_count(jobs)
+        first = self._prepare(jobs[0][0][0]) if k > 1 else {}
+        if k < 2 or self.parts is None:  # (no shared factors after all: one at a time)
+            out = [self.run(configs, design, progress) for configs, design in batches]
+            if first and out[0]:
+                out[0][0].timings_s.update(first)
+            return out
+        with pinned_threads(max(1, cpu_count() // k)):
+            pool = ThreadPoolExecutor(k, thread_name_prefix="sweep-stream")
+            try:
+                done = list(pool.map(lambda job: self.full_orders(job[0], job[1], progress),
+                                     jobs))
+            finally:  # an error (or Ctrl-C) stops the groups not yet started
+                pool.shutdown(wait=True, cancel_futures=True)
+        done[0][0].timings_s.update(first)
+        out, it = [], iter(done)
+        for configs, _ in batches:
+            out.append([fo for _ in self.groups(configs) for fo in next(it)])
+        return out
+
+    def stream_count(self, jobs: list) -> int:
+        """Concurrent streams for ``jobs`` (groups): :data:`STREAMS` (``EPA_SWEEP_STREAMS`` if
+        set), at most one per core and per group; 1 under :func:`reduction.factor.
+        pinned_threads`, for a sweep that does not share its factors, or when the groups in flight
+        would not fit in half the memory available (:data:`COLUMNS_IN_FLIGHT`)."""
+        text = os.environ.get("EPA_SWEEP_STREAMS", "").strip()
+        try:
+            k = int(text) if text else STREAMS
+        except ValueError:
+            raise ValueError(f"EPA_SWEEP_STREAMS={text!r}: expected a whole number of "
+                             "concurrent groups (1: one at a time)") from None
+        k = min(k, cpu_count(), len(jobs))
+        if k < 2 or threads_pinned() or self.configurations < 2:
+            return 1
+        p = self.system.p  # (the assembled n is p less a few slaves)
+        if p <= self.dense_below or self.parts is None and self.tried:
+            return 1
+        free = _available_bytes()  # None (no /proc/meminfo): unknown, so one at a time
+        need = k * self.group * p * COLUMNS_IN_FLIGHT * 8
+        return k if free is not None and need <= 0.5 * free else 1
+
+    def _prepare(self, config: dict) -> dict:
+        """Factorise the components and build the warm start at ``config`` before the streams
+        start (on every core, once); their times, for the first configuration's timings."""
+        asm = self.assemble(config)
+        if not self._scale_checked:  # (a NaN stops here, before any factorisation)
+            eigen.check_scale(sp.csr_matrix(asm.K), sp.csr_matrix(asm.M))
+            self._scale_checked = True
+        fresh = not self.tried
+        self.factor(asm)
+        if self.parts is None:
+            return {}
+        t = {"factorisation": self.factorisation_s} if fresh else {}
+        if self.start is None and self.warm_start(asm) is not None:
+            t["warm_start"] = self.start_s
+        return t
 
     def full_order(self, config: dict, design: bool = True, progress=None) -> FullOrder:
         """Assemble, solve modes, pseudo-static gain, MIC selection, FRF and zeros at one angle."""
@@ -430,6 +514,18 @@ class Sweep:
         md.Phi = md.Phi[:, keep] if fo.design else None
         md.omega2 = md.omega2[keep]
         fo.selected_local = np.arange(md.n_rigid, len(keep))
+
+
+def _available_bytes() -> int | None:
+    """``MemAvailable`` of ``/proc/meminfo`` in bytes, or ``None`` where there is none."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
 
 
 def _solve_many(factors, B) -> list:

@@ -11,6 +11,7 @@ import functools
 import json
 import re
 import sys
+import threading
 
 import numpy as np
 import pytest
@@ -19,7 +20,7 @@ from models import spacecraft
 from fe import ModelError
 from reduction import distributed
 from reduction.cli import main
-from reduction.factor import pinned_threads
+from reduction.factor import cpu_count, pinned_threads
 from reduction.settings import settings_of
 from reduction.study import full_order_sweep
 from reduction.sweep import Sweep
@@ -63,6 +64,39 @@ def test_a_configuration_gives_the_same_bits_whatever_ran_before_it(craft, solve
     if solver == "warm":  # warm-started from the synthesis, not Lanczos
         assert forward.start is not None and forward.start.info["rotor"]["modes"] > 0
         assert all(fo.modes.method == "subspace" for fo in ahead)
+
+
+@pytest.mark.parametrize("solver", ["lanczos", "warm"])
+def test_a_sweep_on_two_streams_gives_the_bits_of_one_stream_at_one_thread(craft, solver,
+                                                                           monkeypatch):
+    if cpu_count() < 2:
+        pytest.skip("streams need two cores")
+    s = settings_of(craft, {"eigensolver": solver})
+    threads = []
+
+    class Recorded(Sweep):
+        def full_orders(self, configs, design=True, progress=None):
+            threads.append((threading.current_thread().name, cpu_count()))
+            return super().full_orders(configs, design, progress)
+
+    factory = functools.partial(Recorded, group=2)
+    jobs = [([{"clock": 0.0}], True)] * 2
+    with pinned_threads(1):  # pinned: one group at a time, on this thread
+        designs, evals, sweep = full_order_sweep(craft, s, sweep_factory=factory)
+        assert sweep.stream_count(jobs) == 1
+    assert {name for name, _ in threads} == {threading.current_thread().name}
+    threads.clear()
+    monkeypatch.setenv("EPA_SWEEP_STREAMS", "2")
+    s_designs, s_evals, sweep = full_order_sweep(craft, s, sweep_factory=factory)
+    # the 4 designs and 2 evaluations are 3 groups of 2, on two stream threads of one thread each
+    assert len(threads) == 3 and all(name.startswith("sweep-stream") for name, _ in threads)
+    assert {count for _, count in threads} == {1}
+    for a, b in zip(designs + evals, s_designs + s_evals, strict=True):
+        _same_bits(a, b)
+    # the components were factorised before the streams, and the first configuration says so
+    assert s_designs[0].timings_s["factorisation"] == sweep.factorisation_s > 0
+    monkeypatch.setenv("EPA_SWEEP_STREAMS", "1")
+    assert sweep.stream_count(jobs) == 1
 
 
 @pytest.mark.parametrize("solver", ["lanczos", "warm"])

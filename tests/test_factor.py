@@ -384,3 +384,35 @@ def test_spmm_of_a_few_touched_rows_equals_the_full_product(fmt):
         assert Y.shape == (3, 7)
         assert np.max(np.abs(Y - H.toarray() @ Xk)) <= 1e-14 * np.max(np.abs(Xk))
     assert np.array_equal(fac.spmm(sp.csr_matrix((2, 4000)), X), np.zeros((2, 7)))
+
+
+def _laplacian_3d(m: int) -> sp.csr_matrix:
+    """The 7-point Laplacian on an m^3 grid plus a small shift: SPD, m^3 DOFs, a wide factor."""
+    T = sp.diags([-np.ones(m - 1), 2.0 * np.ones(m), -np.ones(m - 1)], [-1, 0, 1])
+    I = sp.identity(m)
+    A = sp.kron(sp.kron(T, I), I) + sp.kron(sp.kron(I, T), I) + sp.kron(sp.kron(I, I), T)
+    return (A + 1e-3 * sp.identity(m**3)).tocsr()
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_solves_from_several_threads_through_one_factor_give_the_serial_bits(backend):
+    """Threads solving through one factor at once (a sweep's streams share the components'
+    factors) get the bits of one solve after another: without the factor's lock PARDISO's
+    concurrent solves through one handle corrupted 12 of 60 pairs at 72k DOFs."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    F = factorize(_laplacian_3d(24), backend=backend)
+    assert F.exclusive
+    rng = np.random.default_rng(5)
+    blocks = [rng.standard_normal((F.n, int(k))) for k in rng.integers(1, 12, size=16)]
+    with fac.solves_beside_others():  # one thread a solve, as a stream's
+        serial = [F.solve(b) for b in blocks]
+
+    def beside(b):
+        with fac.solves_beside_others():
+            return F.solve(b)
+
+    with ThreadPoolExecutor(4) as pool:
+        for _ in range(3):
+            for x, y in zip(serial, pool.map(beside, blocks), strict=True):
+                assert np.array_equal(x, y)
