@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -24,6 +25,7 @@ import numpy as np
 from . import compare as cmp
 from . import eigen, statics
 from .compare import Comparison
+from .factor import cpu_count, pinned_threads
 from .model import ReducedModel, file_hashes
 from .reductors import REDUCTORS
 from .settings import (
@@ -128,18 +130,42 @@ def full_order_sweep(system: System, s: Settings, progress=None, shift=None,
         sweep.free()
 
 
+# the reductions' usual cost, largest first (Craig-Bampton factorises and solves the interiors)
+_COST_ORDER = ("cb", "epa-component", "epa-system", "pa")
+
+
 def reduce_all(system, s: Settings, designs, sweep, timings, progress=None) -> dict:
-    """One :class:`ReducedModel` per method (timed as ``reduce_<method>``)."""
+    """One :class:`ReducedModel` per method (timed as ``reduce_<method>``).
+
+    The methods are independent: where the sweep allows streams
+    (:meth:`reduction.sweep.Sweep.side_by_side`), two run at once on one thread each (inside
+    :func:`reduction.factor.pinned_threads`), the costliest first; each model then has the bits
+    of a serial reduction at one thread, whatever the timing.
+    """
     proj_fo = projection_configuration(system, s, designs)
     prov = provenance(system, s, designs)
-    models = {}
-    for method in s.methods:
+
+    def reduce(method):
         t1 = time.perf_counter()
-        models[method] = REDUCTORS[method](system, s, sweep, prov).reduce(designs, proj_fo)
-        timings[f"reduce_{method}"] = time.perf_counter() - t1
+        model = REDUCTORS[method](system, s, sweep, prov).reduce(designs, proj_fo)
+        dt = time.perf_counter() - t1
         if progress:
             progress(f"{method}: component sizes "
-                     + ", ".join(f"{n} {b['dofs']}" for n, b in models[method].bases.items()))
+                     + ", ".join(f"{n} {b['dofs']}" for n, b in model.bases.items()))
+        return model, dt
+
+    k = sweep.side_by_side(len(s.methods)) if sweep is not None else 1
+    if k < 2:
+        done = {m: reduce(m) for m in s.methods}
+    else:
+        order = sorted(s.methods, key=lambda m: _COST_ORDER.index(m) if m in _COST_ORDER
+                       else -1)
+        with pinned_threads(max(1, cpu_count() // k)), \
+                ThreadPoolExecutor(k, thread_name_prefix="reduce") as pool:
+            done = dict(zip(order, pool.map(reduce, order), strict=True))
+    models = {}
+    for method in s.methods:
+        models[method], timings[f"reduce_{method}"] = done[method]
     return models
 
 

@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import gc
 import os
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -149,6 +150,7 @@ class Sweep:
         self.tried = False
         self.factorisation_s = 0.0
         self._attachment: dict = {}
+        self._attachment_lock = threading.Lock()
         self._stacked_mass = None
         self.start = None  # reduction.warmstart.ComponentModeStart, with the factorisations
         self._scale_checked = False
@@ -196,9 +198,11 @@ class Sweep:
         """``P^T S P F_a`` of component ``name``, once per sweep: it depends on the component and
         its interface and input loads only, so every method and study of the sweep shares it
         (:func:`reduction.projection.attachment_flexibility`)."""
-        if name not in self._attachment:
-            self._attachment[name] = projection.attachment_flexibility(self.system, name, F_a)
-        return self._attachment[name]
+        with self._attachment_lock:  # (reductions running side by side: computed once)
+            if name not in self._attachment:
+                self._attachment[name] = projection.attachment_flexibility(self.system, name,
+                                                                           F_a)
+            return self._attachment[name]
 
     def warm_start(self, asm: Assembled):
         """The sweep's :class:`reduction.warmstart.ComponentModeStart` (built with the shared
@@ -267,18 +271,23 @@ class Sweep:
             out.append([fo for _ in self.groups(configs) for fo in next(it)])
         return out
 
+    def side_by_side(self, tasks: int) -> int:
+        """Concurrent streams for ``tasks`` independent pieces of work on this sweep's model
+        (the reductions of :func:`reduction.study.reduce_all`): as :meth:`stream_count`, each
+        piece holding up to :data:`COLUMNS_IN_FLIGHT` dense columns of the stacked size."""
+        k = min(_streams_setting(), cpu_count(), tasks)
+        if k < 2 or threads_pinned():
+            return 1
+        free = _available_bytes()
+        need = k * self.system.p * COLUMNS_IN_FLIGHT * 8
+        return k if free is not None and need <= 0.5 * free else 1
+
     def stream_count(self, jobs: list) -> int:
         """Concurrent streams for ``jobs`` (groups): :data:`STREAMS` (``EPA_SWEEP_STREAMS`` if
         set), at most one per core and per group; 1 under :func:`reduction.factor.
         pinned_threads`, for a sweep that does not share its factors, or when the groups in flight
         would not fit in half the memory available (:data:`COLUMNS_IN_FLIGHT`)."""
-        text = os.environ.get("EPA_SWEEP_STREAMS", "").strip()
-        try:
-            k = int(text) if text else STREAMS
-        except ValueError:
-            raise ValueError(f"EPA_SWEEP_STREAMS={text!r}: expected a whole number of "
-                             "concurrent groups (1: one at a time)") from None
-        k = min(k, cpu_count(), len(jobs))
+        k = min(_streams_setting(), cpu_count(), len(jobs))
         if k < 2 or threads_pinned() or self.configurations < 2:
             return 1
         p = self.system.p  # (the assembled n is p less a few slaves)
@@ -514,6 +523,16 @@ class Sweep:
         md.Phi = md.Phi[:, keep] if fo.design else None
         md.omega2 = md.omega2[keep]
         fo.selected_local = np.arange(md.n_rigid, len(keep))
+
+
+def _streams_setting() -> int:
+    """``EPA_SWEEP_STREAMS``, else :data:`STREAMS`."""
+    text = os.environ.get("EPA_SWEEP_STREAMS", "").strip()
+    try:
+        return int(text) if text else STREAMS
+    except ValueError:
+        raise ValueError(f"EPA_SWEEP_STREAMS={text!r}: expected a whole number of concurrent "
+                         "streams (1: one thing at a time)") from None
 
 
 def _available_bytes() -> int | None:

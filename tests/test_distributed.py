@@ -99,6 +99,37 @@ def test_a_sweep_on_two_streams_gives_the_bits_of_one_stream_at_one_thread(craft
     assert sweep.stream_count(jobs) == 1
 
 
+def test_reductions_side_by_side_give_the_bits_of_one_at_a_time_at_one_thread(craft,
+                                                                              monkeypatch):
+    if cpu_count() < 2:
+        pytest.skip("side by side needs two cores")
+    from reduction import study as st
+
+    over = {"methods": ["pa", "epa-system", "epa-component", "cb"]}
+    names = []
+    real = st.REDUCTORS["cb"]
+
+    class Recorded(real):
+        def reduce(self, *a, **k):
+            names.append((threading.current_thread().name, cpu_count()))
+            return super().reduce(*a, **k)
+
+    monkeypatch.setitem(st.REDUCTORS, "cb", Recorded)
+    with pinned_threads(1):
+        one = st.run_study(craft, over)
+    monkeypatch.setenv("EPA_SWEEP_STREAMS", "2")
+    two = st.run_study(craft, over)
+    assert names[0][0] == threading.current_thread().name
+    assert names[1][0].startswith("reduce") and names[1][1] == 1  # beside the others
+    for m in over["methods"]:
+        a, b = one.models[m], two.models[m]
+        assert a.components.keys() == b.components.keys()
+        for name, ca in a.components.items():
+            cb = b.components[name]
+            assert np.array_equal(ca.K, cb.K) and np.array_equal(ca.M, cb.M), (m, name)
+            assert np.array_equal(ca.V, cb.V), (m, name)
+
+
 @pytest.mark.parametrize("solver", ["lanczos", "warm"])
 def test_dask_sweep_with_two_workers_is_bit_identical_to_the_serial_run(craft, solver):
     pytest.importorskip("distributed")
