@@ -78,7 +78,8 @@ def main(argv=None) -> None:
               f"{r['responses_s']:.1f} | {r['wall_s']:.1f} | {r['cpu_s']:.1f} | "
               f"{r['peak_gib']:.2f} |", flush=True)
     (base / "scaling.json").write_text(json.dumps(rows, indent=1))
-    print(f"\n(times in seconds, summed over configurations; outputs in {base})")
+    print(f"\n(times in seconds, summed over configurations: on two sweep streams two run at "
+          f"once, so the sums may exceed the wall time; outputs in {base})")
 
 
 if __name__ == "__main__":
