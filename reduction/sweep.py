@@ -20,19 +20,22 @@ run's bits at the same thread counts.
 
 **Streams.** On a machine of several cores, :meth:`Sweep.run_all` runs the groups on
 :meth:`Sweep.stream_count` concurrent threads, each on one core's worth of threads (inside
-:func:`reduction.factor.pinned_threads`). At ``medium`` a component's solve does not get faster on
-a second thread (the same bits and the same time on one and two), and a solve through one
-factor cannot be split (its handle allows one solve at a time, :attr:`reduction.factor.Factor.
-exclusive`): with one group at a time a core waits whenever the rotor's factor is being
-streamed. Two streams keep both busy: one stream's eigensolve (products and dense work) runs
-beside the other's statics and zeros (solves). Each configuration takes longer than alone (the
-two share the memory bandwidth and take turns at the rotor's factor), the sweep less: at
-``medium`` the 23 configurations after the first took 35.0 and 30.4 s on one stream, 30.0 and
-26.6 s on two (alternating runs). The components are factorised, and the warm start built, before the streams start, on every core.
-A configuration's bits then depend on its group and on the per-stream thread count only, never
-on the timing: the same as a serial run inside ``pinned_threads(1)`` (tested). Under pinned
-threads (``epa reduce --threads``, a Dask worker) or with ``EPA_SWEEP_STREAMS=1`` the groups run
-one at a time, as before.
+:func:`reduction.factor.pinned_threads`). At ``medium`` a component's solve gets nothing from a
+second thread (the same bits and the same time on one and two), and a solve through one factor
+cannot be split (its handle allows one solve at a time:
+:attr:`reduction.factor.Factor.exclusive`), so with one group at a time a core waits whenever
+the rotor's factor is streamed. Two streams keep both busy: one stream's eigensolves (products,
+dense Rayleigh-Ritz) run beside the other's statics and zeros (solves). Each configuration takes
+longer than alone (the two share the memory bandwidth and take turns at the rotor's factor), the
+sweep less: at ``medium`` the 23 configurations after the first took 35.0 and 30.4 s on one
+stream, 30.0 and 26.6 s on two (alternating runs). The components are factorised, and the warm
+start built, before the streams start, on every core. A configuration's bits then depend on its
+group and on the per-stream thread count only, never on the timing: the same as a serial run
+inside ``pinned_threads(1)`` (tested). Under pinned threads (``epa reduce --threads``, a Dask
+worker), with ``EPA_SWEEP_STREAMS=1``, or when the groups in flight would not fit in half the
+available memory (:data:`COLUMNS_IN_FLIGHT`), the groups run one at a time, as before.
+:meth:`Sweep.side_by_side` applies the same rule to the reductions
+(:func:`reduction.study.reduce_all`).
 
     >>> sweep = Sweep(system, settings_of(system))              # doctest: +SKIP
     >>> fulls = sweep.run(system.design_configurations())       # doctest: +SKIP
