@@ -416,3 +416,27 @@ def test_solves_from_several_threads_through_one_factor_give_the_serial_bits(bac
         for _ in range(3):
             for x, y in zip(serial, pool.map(beside, blocks), strict=True):
                 assert np.array_equal(x, y)
+
+
+@pytest.mark.parametrize("case", ["shell", "empty rows", "unsorted duplicates", "empty"])
+def test_upper_triangle_is_scipys_triu_bit_for_bit(pencil, case):
+    K, M = pencil
+    if case == "shell":
+        A = shifted(K, M, -1e4)
+    elif case == "empty rows":  # rows (and a last row) with nothing stored
+        A = sp.random(40, 40, density=0.1, random_state=3, format="csr")
+        A = (A + A.T).tolil()
+        A[[0, 7, 8, 39], :] = 0
+        A = A.tocsr()
+        A.eliminate_zeros()
+    elif case == "unsorted duplicates":  # row 0 stores (0, 2) before (0, 0); row 1 (1, 2) twice
+        A = sp.csr_matrix((np.r_[1.0, 2.0, 3.0, 4.0], np.r_[2, 0, 2, 2], np.r_[0, 2, 4, 4]),
+                          shape=(3, 3))
+        assert not A.has_canonical_format
+    else:
+        A = sp.csr_matrix((5, 5))
+    U, V = fac.upper_triangle(A), sp.triu(A, format="csr")
+    V.sum_duplicates()
+    assert U.has_canonical_format
+    for a, b in ((U.indptr, V.indptr), (U.indices, V.indices), (U.data, V.data)):
+        assert np.array_equal(a, b)
