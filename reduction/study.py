@@ -124,7 +124,10 @@ def full_order_sweep(system: System, s: Settings, progress=None, shift=None,
     make = sweep_factory or Sweep
     sweep = make(system, s, len(designs) + len(evals), shift=shift)
     try:
-        d, e = sweep.run_all([(designs, True), (evals, False)], progress)
+        if hasattr(sweep, "run_all"):  # (a sweep of its own with run only: one batch each)
+            d, e = sweep.run_all([(designs, True), (evals, False)], progress)
+        else:
+            d, e = sweep.run(designs, True, progress), sweep.run(evals, False, progress)
         return d, e, sweep
     finally:
         sweep.free()
@@ -154,7 +157,7 @@ def reduce_all(system, s: Settings, designs, sweep, timings, progress=None) -> d
                      + ", ".join(f"{n} {b['dofs']}" for n, b in model.bases.items()))
         return model, dt
 
-    k = sweep.side_by_side(len(s.methods)) if sweep is not None else 1
+    k = sweep.side_by_side(len(s.methods)) if hasattr(sweep, "side_by_side") else 1
     if k < 2:
         done = {m: reduce(m) for m in s.methods}
     else:
