@@ -257,10 +257,7 @@ class Sweep:
         k = self.stream_count(jobs)
         first = self._prepare(jobs[0][0][0]) if k > 1 else {}
         if k < 2 or self.parts is None:  # (no shared factors after all: one at a time)
-            out = [self.run(configs, design, progress) for configs, design in batches]
-            if first and out[0]:
-                out[0][0].timings_s.update(first)
-            return out
+            return [self.run(configs, design, progress) for configs, design in batches]
         with pinned_threads(max(1, cpu_count() // k)):
             pool = ThreadPoolExecutor(k, thread_name_prefix="sweep-stream")
             try:
@@ -278,27 +275,31 @@ class Sweep:
         """Concurrent streams for ``tasks`` independent pieces of work on this sweep's model
         (the reductions of :func:`reduction.study.reduce_all`): as :meth:`stream_count`, each
         piece holding up to :data:`COLUMNS_IN_FLIGHT` dense columns of the stacked size."""
+        return self._streams(tasks, COLUMNS_IN_FLIGHT)
+
+    def stream_count(self, jobs: list) -> int:
+        """Concurrent streams for ``jobs`` (groups): :data:`STREAMS` (``EPA_SWEEP_STREAMS`` if
+        set), at most one per core and per group; 1 under
+        :func:`reduction.factor.pinned_threads`, for a sweep that does not share its factors, or
+        when the groups in flight would not fit in half the memory available
+        (:data:`COLUMNS_IN_FLIGHT`)."""
+        k = self._streams(len(jobs), self.group * COLUMNS_IN_FLIGHT)
+        # (the assembled n is p less a few slaves: p tells whether the factors are shared)
+        if self.configurations < 2 or self.system.p <= self.dense_below or \
+                self.parts is None and self.tried:
+            return 1
+        return k
+
+    def _streams(self, tasks: int, columns: int) -> int:
+        """:data:`STREAMS` (``EPA_SWEEP_STREAMS`` if set), at most one per core and per task;
+        1 under pinned threads, or when that many tasks of ``columns`` dense columns of the
+        stacked size each would not fit in half the memory available (unknown, without
+        ``/proc/meminfo``: 1)."""
         k = min(_streams_setting(), cpu_count(), tasks)
         if k < 2 or threads_pinned():
             return 1
         free = _available_bytes()
-        need = k * self.system.p * COLUMNS_IN_FLIGHT * 8
-        return k if free is not None and need <= 0.5 * free else 1
-
-    def stream_count(self, jobs: list) -> int:
-        """Concurrent streams for ``jobs`` (groups): :data:`STREAMS` (``EPA_SWEEP_STREAMS`` if
-        set), at most one per core and per group; 1 under :func:`reduction.factor.
-        pinned_threads`, for a sweep that does not share its factors, or when the groups in flight
-        would not fit in half the memory available (:data:`COLUMNS_IN_FLIGHT`)."""
-        k = min(_streams_setting(), cpu_count(), len(jobs))
-        if k < 2 or threads_pinned() or self.configurations < 2:
-            return 1
-        p = self.system.p  # (the assembled n is p less a few slaves)
-        if p <= self.dense_below or self.parts is None and self.tried:
-            return 1
-        free = _available_bytes()  # None (no /proc/meminfo): unknown, so one at a time
-        need = k * self.group * p * COLUMNS_IN_FLIGHT * 8
-        return k if free is not None and need <= 0.5 * free else 1
+        return k if free is not None and k * self.system.p * columns * 8 <= 0.5 * free else 1
 
     def _prepare(self, config: dict) -> dict:
         """Factorise the components and build the warm start at ``config`` before the streams

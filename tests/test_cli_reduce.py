@@ -93,6 +93,16 @@ def test_unknown_method_is_exit_2_and_writes_nothing(model_dir, tmp_path, capsys
     assert not (out / "summary.json").exists()
 
 
+def test_a_sweep_stream_count_not_a_number_is_exit_2_and_writes_nothing(model_dir, tmp_path,
+                                                                          capsys, monkeypatch):
+    monkeypatch.setenv("EPA_SWEEP_STREAMS", "two")
+    out = tmp_path / "bad"
+    code = main(["reduce", str(model_dir / "system.toml"), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "EPA_SWEEP_STREAMS='two'" in err and "whole number" in err
+    assert not out.exists()
+
+
 def test_projection_not_a_design_angle_is_exit_2(model_dir, tmp_path, capsys):
     code = main(["reduce", str(model_dir / "system.toml"), "--out", str(tmp_path / "x"),
                  "--projection", "clock=45"])
