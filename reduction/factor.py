@@ -335,7 +335,7 @@ def upper_triangle(A) -> sp.csr_matrix:
 
     A row's entries with ``j >= i`` are kept where they are, so the result needs no sort when
     ``A`` is canonical (a copy is made canonical first otherwise). On the 1e6-DOF benchmark
-    shell (49 million entries) 0.2 s against scipy's 1.8 s, bit for bit the same matrix.
+    shell (49 million entries) 0.4 s against scipy's 1.1-1.8 s, bit for bit the same matrix.
     """
     A = sp.csr_matrix(A)
     if not A.has_canonical_format:
@@ -551,7 +551,7 @@ class PardisoFactor(Factor):
         A = _check_square(A)
         super().__init__(A.shape[0], spd)
         set_mkl_threads(threads)
-        self._solve_threads = int(solve_threads or os.environ.get("EPA_SOLVE_THREADS", 0) or 0)
+        self.solve_threads = solve_threads or os.environ.get("EPA_SOLVE_THREADS", 0)
         n = self.n
         U = upper_triangle(A)
         first = U.indices[np.minimum(U.indptr[:-1], max(U.nnz - 1, 0))] if U.nnz else U.indptr[:-1]
