@@ -54,8 +54,6 @@ magnitudes make it meaningless in floating point (``E = 1e-300``).
 
 from __future__ import annotations
 
-import contextlib
-import os
 import sys
 import time
 import warnings
@@ -66,7 +64,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .factor import Factor, blas_threads, factorize, spmm, tall
+from .factor import Factor, factorize, spmm, tall
 
 
 class RigidBodyCountError(RuntimeError):
@@ -741,69 +739,63 @@ def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, re
     info: dict = {}
     failed = None
     MX = None  # M X from the solver's own product, where it has one
-    # MKL's threads and OpenBLAS's fought over the cores between multithreaded solves (ANCHORS):
-    # one BLAS thread beside a factor that solves on several (a PARDISO factor alone does, on
-    # every core). With idle threads that sleep (reduction.IDLE_THREADS) it no longer matters:
-    # the 1e6-DOF benchmark took 52.0 and 58.0 s with two BLAS threads, 53.9 and 54.9 s with one
-    threaded = max(getattr(factor, "solve_threads", 1),
-                   int(os.environ.get("EPA_SOLVE_THREADS", 1) or 1)) > 1
-    threads = blas_threads(1) if method in ("lanczos", "arpack", "subspace") and threaded else \
-        contextlib.nullcontext()
-    with threads:
-        if method == "subspace":  # a close start: a few block iterations, Lanczos if they fail
-            t = time.perf_counter()
-            theta, X, MX, info = _subspace(factor, M, start, count, sigma=sigma, tol=tol,
-                                           max_iter=max_restarts, deflate=deflate,
-                                           start_m=start_m, verbose=verbose)
-            timings["eigensolve"] = time.perf_counter() - t
-            if not info["converged"]:
-                _log(verbose, f"subspace iteration did not converge in {info['iterations']} "
-                              "steps: block Lanczos")
-                method, refine_steps, failed, MX = "lanczos", 1, info, None
-        if method in ("lanczos", "arpack"):
-            if factor is None:
-                _log(verbose, f"factorising K - sigma M, n = {n}, sigma = {sigma:.6g}")
-                t = time.perf_counter()
-                factor = factorize(K - sigma * M, backend=backend, spd=True)
-                factor.sigma = sigma
-                timings["factorisation"] = time.perf_counter() - t
-                _log(verbose, f"{factor.backend}: {timings['factorisation']:.2f} s, "
-                              f"{factor.nnz_factor} factor entries")
-            t = time.perf_counter()
-            if method == "lanczos":
-                p = block or (8 if count < 40 else 16)
-                mb = max_basis or 2 * count + 8 * p
-                theta, X, info = _block_lanczos(factor, M, count, block=p, tol=tol, max_basis=mb,
-                                                max_restarts=max_restarts, verbose=verbose,
-                                                seed=seed)
-            else:
-                theta, X, info = _arpack(factor, K, M, count, sigma, tol=tol * 1e-2, seed=seed)
-            timings["eigensolve"] = time.perf_counter() - t
-            if failed is not None:
-                info["subspace"] = failed
-            omega2 = sigma + 1.0 / theta
-        elif method == "subspace":
-            omega2 = sigma + 1.0 / theta
-            refine_steps = 0  # its last step was an inverse iteration of the whole block
-        elif method == "dense":
-            t = time.perf_counter()
-            omega2, X = _dense_shift_invert(K, M, count, sigma)
-            timings["eigensolve"] = time.perf_counter() - t
-        else:
-            t = time.perf_counter()
-            if not user_shift:  # the factorisation's default is far too small a shift here
-                sigma = -1e-5 * max_eigenvalue_bound(K, M)
-            omega2, X, info = _lobpcg(K, M, count, sigma, near_null, maxiter,
-                                      0.1 * residual_tol, seed, verbose)
-            timings["eigensolve"] = time.perf_counter() - t
+    # numpy's products run on every core here (also beside a factor solving on several: with
+    # idle threads that sleep, reduction.IDLE_THREADS, one BLAS thread gained nothing: the 1e6
+    # benchmark took 70.3 and 59.6 s with numpy's threads, 90.7 and 61.5 s with one)
+    if method == "subspace":  # a close start: a few block iterations, Lanczos if they fail
         t = time.perf_counter()
-        refine_with = factor if method != "dense" else "exact"
-        omega2, X, n_rigid, res, floor, rho = _finish(K, M, omega2, X, rigid_tol=rigid_tol,
-                                                      factor=refine_with,
-                                                      refine_steps=refine_steps, MX=MX)
-        timings["refine"] = time.perf_counter() - t
-        if factor is not None:
-            info["finish_solves"] = refine_steps * count
+        theta, X, MX, info = _subspace(factor, M, start, count, sigma=sigma, tol=tol,
+                                       max_iter=max_restarts, deflate=deflate,
+                                       start_m=start_m, verbose=verbose)
+        timings["eigensolve"] = time.perf_counter() - t
+        if not info["converged"]:
+            _log(verbose, f"subspace iteration did not converge in {info['iterations']} "
+                          "steps: block Lanczos")
+            method, refine_steps, failed, MX = "lanczos", 1, info, None
+    if method in ("lanczos", "arpack"):
+        if factor is None:
+            _log(verbose, f"factorising K - sigma M, n = {n}, sigma = {sigma:.6g}")
+            t = time.perf_counter()
+            factor = factorize(K - sigma * M, backend=backend, spd=True)
+            factor.sigma = sigma
+            timings["factorisation"] = time.perf_counter() - t
+            _log(verbose, f"{factor.backend}: {timings['factorisation']:.2f} s, "
+                          f"{factor.nnz_factor} factor entries")
+        t = time.perf_counter()
+        if method == "lanczos":
+            p = block or (8 if count < 40 else 16)
+            mb = max_basis or 2 * count + 8 * p
+            theta, X, info = _block_lanczos(factor, M, count, block=p, tol=tol, max_basis=mb,
+                                            max_restarts=max_restarts, verbose=verbose,
+                                            seed=seed)
+        else:
+            theta, X, info = _arpack(factor, K, M, count, sigma, tol=tol * 1e-2, seed=seed)
+        timings["eigensolve"] = time.perf_counter() - t
+        if failed is not None:
+            info["subspace"] = failed
+        omega2 = sigma + 1.0 / theta
+    elif method == "subspace":
+        omega2 = sigma + 1.0 / theta
+        refine_steps = 0  # its last step was an inverse iteration of the whole block
+    elif method == "dense":
+        t = time.perf_counter()
+        omega2, X = _dense_shift_invert(K, M, count, sigma)
+        timings["eigensolve"] = time.perf_counter() - t
+    else:
+        t = time.perf_counter()
+        if not user_shift:  # the factorisation's default is far too small a shift here
+            sigma = -1e-5 * max_eigenvalue_bound(K, M)
+        omega2, X, info = _lobpcg(K, M, count, sigma, near_null, maxiter,
+                                  0.1 * residual_tol, seed, verbose)
+        timings["eigensolve"] = time.perf_counter() - t
+    t = time.perf_counter()
+    refine_with = factor if method != "dense" else "exact"
+    omega2, X, n_rigid, res, floor, rho = _finish(K, M, omega2, X, rigid_tol=rigid_tol,
+                                                  factor=refine_with,
+                                                  refine_steps=refine_steps, MX=MX)
+    timings["refine"] = time.perf_counter() - t
+    if factor is not None:
+        info["finish_solves"] = refine_steps * count
     return dict(omega2=omega2, X=X, n_rigid=n_rigid, res=res, floor=floor, rho=rho, sigma=sigma,
                 factor=factor, info=info, timings=timings, method=method)
 

@@ -141,26 +141,31 @@ def resolve_backend(backend: str = "auto") -> str:
 
 # -- threads ---------------------------------------------------------------------------------------
 def _openblas_handles():
-    """ctypes handles of every OpenBLAS loaded in this process (numpy's and scipy's own)."""
+    """ctypes handles of every OpenBLAS loaded in this process (numpy's and scipy's own).
+
+    Each wheel renames its OpenBLAS's symbols: ``scipy_openblas_get_num_threads`` (scipy, and
+    numpy 2's ``scipy_openblas64_``, with a suffix ``64_``), ``openblas_get_num_threads64_``
+    (numpy 1.x's ``libopenblas64_``), plain ``openblas_get_num_threads`` (a system OpenBLAS).
+    Missing numpy 1.x's left its products on every core inside :func:`pinned_threads` (two
+    sweep streams, each calling a two-thread GEMM, spun on ``sched_yield``).
+    """
     handles = []
     try:
         maps = Path("/proc/self/maps").read_text()
     except OSError:
         return handles
+    names = [(f"{prefix}_get_num_threads{suffix}", f"{prefix}_set_num_threads{suffix}")
+             for prefix in ("scipy_openblas", "openblas") for suffix in ("64_", "_64_", "")]
     for path in sorted(set(re.findall(r"(/\S*openblas\S*\.so\S*)", maps))):
         try:
             lib = ctypes.CDLL(path)
         except OSError:
             continue
-        for suffix in ("64_", "_64_", ""):
-            get = getattr(lib, f"scipy_openblas_get_num_threads{suffix}", None)
-            put = getattr(lib, f"scipy_openblas_set_num_threads{suffix}", None)
+        for get_name, put_name in names:
+            get, put = getattr(lib, get_name, None), getattr(lib, put_name, None)
             if get is not None and put is not None:
                 handles.append((get, put))
                 break
-        else:
-            if hasattr(lib, "openblas_get_num_threads"):
-                handles.append((lib.openblas_get_num_threads, lib.openblas_set_num_threads))
     return handles
 
 

@@ -29,7 +29,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import linear_sum_assignment
 
-from .factor import FactorizationError, blas_threads, factorize, spmm
+from .factor import FactorizationError, factorize, spmm
 from .remainder import RemainderBasis
 from .statics import _at, _dense, elastic_flexibility_apply
 
@@ -746,10 +746,11 @@ def _projection_or_fallback(K, M, g, h, band, symmetric, sigma, factor, omega2, 
         options = dict(options)
         basis = options.pop("basis", None)
         pair = _pair_columns(basis, g, h)
-        with blas_threads(1):  # thin dense kernels beside the factor's (MKL) threads
-            z, info = _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi,
-                                        zero_tol, basis=basis if pair else None, pair=pair,
-                                        **options)
+        # (numpy's products on every core, as they always ran: the blas_threads(1) once here
+        # missed numpy's OpenBLAS, see reduction.factor._openblas_handles)
+        z, info = _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi,
+                                    zero_tol, basis=basis if pair else None, pair=pair,
+                                    **options)
         if z is not None:
             return z
     else:  # modes in the band may be missing: a mode that neither g nor h sees is a zero

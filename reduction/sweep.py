@@ -56,7 +56,7 @@ import scipy.sparse as sp
 from fe import ModelError
 
 from . import coupled, eigen, projection, response, selection, statics
-from .factor import cpu_count, pinned_threads, spmm, threads_pinned
+from .factor import blas_threads, cpu_count, pinned_threads, spmm, threads_pinned
 from .lockstep import Lockstep
 from .remainder import RemainderBasis
 from .settings import WARM_DOFS, WARM_FROM, Settings
@@ -255,10 +255,11 @@ class Sweep:
         :meth:`stream_count` concurrent streams (module text); the results in order."""
         jobs = [(g, design) for configs, design in batches for g in self.groups(configs)]
         k = self.stream_count(jobs)
-        first = self._prepare(jobs[0][0][0]) if k > 1 else {}
+        threads = max(1, cpu_count() // k)
+        first = self._prepare(jobs[0][0][0], threads) if k > 1 else {}
         if k < 2 or self.parts is None:  # (no shared factors after all: one at a time)
             return [self.run(configs, design, progress) for configs, design in batches]
-        with pinned_threads(max(1, cpu_count() // k)):
+        with pinned_threads(threads):
             pool = ThreadPoolExecutor(k, thread_name_prefix="sweep-stream")
             try:
                 done = list(pool.map(lambda job: self.full_orders(job[0], job[1], progress),
@@ -301,20 +302,24 @@ class Sweep:
         free = _available_bytes()
         return k if free is not None and k * self.system.p * columns * 8 <= 0.5 * free else 1
 
-    def _prepare(self, config: dict) -> dict:
+    def _prepare(self, config: dict, threads: int) -> dict:
         """Factorise the components and build the warm start at ``config`` before the streams
-        start (on every core, once); their times, for the first configuration's timings."""
+        start (once; the solves on every core, the dense products on the streams' ``threads``:
+        numpy's OpenBLAS sums some products in another order on another thread count, and the
+        streams' bits are those of a serial run pinned to ``threads``); their times, for the
+        first configuration's timings."""
         asm = self.assemble(config)
         if not self._scale_checked:  # (a NaN stops here, before any factorisation)
             eigen.check_scale(sp.csr_matrix(asm.K), sp.csr_matrix(asm.M))
             self._scale_checked = True
         fresh = not self.tried
-        self.factor(asm)
-        if self.parts is None:
-            return {}
-        t = {"factorisation": self.factorisation_s} if fresh else {}
-        if self.start is None and self.warm_start(asm) is not None:
-            t["warm_start"] = self.start_s
+        with blas_threads(threads):
+            self.factor(asm)
+            if self.parts is None:
+                return {}
+            t = {"factorisation": self.factorisation_s} if fresh else {}
+            if self.start is None and self.warm_start(asm) is not None:
+                t["warm_start"] = self.start_s
         return t
 
     def full_order(self, config: dict, design: bool = True, progress=None) -> FullOrder:

@@ -196,8 +196,17 @@ def test_unknown_backend_and_bad_shapes_are_rejected():
         F.solve(np.ones(4))
 
 
-def test_blas_threads_restores_the_thread_count():
+def test_blas_threads_reaches_every_openblas_and_restores_the_thread_count():
+    """numpy's and scipy's wheels each load an OpenBLAS of their own under renamed symbols
+    (numpy 1.x: ``openblas_get_num_threads64_``): each one loaded is pinned, not only one."""
+    import re
+    from pathlib import Path
+
+    import scipy.linalg  # noqa: F401 - loads scipy's OpenBLAS beside numpy's
+
+    loaded = set(re.findall(r"(/\S*openblas\S*\.so\S*)", Path("/proc/self/maps").read_text()))
     handles = fac._openblas_handles()
+    assert len(handles) == len(loaded) >= 1
     before = [get() for get, _ in handles]
     with fac.blas_threads(1):
         assert all(get() == 1 for get, _ in handles)
