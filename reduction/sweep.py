@@ -70,6 +70,7 @@ STREAMS = 2  # concurrent groups of a sweep (module text), at most one per core
 # products, the remainder's Krylov basis; measured peak at `medium`, with a margin): streams
 # start only when every group in flight fits in half the memory available
 COLUMNS_IN_FLIGHT = 600
+GC_FROM_BYTES = 256 * 2**20  # a configuration's K and M from this size: collected at once
 
 
 @dataclass
@@ -523,11 +524,13 @@ class Sweep:
         """Drop ``K``, ``M``, the factorisation and the modes neither rigid nor selected (at 1e6
         DOFs each column is 8 MB): the comparisons need none of them."""
         md = fo.modes
+        held = sum(getattr(A, "data", np.empty(0)).nbytes for A in (fo.asm.K, fo.asm.M))
         fo.asm.K = fo.asm.M = None
         if md.factor is not None and hasattr(md.factor, "free"):
             md.factor.free()  # PARDISO's memory now, not at some later garbage collection
         md.factor = None
-        gc.collect()
+        if held >= GC_FROM_BYTES:  # (a full collection costs 60 ms: where it frees much)
+            gc.collect()
         keep = np.concatenate([np.arange(md.n_rigid), fo.selected])
         md.Phi = md.Phi[:, keep] if fo.design else None
         md.omega2 = md.omega2[keep]
