@@ -24,7 +24,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import scipy.sparse as sp
 
-from .factor import Factor, FactorizationError, cpu_count, factorize, solves_beside_others, tall
+from .factor import Factor, FactorizationError, cpu_count, factorize, solves_beside_others
 from .system import Assembled, System
 
 _THREADED_FROM = 20_000  # DOFs: smaller components' solves are not worth a thread
@@ -147,7 +147,7 @@ class CoupledFactor(Factor):
         w, Q = np.linalg.eigh(S)
         keep = w > 1e-12 * max(float(w.max(initial=0.0)), 1e-300)
         self._Sinv = (Q[:, keep] / w[keep]) @ Q[:, keep].T
-        self._Zm = np.asfortranarray(Z[masters])  # (tall: 7.5 ms against 22 for 36 columns)
+        self._Zm = np.ascontiguousarray(Z[masters])
         # masters are sorted: those of component c are the contiguous x[a:e], and its few slave
         # rows split them into runs; slices of Fortran arrays keep the copies streaming
         self._maps = []
@@ -193,7 +193,7 @@ class CoupledFactor(Factor):
                 x[a:e] = W[c]
             for lo, hi, x0 in runs if not full else ():
                 x[x0:x0 + hi - lo] = W[c][lo:hi]
-        x -= tall(self._Zm, lam)
+        x -= self._Zm @ lam
         return x
 
     def free(self) -> None:
