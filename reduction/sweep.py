@@ -29,7 +29,8 @@ dense Rayleigh-Ritz) run beside the other's statics and zeros (solves). Each con
 longer than alone (the two share the memory bandwidth and take turns at the rotor's factor), the
 sweep less: at ``medium`` the 23 configurations after the first took 35.0 and 30.4 s on one
 stream, 30.0 and 26.6 s on two (alternating runs). The components are factorised, and the warm
-start built, before the streams start, on every core. A configuration's bits then depend on its
+start built, before the streams start: the solves on every core, the dense products on a
+stream's thread count (:meth:`Sweep._prepare`). A configuration's bits then depend on its
 group and on the per-stream thread count only, never on the timing: the same as a serial run
 inside ``pinned_threads(1)`` (tested). Under pinned threads (``epa reduce --threads``, a Dask
 worker), with ``EPA_SWEEP_STREAMS=1``, or when the groups in flight would not fit in half the
