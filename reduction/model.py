@@ -423,8 +423,8 @@ def exact_rigid_modes(topology, components: dict, mats: Reassembled) -> np.ndarr
     if any(b is None for b in blocks):
         return None
     Y = sla.block_diag(*blocks)
-    C, _, _ = constraint_matrix(topology, mats.config, _ReducedRows(components))
-    D = C.toarray()
+    D = mats.D if mats.D is not None else \
+        constraint_matrix(topology, mats.config, _ReducedRows(components), dense=True)[0]
     N = sla.null_space(D @ Y, rcond=1e-10) if D.shape[0] else np.eye(Y.shape[1])
     Z = mats.P.T @ (Y @ N)
     Mz = Z.T @ mats.M @ Z

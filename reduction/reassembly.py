@@ -82,6 +82,7 @@ class Reassembled:
     P: np.ndarray  # j x s, null space of D
     blocks: dict  # component -> slice of the stacked reduced coordinates
     constraint_rank: int
+    D: np.ndarray | None = None  # l x j, the joint constraints over the stacked coordinates
 
     @property
     def n(self) -> int:
@@ -102,8 +103,7 @@ class _ReducedRows:
 def reassemble(system: System, reduced: dict[str, ReducedComponent], config: dict | None,
                rtol: float = 1e-10) -> Reassembled:
     """Reduced system at ``config``: null space of ``D(alpha)`` by dense SVD (small: j columns)."""
-    C, _, off = constraint_matrix(system, config, _ReducedRows(reduced))
-    D = C.toarray()
+    D, _, off = constraint_matrix(system, config, _ReducedRows(reduced), dense=True)
     j = D.shape[1]
     if D.shape[0]:
         _, s, Vt = sla.svd(D, full_matrices=True)
@@ -119,7 +119,7 @@ def reassemble(system: System, reduced: dict[str, ReducedComponent], config: dic
     G = P.T @ signal_matrix(system, reduced, system.inputs, off, j).T
     H = signal_matrix(system, reduced, system.outputs, off, j) @ P
     return Reassembled(dict(config or {}), 0.5 * (M + M.T), 0.5 * (K + K.T), G, H, P, blocks,
-                       rank)
+                       rank, D)
 
 
 def signal_matrix(system, reduced, signals, off, j) -> np.ndarray:

@@ -226,8 +226,9 @@ def joint_blocks(joint: Joint, angle_deg: float) -> tuple[np.ndarray, np.ndarray
     """The ``l x 6`` blocks ``A``, ``B`` with ``A u_a + B u_b = 0`` for the locked DOFs of a joint."""
     Q = joint_frame(joint.axis)
     R = rotation(joint.axis, angle_deg)
-    Q6 = sp.block_diag([Q, Q]).toarray()
-    R6 = sp.block_diag([R, R]).toarray()
+    Q6, R6 = np.zeros((6, 6)), np.zeros((6, 6))
+    Q6[:3, :3] = Q6[3:, 3:] = Q
+    R6[:3, :3] = R6[3:, 3:] = R
     keep = [d for d in range(6) if d not in joint.release]
     A = Q6.T[keep]
     B = -(Q6.T @ R6)[keep]
@@ -374,33 +375,40 @@ class Assembled:
         return self.P[self.blocks[name]]
 
 
-def constraint_matrix(system: System, config: dict | None, conn_rows) -> tuple:
+def constraint_matrix(system: System, config: dict | None, conn_rows, dense: bool = False) -> tuple:
     """Stack every joint's ``A_j U_a + B_j U_b`` (l x p), ``U`` the connection rows (6 x n_c).
 
     ``conn_rows(component, connection)`` returns the 6 x n_c rows of a connection node, so the same
     function serves full-order components (rows of ``T``) and reduced ones (``T_conn V_c``).
-    Returns the sparse ``C`` and, per joint, the row range and the two sides' column offsets.
+    Returns ``C`` (sparse; a dense array with ``dense=True``, for reduced components, whose rows
+    are dense and few) and, per joint, the row range and the two sides' column offsets.
     """
     angles = system.angles(config)
-    sizes = {name: conn_rows.size(name) for name in system.components}
+    names = list(system.components)
+    sizes = {name: conn_rows.size(name) for name in names}
     off, k = {}, 0
-    for name in system.components:
+    for name in names:
         off[name] = k
         k += sizes[name]
+    AB = [joint_blocks(j, angles[j.name]) for j in system.joints]
+    C = np.zeros((sum(len(A) for A, _ in AB), k)) if dense else None
     rows, info = [], []
     r0 = 0
-    for j in system.joints:
-        A, B = joint_blocks(j, angles[j.name])
-        Ua = sp.csr_matrix(conn_rows(*j.a))
-        Ub = sp.csr_matrix(conn_rows(*j.b))
-        blk = [sp.csr_matrix((len(A), s)) for s in sizes.values()]
-        names = list(system.components)
-        blk[names.index(j.a[0])] = sp.csr_matrix(A) @ Ua
-        blk[names.index(j.b[0])] = sp.csr_matrix(B) @ Ub
-        rows.append(sp.hstack(blk))
-        info.append((j, slice(r0, r0 + len(A)), A, B))
+    for j, (A, B) in zip(system.joints, AB, strict=True):
+        r = slice(r0, r0 + len(A))
+        (a, ca), (b, cb) = j.a, j.b
+        if dense:
+            C[r, off[a]: off[a] + sizes[a]] += A @ conn_rows(a, ca)
+            C[r, off[b]: off[b] + sizes[b]] += B @ conn_rows(b, cb)
+        else:
+            blk = [sp.csr_matrix((len(A), s)) for s in sizes.values()]
+            blk[names.index(a)] = sp.csr_matrix(A) @ sp.csr_matrix(conn_rows(a, ca))
+            blk[names.index(b)] = sp.csr_matrix(B) @ sp.csr_matrix(conn_rows(b, cb))
+            rows.append(sp.hstack(blk))
+        info.append((j, r, A, B))
         r0 += len(A)
-    C = sp.vstack(rows).tocsr() if rows else sp.csr_matrix((0, k))
+    if not dense:
+        C = sp.vstack(rows).tocsr() if rows else sp.csr_matrix((0, k))
     return C, info, off
 
 

@@ -16,7 +16,16 @@ from scipy.spatial.transform import Rotation
 import fe
 from reduction import eigen, statics
 from reduction.eigen import RigidBodyCountError
-from reduction.system import Joint, Signal, System, Term, assemble, joint_slaves
+from reduction.system import (
+    Joint,
+    Signal,
+    System,
+    Term,
+    _FullRows,
+    assemble,
+    constraint_matrix,
+    joint_slaves,
+)
 
 
 # -- independent references --------------------------------------------------------------------
@@ -234,6 +243,9 @@ def test_P_is_sparse_satisfies_the_constraints_and_keeps_its_slaves_at_every_ang
         assert abs(asm.C @ P).max() < 1e-12 * scale
         Cd = dense_constraints(system, {"clock": angle})
         assert np.abs(Cd @ P.toarray()).max() < 1e-12 * np.abs(Cd).max() * abs(P).max()
+        # the dense stacking (reduced components' rows) is the same C
+        Cdense, _, _ = constraint_matrix(system, {"clock": angle}, _FullRows(system), dense=True)
+        np.testing.assert_allclose(Cdense, asm.C.toarray(), rtol=0, atol=1e-15)
         # the minimal coordinates span the whole null space of C
         assert n == Cd.shape[1] - np.linalg.matrix_rank(Cd)
     assert asm0.n == asm.n
