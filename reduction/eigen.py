@@ -584,7 +584,8 @@ def energy_ratio(K, X, KX=None, Kabs=None) -> np.ndarray:
     return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
 
 
-def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=None):
+def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=None,
+            deflate=None):
     """Sort, refine, Rayleigh-Ritz, split rigid/flexible by the energy ratio.
 
     ``factor="exact"``: ``X`` are the dense path's eigenvectors (:func:`_dense_shift_invert`),
@@ -599,9 +600,19 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=
     ``MX``: ``M X`` from a true product (the subspace iteration's), used when no refinement
     step changes ``X``. The residuals always take a product with ``K`` of their own.
 
+    ``deflate`` (n, r): exact rigid-body modes, ``X``'s first ``r`` columns. They stay as they
+    are (rigid, ``omega^2 = 0``): a solve's round-off (``eps cond(A)``, 1e-11 on a test stand)
+    would blur them, and a Rayleigh-Ritz step would then mix them with a soft mode beside
+    them; the refinement and the Rayleigh-Ritz step act on the other columns, kept
+    ``M``-orthogonal to them.
+
     Returns ``omega2``, ``Phi``, ``n_rigid``, the residuals (see :class:`Modes`), their round-off
     floor and the energy ratios.
     """
+    r = 0 if deflate is None or factor == "exact" else deflate.shape[1]
+    if r:
+        D, MD = deflate, spmm(M, deflate)
+        omega2, X, MX = omega2[r:], X[:, r:], None if MX is None else MX[:, r:]
     order = np.argsort(omega2)
     if not _identity(order):  # (a copy of n x k blocks each: only when the order changes)
         X = X[:, order]
@@ -612,10 +623,16 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=
         steps = refine_steps if factor is not None else 0
         for _ in range(steps):
             X = factor.solve(spmm(M, X))
+            if r:
+                X -= tall(D, MD.T @ X)
         w, X, KX, MX = _rayleigh_ritz(K, M, X, MX if not steps else None)
+    if r:
+        w = np.concatenate([np.zeros(r), w])
+        X, KX, MX = np.hstack([D, X]), np.hstack([spmm(K, D), KX]), np.hstack([MD, MX])
     Kabs = sp.csr_matrix((np.abs(K.data), K.indices, K.indptr), shape=K.shape)
     rho = energy_ratio(K, X, KX, Kabs)
     rigid = rho <= rigid_tol
+    rigid[:r] = True
     order = np.argsort(~rigid, kind="stable")  # rigid first, each group ascending
     if not _identity(order):
         w, X, KX, MX, rho = w[order], X[:, order], KX[:, order], MX[:, order], rho[order]
@@ -765,9 +782,13 @@ def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, re
         if method == "lanczos":
             p = block or (8 if count < 40 else 16)
             mb = max_basis or 2 * count + 8 * p
-            theta, X, info = _block_lanczos(factor, M, count, block=p, tol=tol, max_basis=mb,
-                                            max_restarts=max_restarts, verbose=verbose,
-                                            seed=seed)
+            # exact rigid-body modes are locked from the start: out of the projected problem,
+            # each new block M-orthogonal to them (theta = 1 / |sigma|: omega^2 = 0)
+            lock = None if deflate is None or not deflate.shape[1] else deflate
+            theta, X, info = _block_lanczos(
+                factor, M, count, block=p, tol=tol, max_basis=mb, max_restarts=max_restarts,
+                verbose=verbose, seed=seed, locked=lock,
+                theta_locked=None if lock is None else np.full(lock.shape[1], 1.0 / -sigma))
         else:
             theta, X, info = _arpack(factor, K, M, count, sigma, tol=tol * 1e-2, seed=seed)
         timings["eigensolve"] = time.perf_counter() - t
@@ -790,9 +811,12 @@ def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, re
         timings["eigensolve"] = time.perf_counter() - t
     t = time.perf_counter()
     refine_with = factor if method != "dense" else "exact"
+    locked = deflate if method in ("subspace", "lanczos") and deflate is not None and \
+        deflate.shape[1] else None
     omega2, X, n_rigid, res, floor, rho = _finish(K, M, omega2, X, rigid_tol=rigid_tol,
                                                   factor=refine_with,
-                                                  refine_steps=refine_steps, MX=MX)
+                                                  refine_steps=refine_steps, MX=MX,
+                                                  deflate=locked)
     timings["refine"] = time.perf_counter() - t
     if factor is not None:
         info["finish_solves"] = refine_steps * count
@@ -867,7 +891,8 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
         ``"subspace"``: approximate modes (``b > count - r``: the columns beyond are guards),
         e.g. of a component-mode synthesis (:class:`reduction.warmstart.ComponentModeStart`).
     deflate : ndarray (n, r), optional
-        ``"subspace"``: the exact ``M``-orthonormal rigid-body modes, kept out of the iteration.
+        ``"subspace"`` and ``"lanczos"``: the exact ``M``-orthonormal rigid-body (and mechanism)
+        modes, kept out of the iteration and returned first (:func:`reduction.system.rigid_modes`).
     start_m : ndarray (n, b), optional
         ``"subspace"``: ``M @ start``, when the caller has it (saves a product with ``M``).
     scale_check : bool

@@ -427,10 +427,15 @@ class Sweep:
         nmodes = min(s.modes or (nr or 0) + max(3 * s.count, 20), asm.n - 1)
         factor = self.factor(asm)
         exact = rigid_modes(self.system, asm)
+        # the exact rigid-body (and, supported, mechanism) modes are kept out of the iteration
+        # where they are all of them: the near-zero cluster is then exact, whatever the round-off
+        # of the solves (a soft mode beside a mechanism cannot blur the count)
+        rigid = exact is not None and (nr is None or exact.shape[1] == nr)
+        r = exact.shape[1] if rigid else 0
         # "lanczos" and "warm" are "auto" (dense below dense_below DOFs, Lanczos above, the
         # warm iterations when a start is given); ARPACK where a sparse solver runs at all
         kw = {"method": "arpack" if s.eigensolver == "arpack" and asm.n > self.dense_below
-              else "auto"}
+              else "auto", "deflate": exact if rigid else None}
         start = self.warm_start(asm) if factor is not None else None
         top = self.top_hz
         if start is not None:
@@ -444,12 +449,10 @@ class Sweep:
                 w, q = start.ritz(asm, min(asm.n - 1, nmodes + max(16, nmodes // 4)))
             guard = max(16, (nmodes - (nr or 0)) // 4)
             X, MX = start.lift(asm, q[:, :min(nmodes + guard, q.shape[1])], mass=True)
-            rigid = exact is not None and nr is not None and exact.shape[1] == nr
             # the first block solve finds the synthesis converged when its shift-inverted
             # residual is within WARM_TOL (block Lanczos: 1e-10 and then a refinement): the
             # returned pairs are one inverse iteration beyond it
-            kw.update(start=X[:, nr:] if rigid else X, deflate=exact if rigid else None,
-                      start_m=MX[:, nr:] if rigid else MX, tol=WARM_TOL)
+            kw.update(start=X[:, r:], start_m=MX[:, r:], tol=WARM_TOL)
         md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr, factor=factor,
                          sigma=self.parts.sigma if self.parts is not None else None,
                          scale_check=not self._scale_checked, split_check=False, **kw)
@@ -457,8 +460,8 @@ class Sweep:
         while s.modes is None and md.frequencies_hz[-1] < top and nmodes < asm.n - 1:
             nmodes = min(2 * nmodes, asm.n - 1)
             md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr, factor=md.factor,
-                             sigma=md.sigma, method=kw["method"], scale_check=False,
-                             split_check=False)
+                             sigma=md.sigma, method=kw["method"], deflate=kw["deflate"],
+                             scale_check=False, split_check=False)
         # warn of the modes kept, not of a solve whose count was then doubled: in it a soft
         # near-mechanism may still carry a trace of the rigid-body modes that the larger
         # solve removes (the test stand's 0.24 Hz mode, 1.5e-13 against 2.7e-10)

@@ -628,25 +628,70 @@ def assemble(system: System, config: dict | None = None,
 
 
 def rigid_modes(system: System, asm: Assembled) -> np.ndarray | None:
-    """The system's rigid-body modes, exact: rigid motions of every component that the joints allow.
+    """The system's rigid-body and mechanism modes, exact: rigid motions of the components that
+    their supports and the joints allow.
 
-    With ``R`` the stacked geometric rigid motions of the components (6 each),
-    ``X = R null(C R)`` spans every motion in which no component deforms; ``x_n = X[masters]``,
-    mass-orthonormalised. Exact to round-off (``K X = 0`` by construction), unlike an
-    eigensolver's near-zero cluster. ``None`` when a component is supported or is more than one
-    body (its own mechanisms are not geometric rigid motions): use the eigensolver's then.
+    With ``R`` the stacked rigid motions each component's supports allow
+    (:func:`supported_rigid_motions`: all 6 of a free component), ``X = R null(C R)`` spans
+    every motion in which no component deforms; ``x_n = X[masters]``, mass-orthonormalised.
+    Exact to round-off (``K X = 0`` by construction), unlike an eigensolver's near-zero cluster,
+    whose soft near-mechanisms can blur it (a test stand's joint mechanisms beside a 0.2 Hz
+    mode). ``None`` when a component is more than one body (its own mechanisms are not
+    geometric rigid motions: use the eigensolver's then) or nothing can move.
     """
     comps = list(system.components.values())
-    if any(c.supported or c.bodies != 1 for c in comps):
+    if any(c.bodies != 1 for c in comps):
         return None
-    R = sp.block_diag([sp.csr_matrix(c.rigid_body_vectors(c.nodes.mean(axis=0)))
-                       for c in comps], format="csr")
+    cache = system.__dict__.setdefault("_allowed_rigid", {})
+    blocks = []
+    for name, c in system.components.items():
+        if cache.get(name, (None,))[0] is not c.K:  # (the supports' test: once per component)
+            cache[name] = (c.K, supported_rigid_motions(c))
+        blocks.append(sp.csr_matrix(cache[name][1]))
+    R = sp.block_diag(blocks, format="csr")
+    if R.shape[1] == 0:
+        return None
     CR = (asm.C @ R).toarray()
     N = sla.null_space(CR, rcond=1e-10) if CR.shape[0] else np.eye(R.shape[1])
+    if N.shape[1] == 0:
+        return None
     X = np.asarray(R @ N)[asm.masters]
     Mx = X.T @ (asm.M @ X)
     L = np.linalg.cholesky(0.5 * (Mx + Mx.T))
     return np.linalg.solve(L, X.T).T
+
+
+SUPPORT_TOL = 1e-8  # relative force of a rigid motion on a support that counts as none
+
+
+def supported_rigid_motions(c: Component) -> np.ndarray:
+    """The rigid motions of component ``c`` that its supports allow (n_c x r, r <= 6).
+
+    A free component: its six rigid-body vectors. A supported one: those combinations
+    ``R theta`` that load no DOF, ``K R theta = 0`` (a rotation about a pinned point, say):
+    row ``i`` of ``K R`` is ``-K_if R_f theta`` over the fixed slots ``f``, so each row is
+    scaled by its own magnitude ``max_j (|K| |R|)_ij`` (a soft support beside stiff parts
+    still counts) and the motions are the right singular vectors of ``D K R`` with singular
+    values below :data:`SUPPORT_TOL` (geometric motions leave round-off, about ``1e-15``; one
+    that moves a support leaves rows of order one). Columns scaled to unit peak first.
+    """
+    R = c.rigid_body_vectors(c.nodes.mean(axis=0))
+    if not c.supported:
+        return R
+    peak = np.abs(R).max(axis=0)
+    R = R[:, peak > 0] / peak[peak > 0]
+    if R.shape[1] == 0:
+        return R
+    KR = np.asarray(c.K @ R)
+    scale = np.asarray(abs(c.K) @ np.abs(R)).max(axis=1)
+    d = np.divide(1.0, scale, out=np.zeros_like(scale), where=scale > 0)
+    _, sv, Vt = sla.svd(d[:, None] * KR, full_matrices=True)
+    X = R @ Vt[int(np.sum(sv > SUPPORT_TOL)):].T
+    if X.shape[1] == 0:
+        return X
+    # the motions that remain on the independent DOFs (a fixed slot's share is gone)
+    U, sx, _ = sla.svd(X, full_matrices=False)
+    return U[:, sx > 1e-8 * sx[0]] if sx[0] > 0 else X[:, :0]
 
 
 def placements(system: System, config: dict | None) -> dict[str, tuple[np.ndarray, np.ndarray]]:

@@ -23,13 +23,14 @@ from hypothesis import strategies as st
 from models import RZ, UZ, random_system, spacecraft
 
 import fe
-from reduction import projection, statics
+from reduction import coupled, projection, statics
 from reduction.export import load_component, save_component, state_space
+from reduction.factor import tall
 from reduction.reassembly import reassemble
 from reduction.settings import DEFAULT_METHODS as METHODS
 from reduction.settings import settings_of
 from reduction.study import run_study
-from reduction.system import assemble
+from reduction.system import assemble, rigid_modes
 
 NEL = 100  # rotor 6 (4 NEL + 1) = 2406 DOFs, stator 6 (3 NEL + 1) = 1806 DOFs
 DESIGN = (0.0, 120.0, 240.0)
@@ -138,6 +139,43 @@ def test_reduced_models_contain_the_full_order_rigid_body_count(free, stand):
             assert nr in (8, 2)
             for method, c in row.items():
                 assert c.rigid_body_modes == nr, (method, fo.config)
+
+
+def test_test_stand_mechanisms_stay_exact_whatever_the_round_off_of_the_solves(monkeypatch):
+    """The stand's two joint mechanisms (the rotor's spin, the platform's scan) beside a 0.24 Hz
+    mode: counted by their energy ratios alone, one crossed the rigid limit (4e-15 to 2.3e-12 at
+    ``clock = 120``) when the coupled solves' joint correction ``Z lambda`` was summed in another
+    order (``7b42b65``: the same solve to round-off). Geometric (:func:`rigid_modes`: the
+    supported stator moves in neither) and locked out of the eigensolve, they stay exact."""
+    system = spacecraft(NEL, clock=(0.0, 60.0, 120.0), count=1, fixed_base=True)
+    couple = coupled.CoupledFactor._couple
+
+    def reordered(self, W, k):  # x = w - Z lambda, the correction's product through tall()
+        Zm, self._Zm = self._Zm, np.zeros(self._Zm.shape)
+        try:
+            x = couple(self, W, k)  # w[masters], no correction
+        finally:
+            self._Zm = Zm
+        CW = np.zeros((self.C.shape[1], k))
+        for c, local, cols in self._J:
+            CW[cols] = W[c][local]
+        x -= tall(np.asfortranarray(Zm), self._Sinv @ (self.C @ CW))
+        return x
+
+    monkeypatch.setattr(coupled.CoupledFactor, "_couple", reordered)
+    study = run_study(system, {**QUICK, "responses": False})
+    for fo in study.fulls:
+        asm = assemble(system, fo.config)
+        X = rigid_modes(system, asm)
+        assert X.shape[1] == 2 and fo.n_rigid == 2, fo.config
+        assert np.abs(asm.K @ X).max() <= 1e-15 * abs(asm.K).max() * np.abs(X).max()
+        Phi = fo.modes.Phi[:, :2]
+        np.testing.assert_allclose(Phi.T @ (asm.M @ Phi), np.eye(2), atol=1e-13)
+        # the same span: Phi = X (X^T M Phi)
+        np.testing.assert_allclose(X @ (X.T @ (asm.M @ Phi)), Phi, rtol=0,
+                                   atol=1e-13 * np.abs(Phi).max())
+        # and the soft mode beside them is flexible, at the frequency of a clean solve
+        assert fo.modes.omega2[2] > 1.0
 
 
 # -- pseudo-static gains -------------------------------------------------------------------------

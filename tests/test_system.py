@@ -25,6 +25,8 @@ from reduction.system import (
     assemble,
     constraint_matrix,
     joint_slaves,
+    rigid_modes,
+    supported_rigid_motions,
 )
 
 
@@ -249,6 +251,61 @@ def test_P_is_sparse_satisfies_the_constraints_and_keeps_its_slaves_at_every_ang
         # the minimal coordinates span the whole null space of C
         assert n == Cd.shape[1] - np.linalg.matrix_rank(Cd)
     assert asm0.n == asm.n
+
+
+# -- rigid motions a support allows ---------------------------------------------------------------
+def _beam(held=()):
+    """A bent beam (two segments, 12 elements) with ``held`` slots of its first node fixed."""
+    from fe.elements.frame import add_beams
+
+    pts = np.vstack([np.linspace([0.0, 0, 0], [2.0, 0, 0], 7),
+                     np.linspace([2.0, 0, 0], [2.0, 1.5, 0.5], 7)[1:]])
+    b = fe.ComponentBuilder("beam", pts)
+    add_beams(b, np.column_stack([np.arange(12), np.arange(1, 13)]),
+              orientation=np.tile([0.0, 0.0, 1.0], (12, 1)), **SECTION)
+    if held:
+        b.fix([0], list(held))
+    return b.build()
+
+
+@pytest.mark.parametrize("held, count", [((), 6), (range(6), 0), (range(3), 3), ((0, 1), 4)])
+def test_supported_rigid_motions_are_the_rigid_motions_that_load_no_support(held, count):
+    """Free: all six; clamped: none; pinned (translations held): the three rotations about the
+    pin; two translations held: the third translation and the rotations about the pin."""
+    c = _beam(held)
+    X = supported_rigid_motions(c)
+    assert X.shape == (c.n, count)
+    if not count:
+        return
+    assert np.linalg.matrix_rank(X) == count
+    # no force anywhere: K X = 0 to round-off
+    assert np.abs(c.K @ X).max() <= 1e-14 * abs(c.K).max() * np.abs(X).max()
+    # rigid motions of the beam about the pin that leave the held slots still
+    R = c.rigid_body_vectors(c.nodes[0])
+    keep = [k for k in range(6) if k not in set(held)]
+    np.testing.assert_allclose(R[:, keep] @ np.linalg.lstsq(R[:, keep], X, rcond=None)[0], X,
+                               atol=1e-12 * np.abs(X).max())
+
+
+def test_rigid_modes_of_a_test_stand_are_its_joint_mechanisms():
+    """The stator held: the rotor's spin and the platform's scan, nothing of the stator."""
+    system = spacecraft(6, fixed_base=True)
+    for angle in (0.0, 75.0):
+        asm = assemble(system, {"clock": angle})
+        X = rigid_modes(system, asm)
+        assert X.shape == (asm.n, 2)
+        np.testing.assert_allclose(X.T @ (asm.M @ X), np.eye(2), atol=1e-12)
+        assert np.abs(asm.K @ X).max() <= 1e-14 * abs(asm.K).max() * np.abs(X).max()
+        stator = (asm.P @ X)[asm.blocks["stator"]]
+        assert np.abs(stator).max() <= 1e-14 * np.abs(X).max()
+        # the dense pencil's two zero-frequency modes span them
+        w, Phi, Mb = dense_system_modes(system, {"clock": angle})
+        assert w[2] > 1e6 * np.abs(w[:2]).max()
+        Y = (asm.P @ X)
+        Z = Phi[:, :2]
+        # (to the dense eigh's resolution of a zero cluster: eps max|w| / gap)
+        tol = 100 * np.finfo(float).eps * np.abs(w).max() / w[2]
+        np.testing.assert_allclose(Y @ (Y.T @ Mb @ Z), Z, atol=tol * np.abs(Z).max())
 
 
 # -- bad input -----------------------------------------------------------------------------------
