@@ -610,8 +610,8 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=
     floor and the energy ratios.
     """
     r = 0 if deflate is None or factor == "exact" else deflate.shape[1]
-    if r:
-        D, MD = deflate, spmm(M, deflate)
+    if r:  # (M D: the solver's own product, where it has one)
+        D, MD = deflate, spmm(M, deflate) if MX is None else MX[:, :r]
         omega2, X, MX = omega2[r:], X[:, r:], None if MX is None else MX[:, r:]
     order = np.argsort(omega2)
     if not _identity(order):  # (a copy of n x k blocks each: only when the order changes)
@@ -784,7 +784,7 @@ def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, re
             mb = max_basis or 2 * count + 8 * p
             # exact rigid-body modes are locked from the start: out of the projected problem,
             # each new block M-orthogonal to them (theta = 1 / |sigma|: omega^2 = 0)
-            lock = None if deflate is None or not deflate.shape[1] else deflate
+            lock = deflate if deflate is not None and 0 < deflate.shape[1] < count else None
             theta, X, info = _block_lanczos(
                 factor, M, count, block=p, tol=tol, max_basis=mb, max_restarts=max_restarts,
                 verbose=verbose, seed=seed, locked=lock,
@@ -812,7 +812,7 @@ def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, re
     t = time.perf_counter()
     refine_with = factor if method != "dense" else "exact"
     locked = deflate if method in ("subspace", "lanczos") and deflate is not None and \
-        deflate.shape[1] else None
+        0 < deflate.shape[1] < count else None
     omega2, X, n_rigid, res, floor, rho = _finish(K, M, omega2, X, rigid_tol=rigid_tol,
                                                   factor=refine_with,
                                                   refine_steps=refine_steps, MX=MX,

@@ -221,9 +221,13 @@ def system_modes(system: System, config: dict | None, count: int) -> dict:
     config = complete_configuration(config or {p: 0.0 for p in system.parameters},
                                     system.parameters, f"{system.source}: --at")
     asm = assemble(system, config)
-    md = eigen.modes(asm.K, asm.M, min(count, asm.n - 1), expected_rigid=asm.expected_rigid)
-    G = asm.G.toarray()
     exact = rigid_modes(system, asm)
+    nr = asm.expected_rigid
+    # the exact rigid-body (and mechanism) modes locked out of the solve, as a sweep does
+    lock = exact is not None and (nr is None or exact.shape[1] == nr)
+    md = eigen.modes(asm.K, asm.M, min(count, asm.n - 1), expected_rigid=nr,
+                     deflate=exact if lock else None)
+    G = asm.G.toarray()
     Phi_r = exact if exact is not None and exact.shape[1] == md.n_rigid else md.Phi[:, : md.n_rigid]
     gain = statics.pseudo_static_gain(asm.K, asm.M, G, asm.H, Phi_r)
     return {"system": system.name, "at": config, "dofs": int(asm.n),
