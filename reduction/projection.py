@@ -65,7 +65,7 @@ def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "") -> tu
     # one re-orthonormalisation pass (cheap at r columns; V^T M V = I to round-off already)
     G2 = V.T @ (M @ V)
     L = np.linalg.cholesky(0.5 * (G2 + G2.T))
-    V = np.linalg.solve(L, V.T).T
+    V = sla.solve_triangular(L, V.T, lower=True).T
     return V, int(Psi.shape[1] + (~ok).sum() - keep.sum())
 
 
@@ -78,8 +78,10 @@ def _m_qr(Psi: np.ndarray, M, dependent: float = 1e-14) -> tuple[np.ndarray, np.
     span of the previous ones and gets ``Q[:, j] = 0``, ``R[j, j] = 0``.
     """
     n, k = Psi.shape
-    Q = np.zeros((n, k))
-    MQ = np.zeros((n, k))
+    # column-major: Q[:, :j] is one contiguous block for BLAS (row-major, 2.2 s against 4.4 s
+    # for 280 columns of the medium rotor)
+    Q = np.zeros((n, k), order="F")
+    MQ = np.zeros((n, k), order="F")
     R = np.zeros((k, k))
     for j in range(k):
         v = Psi[:, j].copy()
