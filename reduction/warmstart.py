@@ -70,26 +70,32 @@ class ComponentModeStart:
         self.blocks, self.sigma = parts.blocks, parts.sigma
         J = np.asarray(joint_dofs, dtype=np.int64)
         Z = parts.columns(J)
-        self.bases, self.mass_bases, Kr, Mr, self.info = [], [], [], [], {}
-        for (name, comp), blk, f in zip(system.components.items(), parts.blocks, parts.factors,
-                                        strict=True):
+        comps = list(system.components.items())
+
+        def basis(c, _):
+            name, comp = comps[c]
+            blk, f = parts.blocks[c], parts.factors[c]
             if comp.n <= small:
                 V = np.eye(comp.n)
-                self.info[name] = {"dofs": comp.n, "modes": comp.n}
+                info = {"dofs": comp.n, "modes": comp.n}
             else:
                 Phi, top = self._modes(comp, f, parts.sigma, max_modes)
                 Zc = Z[blk][:, (J >= blk.start) & (J < blk.stop)]
                 V = np.hstack([Phi, *_deflated_krylov(f, comp.M, Phi, Zc, levels)])
-                self.info[name] = {"dofs": comp.n, "modes": Phi.shape[1], "top_hz": top,
-                                   "attachment": Zc.shape[1], "levels": levels}
+                info = {"dofs": comp.n, "modes": Phi.shape[1], "top_hz": top,
+                        "attachment": Zc.shape[1], "levels": levels}
             # the pencil takes V^T M V as it is: one pass will do
             V, MV = _m_basis(V, comp.M, with_mv=True)
-            self.bases.append(V)
-            self.mass_bases.append(MV)  # M_c V_c: the start's M X at any angle (lift)
-            Kr.append(V.T @ spmm(comp.K, V))
-            Mr.append(V.T @ MV)
-        self.Kr = sla.block_diag(*[0.5 * (k + k.T) for k in Kr])
-        self.Mr = sla.block_diag(*[0.5 * (m + m.T) for m in Mr])
+            return V, MV, V.T @ spmm(comp.K, V), V.T @ MV, info
+
+        # each component's basis is its own: the large ones are built side by side, as their
+        # solves run (one thread a solve; the same bits as one after the other on one thread)
+        built = parts.map(basis, None)
+        self.bases = [b[0] for b in built]
+        self.mass_bases = [b[1] for b in built]  # M_c V_c: the start's M X at any angle (lift)
+        self.info = {name: b[4] for (name, _), b in zip(comps, built, strict=True)}
+        self.Kr = sla.block_diag(*[0.5 * (b[2] + b[2].T) for b in built])
+        self.Mr = sla.block_diag(*[0.5 * (b[3] + b[3].T) for b in built])
         self.build_s = time.perf_counter() - t0
 
     def _modes(self, comp, factor, sigma: float, max_modes: int):

@@ -18,7 +18,7 @@ import pytest
 from models import spacecraft
 
 from fe import ModelError
-from reduction import distributed
+from reduction import coupled, distributed
 from reduction.cli import main
 from reduction.factor import cpu_count, pinned_threads
 from reduction.settings import settings_of
@@ -73,6 +73,9 @@ def test_a_sweep_on_two_streams_gives_the_bits_of_one_stream_at_one_thread(craft
         pytest.skip("streams need two cores")
     s = settings_of(craft, {"eigensolver": solver})
     threads = []
+    # every component "large": before the streams, its solves and its warm-start basis run side
+    # by side with the others' (ComponentFactors.map), as the Galileo rotor's and stator's do
+    monkeypatch.setattr(coupled, "_THREADED_FROM", 100)
 
     class Recorded(Sweep):
         def full_orders(self, configs, design=True, progress=None):
