@@ -682,8 +682,10 @@ def supported_rigid_motions(c: Component) -> np.ndarray:
     R = R[:, peak > 0] / peak[peak > 0]
     if R.shape[1] == 0:
         return R
-    KR = np.asarray(c.K @ R)
-    scale = np.asarray(abs(c.K) @ np.abs(R)).max(axis=1)
+    K = sp.csr_matrix(c.K)
+    KR = np.asarray(K @ R)
+    Kabs = sp.csr_matrix((np.abs(K.data), K.indices, K.indptr), shape=K.shape)  # (its pattern)
+    scale = np.asarray(Kabs @ np.abs(R)).max(axis=1)
     d = np.divide(1.0, scale, out=np.zeros_like(scale), where=scale > 0)
     _, sv, Vt = sla.svd(d[:, None] * KR, full_matrices=True)
     X = R @ Vt[int(np.sum(sv > SUPPORT_TOL)):].T
