@@ -626,29 +626,36 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=
             if r:
                 X -= tall(D, MD.T @ X)
         w, X, KX, MX = _rayleigh_ritz(K, M, X, MX if not steps else None)
-    if r:
-        w = np.concatenate([np.zeros(r), w])
-        X, KX, MX = np.hstack([D, X]), np.hstack([spmm(K, D), KX]), np.hstack([MD, MX])
     Kabs = sp.csr_matrix((np.abs(K.data), K.indices, K.indptr), shape=K.shape)
-    rho = energy_ratio(K, X, KX, Kabs)
+    parts = [(X, KX, MX, w)]
+    if r:  # (the measures block by block: no copies of K X and M X)
+        parts.insert(0, (D, spmm(K, D), MD, np.zeros(r)))
+        w, X = np.concatenate([np.zeros(r), w]), np.hstack([D, X])
+    rho, kx_raw, xn, rw = (np.concatenate(v) for v in zip(
+        *[_column_measures(K, Kabs, *part) for part in parts], strict=True))
     rigid = rho <= rigid_tol
     rigid[:r] = True
     order = np.argsort(~rigid, kind="stable")  # rigid first, each group ascending
     if not _identity(order):
-        w, X, KX, MX, rho = w[order], X[:, order], KX[:, order], MX[:, order], rho[order]
+        w, X, rho, kx_raw, xn, rw = (w[order], X[:, order], rho[order], kx_raw[order],
+                                     xn[order], rw[order])
     n_rigid = int(rigid.sum())
     w[:n_rigid] = 0.0
     # flexible: ||K x - w M x|| / ||K x||; rigid: ||K x|| / (||K|| ||x||)
     k_norm = max(float(Kabs.sum(axis=1).max()) if K.nnz else 0.0, 1e-300)
-    kx = np.maximum(np.linalg.norm(KX, axis=0), 1e-300)
-    xn = np.linalg.norm(X, axis=0)
-    res = np.linalg.norm(KX - MX * w, axis=0) / kx
-    res[:n_rigid] = np.linalg.norm(KX[:, :n_rigid], axis=0) / np.maximum(
-        k_norm * xn[:n_rigid], 1e-300)
+    kx = np.maximum(kx_raw, 1e-300)
+    res = rw / kx
+    res[:n_rigid] = kx_raw[:n_rigid] / np.maximum(k_norm * xn[:n_rigid], 1e-300)
     # round-off floor of the flexible measure: eps ||K|| ||x|| / ||K x||
     floor = np.finfo(float).eps * k_norm * xn / kx
     floor[:n_rigid] = 0.0
     return w, X, n_rigid, res, floor, rho
+
+
+def _column_measures(K, Kabs, X, KX, MX, w) -> tuple:
+    """Per column of ``X``: the energy ratio, ``||K x||``, ``||x||`` and ``||K x - w M x||``."""
+    return (energy_ratio(K, X, KX, Kabs), np.linalg.norm(KX, axis=0), np.linalg.norm(X, axis=0),
+            np.linalg.norm(KX - MX * w, axis=0))
 
 
 def _identity(order: np.ndarray) -> bool:
