@@ -8,7 +8,8 @@ A method's folder (``DIR/reduced/<method>/`` of ``epa reduce --out DIR``) holds
 * ``<component>.npz`` per component: ``M``, ``K`` (r x r), ``conn_<name>`` (6 x r: that
   connection node's six DOFs in reduced coordinates, component frame), one ``dof_<where>_<dof>``
   row per DOF an input or output acts on, ``dof_keys`` / ``dof_rows`` to reload them exactly,
-  ``rigid`` (r x 6, the component's rigid-body motions, when its basis holds them) and
+  ``rigid`` (r x 6, the component's rigid-body motions, when its basis holds them; r x k,
+  k < 6, of a supported component: the motions its supports allow) and
   ``provenance`` (JSON text);
 * ``basis_<component>.npy``: the basis ``V_c`` (n_c x r), to recover full-order shapes;
 * ``statespace_<configuration>.npz`` per configuration of the study: ``A, B, C, D`` of the modal

@@ -416,8 +416,9 @@ def exact_rigid_modes(topology, components: dict, mats: Reassembled) -> np.ndarr
 
     Each component's rigid motions in reduced coordinates are ``y_c = V_c^T M_c R_c``
     (:attr:`ReducedComponent.rigid`); those the joints allow are ``null(D Y)``; ``z = P^T Y N``,
-    mass-orthonormalised. ``None`` if a component has none (supported, several bodies, or a basis
-    without its rigid motions).
+    mass-orthonormalised (a supported component's ``R_c``: the rigid motions its supports allow,
+    perhaps none). ``None`` if a component's are not at hand (several bodies, or a basis without
+    its rigid motions).
     """
     blocks = [components[n].rigid for n in topology.components]
     if any(b is None for b in blocks):

@@ -18,7 +18,7 @@ import scipy.linalg as sla
 
 from fe import DOF_NAMES
 
-from .system import System, constraint_matrix
+from .system import System, constraint_matrix, supported_rigid_motions
 
 
 @dataclass
@@ -33,7 +33,8 @@ class ReducedComponent:
     V: np.ndarray | None = None  # n_c x r, kept to recover full-order shapes
     node_names: dict[int, str] = field(default_factory=dict)
     # r x 6: the component's rigid-body motions in reduced coordinates (V^T M R, exact when the
-    # basis spans them), None when it does not or the component is supported or several bodies
+    # basis spans them; r x k, k < 6, of a supported one: the motions its supports allow), None
+    # when the basis does not span them or the component is several bodies
     rigid: np.ndarray | None = None
 
     @property
@@ -61,13 +62,22 @@ def reduce_component(system: System, name: str, V: np.ndarray) -> ReducedCompone
 
 def _rigid_coefficients(comp, V, MV) -> np.ndarray | None:
     """``y = V^T M R`` (``V^T M V = I``: the coefficients of the rigid motions ``R``), if ``V``
-    holds them: only then are they rigid-body modes of the reduced model."""
-    if comp.supported or comp.bodies != 1:
+    holds them: only then are they rigid-body modes of the reduced model.
+
+    ``R``: the six rigid-body vectors of a free component; of a supported one, the rigid motions
+    its supports allow (:func:`reduction.system.supported_rigid_motions`: none when it is held
+    fast, the rotations about a pin, ...), orthonormal columns.
+    """
+    if comp.bodies != 1:
         return None
-    R = comp.rigid_body_vectors(comp.nodes.mean(axis=0))
+    if comp.supported:
+        R = supported_rigid_motions(comp)
+        tol = 1e-8 * max(float(np.abs(R).max()), 1e-300) if R.shape[1] else 0.0
+    else:
+        R = comp.rigid_body_vectors(comp.nodes.mean(axis=0))
+        tol = 1e-8 * max(float(np.abs(comp.nodes).max()), 1.0)
     y = MV.T @ R
-    scale = max(float(np.abs(comp.nodes).max()), 1.0)
-    return y if np.abs(V @ y - R).max() <= 1e-8 * scale else None
+    return y if not R.shape[1] or np.abs(V @ y - R).max() <= tol else None
 
 
 @dataclass

@@ -141,6 +141,25 @@ def test_reduced_models_contain_the_full_order_rigid_body_count(free, stand):
                 assert c.rigid_body_modes == nr, (method, fo.config)
 
 
+def test_reduced_test_stand_has_its_two_mechanisms_exactly(stand):
+    """Component-level EP&A's bases hold each component's rigid motions: the held stator's
+    none, the rotor's and the platform's six. Its reduced systems' two mechanisms are then
+    exact (not a threshold's guess)."""
+    for _, study in stand.values():
+        for fo, row in study.results():
+            for method, c in row.items():
+                if method != "epa-component":  # (the projected sets hold one rotor motion)
+                    continue
+                rs = c.system
+                Z = rs.rigid_modes
+                assert Z is not None and Z.shape[1] == 2 == rs.rigid_body_modes, (method,
+                                                                                  fo.config)
+                assert np.abs(rs.K @ Z).max() <= 1e-12 * np.abs(rs.K).max() * np.abs(Z).max()
+                np.testing.assert_allclose(Z.T @ rs.M @ Z, np.eye(2), atol=1e-12)
+        stator = study.models["epa-component"].components["stator"].rigid
+        assert stator is not None and stator.shape[1] == 0
+
+
 def test_test_stand_mechanisms_stay_exact_whatever_the_round_off_of_the_solves(monkeypatch):
     """The stand's two joint mechanisms (the rotor's spin, the platform's scan) beside a 0.24 Hz
     mode: counted by their energy ratios alone, one crossed the rigid limit (4e-15 to 2.3e-12 at
