@@ -57,7 +57,9 @@ def configuration_maps(study, out: Path, points: int = 37) -> list[str]:
     for method, model in study.models.items():
         sw = model.over(grid=True, **grid)
         if len(params) == 1:
-            fig, ax = plt.subplots(figsize=(7.0, 4.5))
+            # fixed margins: tight_layout measured every tick label (0.15 s of each figure)
+            fig, ax = plt.subplots(figsize=(7.0, 4.5), gridspec_kw={
+                "left": 0.09, "right": 0.97, "top": 0.92, "bottom": 0.11})
             ax.plot(grid[params[0]], sw.flexible_hz(), color=STYLES.get(method, ("k",))[0],
                     lw=1.0)
             top = study.settings.band_hz[1]
@@ -79,6 +81,7 @@ def configuration_maps(study, out: Path, points: int = 37) -> list[str]:
             else:
                 ax.plot(fo.config[params[1]], fo.config[params[0]], "w+", ms=8)
         ax.set_title(f"{NAMES.get(method, method)}: reduced model over the configurations")
-        fig.tight_layout()
+        if len(params) > 1:  # (the colour bar's label: measured)
+            fig.tight_layout()
         written.append(save(fig, out / f"configurations_{method}.png"))
     return written
