@@ -687,7 +687,8 @@ def supported_rigid_motions(c: Component) -> np.ndarray:
     Kabs = sp.csr_matrix((np.abs(K.data), K.indices, K.indptr), shape=K.shape)  # (its pattern)
     scale = np.asarray(Kabs @ np.abs(R)).max(axis=1)
     d = np.divide(1.0, scale, out=np.zeros_like(scale), where=scale > 0)
-    _, sv, Vt = sla.svd(d[:, None] * KR, full_matrices=True)
+    # (U thin: n_c x 6 at most; Vt whole, 6 x 6, also for a component of fewer DOFs)
+    _, sv, Vt = sla.svd(d[:, None] * KR, full_matrices=KR.shape[0] < KR.shape[1])
     X = R @ Vt[int(np.sum(sv > SUPPORT_TOL)):].T
     if X.shape[1] == 0:
         return X

@@ -287,6 +287,23 @@ def test_supported_rigid_motions_are_the_rigid_motions_that_load_no_support(held
                                atol=1e-12 * np.abs(X).max())
 
 
+def test_supported_rigid_motions_of_a_large_component_need_no_square_matrix():
+    """60,000 DOFs pinned at one end: three rotations, from thin factors only (a square
+    ``U`` of the SVD would be 29 GB)."""
+    from fe.elements.frame import add_beams
+
+    n = 10_000
+    pts = np.column_stack([np.linspace(0.0, 10.0, n), np.zeros(n), np.zeros(n)])
+    b = fe.ComponentBuilder("long", pts)
+    add_beams(b, np.column_stack([np.arange(n - 1), np.arange(1, n)]),
+              orientation=np.tile([0.0, 0.0, 1.0], (n - 1, 1)), **SECTION)
+    b.fix([0], range(3))
+    c = b.build()
+    X = supported_rigid_motions(c)
+    assert X.shape == (c.n, 3)
+    assert np.abs(c.K @ X).max() <= 1e-14 * abs(c.K).max() * np.abs(X).max()
+
+
 def test_rigid_modes_of_a_test_stand_are_its_joint_mechanisms():
     """The stator held: the rotor's spin and the platform's scan, nothing of the stator."""
     system = spacecraft(6, fixed_base=True)
