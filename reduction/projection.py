@@ -22,6 +22,8 @@ import scipy.sparse as sp
 
 from fe import Component, ModelError
 
+from .factor import spmm
+
 
 @dataclass
 class Basis:
@@ -53,7 +55,7 @@ def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "") -> tu
     if Psi.shape[1] == 0:
         raise ModelError(f"component {name!r}: the projected basis is empty")
     # scale columns first so tiny and large vectors compete fairly
-    norms = np.sqrt(np.maximum(np.einsum("ij,ij->j", Psi, M @ Psi), 0.0))
+    norms = np.sqrt(np.maximum(np.einsum("ij,ij->j", Psi, spmm(M, Psi)), 0.0))
     ok = norms > 0
     if not np.any(norms > 1e-300):
         raise ModelError(f"component {name!r}: every projected vector is zero")
@@ -63,7 +65,7 @@ def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "") -> tu
     keep = s > rtol * s[0]
     V = Q @ U[:, keep]
     # one re-orthonormalisation pass (cheap at r columns; V^T M V = I to round-off already)
-    G2 = V.T @ (M @ V)
+    G2 = V.T @ spmm(M, V)
     L = np.linalg.cholesky(0.5 * (G2 + G2.T))
     V = sla.solve_triangular(L, V.T, lower=True).T
     return V, int(Psi.shape[1] + (~ok).sum() - keep.sum())
