@@ -763,6 +763,8 @@ def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, re
     info: dict = {}
     failed = None
     MX = None  # M X from the solver's own product, where it has one
+    # exact rigid-body modes to lock (the iterative paths: the dense one finds them exactly)
+    locked = deflate if deflate is not None and 0 < deflate.shape[1] < count else None
     # numpy's products run on every core here (also beside a factor solving on several: with
     # idle threads that sleep, reduction.IDLE_THREADS, one BLAS thread gained nothing: the 1e6
     # benchmark took 70.3 and 59.6 s with numpy's threads, 90.7 and 61.5 s with one)
@@ -791,11 +793,10 @@ def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, re
             mb = max_basis or 2 * count + 8 * p
             # exact rigid-body modes are locked from the start: out of the projected problem,
             # each new block M-orthogonal to them (theta = 1 / |sigma|: omega^2 = 0)
-            lock = deflate if deflate is not None and 0 < deflate.shape[1] < count else None
             theta, X, info = _block_lanczos(
                 factor, M, count, block=p, tol=tol, max_basis=mb, max_restarts=max_restarts,
-                verbose=verbose, seed=seed, locked=lock,
-                theta_locked=None if lock is None else np.full(lock.shape[1], 1.0 / -sigma))
+                verbose=verbose, seed=seed, locked=locked,
+                theta_locked=None if locked is None else np.full(locked.shape[1], 1.0 / -sigma))
         else:
             theta, X, info = _arpack(factor, K, M, count, sigma, tol=tol * 1e-2, seed=seed)
         timings["eigensolve"] = time.perf_counter() - t
@@ -818,12 +819,9 @@ def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, re
         timings["eigensolve"] = time.perf_counter() - t
     t = time.perf_counter()
     refine_with = factor if method != "dense" else "exact"
-    locked = deflate if method in ("subspace", "lanczos") and deflate is not None and \
-        0 < deflate.shape[1] < count else None
-    omega2, X, n_rigid, res, floor, rho = _finish(K, M, omega2, X, rigid_tol=rigid_tol,
-                                                  factor=refine_with,
-                                                  refine_steps=refine_steps, MX=MX,
-                                                  deflate=locked)
+    omega2, X, n_rigid, res, floor, rho = _finish(
+        K, M, omega2, X, rigid_tol=rigid_tol, factor=refine_with, refine_steps=refine_steps,
+        MX=MX, deflate=locked if method in ("subspace", "lanczos") else None)
     timings["refine"] = time.perf_counter() - t
     if factor is not None:
         info["finish_solves"] = refine_steps * count

@@ -36,7 +36,7 @@ from .settings import (
     settings_of,
 )
 from .sweep import FullOrder, Sweep
-from .system import System, assemble, rigid_modes
+from .system import System, assemble, lockable_rigid_modes, rigid_modes
 
 assert set(METHODS) == set(REDUCTORS), "every method named in the settings has a reductor"
 
@@ -224,9 +224,8 @@ def system_modes(system: System, config: dict | None, count: int) -> dict:
     exact = rigid_modes(system, asm)
     nr = asm.expected_rigid
     # the exact rigid-body (and mechanism) modes locked out of the solve, as a sweep does
-    lock = exact is not None and (nr is None or exact.shape[1] == nr)
     md = eigen.modes(asm.K, asm.M, min(count, asm.n - 1), expected_rigid=nr,
-                     deflate=exact if lock else None)
+                     deflate=lockable_rigid_modes(exact, nr))
     G = asm.G.toarray()
     Phi_r = exact if exact is not None and exact.shape[1] == md.n_rigid else md.Phi[:, : md.n_rigid]
     gain = statics.pseudo_static_gain(asm.K, asm.M, G, asm.H, Phi_r)

@@ -61,7 +61,7 @@ from .factor import blas_threads, cpu_count, pinned_threads, spmm, threads_pinne
 from .lockstep import Lockstep
 from .remainder import RemainderBasis
 from .settings import WARM_DOFS, WARM_FROM, Settings
-from .system import Assembled, AssemblyCache, System, assemble, rigid_modes
+from .system import Assembled, AssemblyCache, System, assemble, lockable_rigid_modes, rigid_modes
 from .warmstart import ComponentModeStart
 
 VANISHING = 1e-6  # a gain below this fraction of its Cauchy-Schwarz bound vanishes
@@ -430,12 +430,12 @@ class Sweep:
         # the exact rigid-body (and, supported, mechanism) modes are kept out of the iteration
         # where they are all of them: the near-zero cluster is then exact, whatever the round-off
         # of the solves (a soft mode beside a mechanism cannot blur the count)
-        rigid = exact is not None and (nr is None or exact.shape[1] == nr)
-        r = exact.shape[1] if rigid else 0
+        lock = lockable_rigid_modes(exact, nr)
+        r = 0 if lock is None else lock.shape[1]
         # "lanczos" and "warm" are "auto" (dense below dense_below DOFs, Lanczos above, the
         # warm iterations when a start is given); ARPACK where a sparse solver runs at all
         kw = {"method": "arpack" if s.eigensolver == "arpack" and asm.n > self.dense_below
-              else "auto", "deflate": exact if rigid else None}
+              else "auto", "deflate": lock}
         start = self.warm_start(asm) if factor is not None else None
         top = self.top_hz
         if start is not None:

@@ -661,6 +661,13 @@ def rigid_modes(system: System, asm: Assembled) -> np.ndarray | None:
     return np.linalg.solve(L, X.T).T
 
 
+def lockable_rigid_modes(exact: np.ndarray | None, expected: int | None) -> np.ndarray | None:
+    """``exact`` (:func:`rigid_modes`) where they are all the rigid-body modes, to lock out of an
+    eigensolve: as many as ``expected``, or any number where none is expected (a supported
+    system: they are its mechanisms); else ``None``."""
+    return exact if exact is not None and expected in (None, exact.shape[1]) else None
+
+
 SUPPORT_TOL = 1e-8  # relative force of a rigid motion on a support that counts as none
 
 

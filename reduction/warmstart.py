@@ -90,12 +90,12 @@ class ComponentModeStart:
 
         # each component's basis is its own: the large ones are built side by side, as their
         # solves run (one thread a solve; the same bits as one after the other on one thread)
-        built = parts.map(basis, None)
-        self.bases = [b[0] for b in built]
-        self.mass_bases = [b[1] for b in built]  # M_c V_c: the start's M X at any angle (lift)
-        self.info = {name: b[4] for (name, _), b in zip(comps, built, strict=True)}
-        self.Kr = sla.block_diag(*[0.5 * (b[2] + b[2].T) for b in built])
-        self.Mr = sla.block_diag(*[0.5 * (b[3] + b[3].T) for b in built])
+        bases, mass_bases, Kr, Mr, info = zip(*parts.map(basis, None), strict=True)
+        self.bases = list(bases)
+        self.mass_bases = list(mass_bases)  # M_c V_c: the start's M X at any angle (lift)
+        self.info = {name: i for (name, _), i in zip(comps, info, strict=True)}
+        self.Kr = sla.block_diag(*[0.5 * (k + k.T) for k in Kr])
+        self.Mr = sla.block_diag(*[0.5 * (m + m.T) for m in Mr])
         self.build_s = time.perf_counter() - t0
 
     def _modes(self, comp, factor, sigma: float, max_modes: int):
