@@ -34,11 +34,11 @@ def _rot(R):
 
 
 def beam_component(name, segments, nel, *, masses=(), connections=None, R=None, section=None,
-                   bodies=1, fixed=(), source="<tests>") -> fe.Component:
+                   bodies=1, fixed=(), held=range(6), source="<tests>") -> fe.Component:
     """A frame component: straight segments ``[(p0, p1), ...]`` of ``nel`` elements each.
 
     Nodes of different segments that coincide are fused; the nodes at the points ``fixed`` are
-    held in all six DOFs. ``masses``: ``(point, mass, inertia, offset)`` with the inertia (6
+    held in the slots ``held`` (all six by default). ``masses``: ``(point, mass, inertia, offset)`` with the inertia (6
     entries or 3x3) about the centre of mass at ``point + offset``.
     Beam orientation vectors are chosen in the unrotated frame (global z, or y for elements along
     z) and rotated with the geometry, so the model is rotation covariant.
@@ -67,7 +67,7 @@ def beam_component(name, segments, nel, *, masses=(), connections=None, R=None, 
     for cname, point in (connections or {}).items():
         b.add_connection(cname, R @ np.asarray(point, float))
     for point in fixed:
-        b.fix([b.find_node(R @ np.asarray(point, float))], range(6))
+        b.fix([b.find_node(R @ np.asarray(point, float))], list(held))
     return b.build()
 
 

@@ -255,17 +255,10 @@ def test_P_is_sparse_satisfies_the_constraints_and_keeps_its_slaves_at_every_ang
 
 # -- rigid motions a support allows ---------------------------------------------------------------
 def _beam(held=()):
-    """A bent beam (two segments, 12 elements) with ``held`` slots of its first node fixed."""
-    from fe.elements.frame import add_beams
-
-    pts = np.vstack([np.linspace([0.0, 0, 0], [2.0, 0, 0], 7),
-                     np.linspace([2.0, 0, 0], [2.0, 1.5, 0.5], 7)[1:]])
-    b = fe.ComponentBuilder("beam", pts)
-    add_beams(b, np.column_stack([np.arange(12), np.arange(1, 13)]),
-              orientation=np.tile([0.0, 0.0, 1.0], (12, 1)), **SECTION)
-    if held:
-        b.fix([0], list(held))
-    return b.build()
+    """A bent beam (two segments of 6 elements) with ``held`` slots of its end at the origin
+    fixed."""
+    return beam_component("beam", [([0.0, 0, 0], [2.0, 0, 0]), ([2.0, 0, 0], [2.0, 1.5, 0.5])],
+                          6, fixed=[[0.0, 0, 0]] if held else (), held=held)
 
 
 @pytest.mark.parametrize("held, count", [((), 6), (range(6), 0), (range(3), 3), ((0, 1), 4)])
@@ -281,7 +274,7 @@ def test_supported_rigid_motions_are_the_rigid_motions_that_load_no_support(held
     # no force anywhere: K X = 0 to round-off
     assert np.abs(c.K @ X).max() <= 1e-14 * abs(c.K).max() * np.abs(X).max()
     # rigid motions of the beam about the pin that leave the held slots still
-    R = c.rigid_body_vectors(c.nodes[0])
+    R = c.rigid_body_vectors((0.0, 0.0, 0.0))
     keep = [k for k in range(6) if k not in set(held)]
     np.testing.assert_allclose(R[:, keep] @ np.linalg.lstsq(R[:, keep], X, rcond=None)[0], X,
                                atol=1e-12 * np.abs(X).max())
@@ -290,15 +283,8 @@ def test_supported_rigid_motions_are_the_rigid_motions_that_load_no_support(held
 def test_supported_rigid_motions_of_a_large_component_need_no_square_matrix():
     """60,000 DOFs pinned at one end: three rotations, from thin factors only (a square
     ``U`` of the SVD would be 29 GB)."""
-    from fe.elements.frame import add_beams
-
-    n = 10_000
-    pts = np.column_stack([np.linspace(0.0, 10.0, n), np.zeros(n), np.zeros(n)])
-    b = fe.ComponentBuilder("long", pts)
-    add_beams(b, np.column_stack([np.arange(n - 1), np.arange(1, n)]),
-              orientation=np.tile([0.0, 0.0, 1.0], (n - 1, 1)), **SECTION)
-    b.fix([0], range(3))
-    c = b.build()
+    c = beam_component("long", [([0.0, 0, 0], [10.0, 0, 0])], 9_999, fixed=[[0.0, 0, 0]],
+                       held=range(3))
     X = supported_rigid_motions(c)
     assert X.shape == (c.n, 3)
     assert np.abs(c.K @ X).max() <= 1e-14 * abs(c.K).max() * np.abs(X).max()
