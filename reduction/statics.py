@@ -26,7 +26,7 @@ import scipy.sparse as sp
 
 from fe import ModelError
 
-from .factor import factorize, spmm
+from .factor import FactorizationError, factorize, spmm
 
 
 class SupportError(ModelError):
@@ -223,12 +223,37 @@ def pseudo_flexibility(K, c, backend: str = "auto") -> PseudoFlexibility:
     ``K_ww`` is positive definite when ``c`` is statically determinate (see
     :func:`determinate_support`), so a Cholesky-type factorisation is used.
     """
-    K = _csr(K)
     n = K.shape[0]
     c = np.asarray(c, dtype=np.int64)
     w = np.setdiff1d(np.arange(n), c)
-    fac = factorize(K[w][:, w], backend=backend, spd=True) if len(w) else None
+    if not len(w):
+        fac = None
+    elif sp.issparse(K):
+        fac = factorize(_csr(K)[w][:, w], backend=backend, spd=True)
+    else:  # a reduced model's dense K: a sparse solver's setup would cost more than the solve
+        fac = DenseCholesky(np.asarray(K, dtype=float)[np.ix_(w, w)])
     return PseudoFlexibility(n, np.sort(c), w, fac)
+
+
+class DenseCholesky:
+    """``A = L L^T`` of a dense symmetric positive definite ``A`` (LAPACK): ``solve(b)``.
+
+    Raises :class:`reduction.factor.FactorizationError` when ``A`` is not positive definite, as
+    the sparse backends do.
+    """
+
+    backend = "lapack"
+
+    def __init__(self, A: np.ndarray):
+        try:
+            self._cf = sla.cho_factor(A, lower=True, check_finite=False)
+        except np.linalg.LinAlgError as e:
+            raise FactorizationError(f"the matrix is not positive definite ({e})") from None
+        self.n = A.shape[0]
+
+    def solve(self, b) -> np.ndarray:
+        """``x = A^{-1} b`` for ``b`` of shape ``(n,)`` or ``(n, k)``."""
+        return sla.cho_solve(self._cf, np.asarray(b, dtype=float), check_finite=False)
 
 
 # -- inertia relief ----------------------------------------------------------------------------

@@ -13,7 +13,7 @@ import scipy.sparse as sp
 import fe
 from fe.assemble import element_dofs
 from reduction import statics
-from reduction.factor import factorize
+from reduction.factor import FactorizationError, factorize
 
 
 # -- models ------------------------------------------------------------------------------------
@@ -176,6 +176,25 @@ def test_elastic_flexibility_does_not_depend_on_the_support_set():
     assert np.abs(relief.Phi_r.T @ (comp.M @ x0)).max() < 1e-10 * np.abs(x0).max()
     np.testing.assert_allclose(comp.K @ x0, relief.loads(F), atol=1e-9 * np.abs(F).max())
 
+
+
+def test_dense_K_takes_a_dense_cholesky_with_the_sparse_factorisations_answer():
+    # a reduced model's K is dense: LAPACK's Cholesky of K_ww, not a sparse solver's setup
+    comp = hinged_towers()
+    K, M = comp.K, comp.M
+    Phi_r = null_basis(K)
+    F = np.random.default_rng(4).standard_normal((comp.n, 2))
+    c = statics.determinate_support(Phi_r)
+    dense = statics.pseudo_flexibility(K.toarray(), c)
+    assert isinstance(dense.factor, statics.DenseCholesky)
+    exact = dense_elastic_flexibility(comp) @ F
+    X = statics.elastic_flexibility_apply(K.toarray(), M.toarray(), Phi_r, F, factor=dense)
+    X_sparse = statics.elastic_flexibility_apply(K, M, Phi_r, F)
+    scale = np.abs(exact).max()
+    assert np.abs(X - exact).max() < 1e-10 * scale
+    assert np.abs(X - X_sparse).max() < 1e-10 * scale
+    with pytest.raises(FactorizationError, match="not positive definite"):
+        statics.pseudo_flexibility(-K.toarray(), c)  # negative definite K_ww
 
 # -- gains -------------------------------------------------------------------------------------
 def test_pseudo_static_gain_by_one_solve_equals_flexible_modal_sum():
