@@ -31,6 +31,7 @@ import json
 import os
 import re
 import tempfile
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -109,24 +110,93 @@ def save_component(rc: ReducedComponent, path, provenance: dict | None = None) -
     return atomic_savez(Path(path), **arrays)
 
 
-def load_component(path) -> ReducedComponent:
-    """Read a reduced component written by :func:`save_component`."""
+COMPONENT_ARRAYS = ("name", "M", "K", "dof_keys", "dof_rows", "connection_nodes",
+                    "connection_names")
+
+
+def _arrays(path) -> dict:
+    """Every array of an ``.npz``, or an error naming the file (a truncated or foreign file)."""
     try:
-        z = np.load(path, allow_pickle=False)
-        conn = {k[5:]: z[k] for k in z.files if k.startswith("conn_")}
-        rows = {tuple(int(v) for v in k): z["dof_rows"][i] for i, k in enumerate(z["dof_keys"])}
-        names = {int(n): str(s) for (n, _), s in zip(z["connection_nodes"], z["connection_names"],
-                                                     strict=True)}
-        rigid = z["rigid"] if "rigid" in z.files else None
-        return ReducedComponent(str(z["name"]), z["M"], z["K"], conn, rows, None, names, rigid)
-    except (OSError, KeyError, ValueError) as e:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except (OSError, EOFError, ValueError, KeyError, AttributeError, zipfile.BadZipFile) as e:
         raise ModelError(f"{path}: not a reduced component written by epa ({type(e).__name__}: "
                          f"{e})") from None
 
 
+def _real_array(path, key, a, shape) -> np.ndarray:
+    """``a`` as a finite float array of ``shape`` (``None``: any length on that axis)."""
+    if a.dtype.kind not in "fiu" or a.ndim != len(shape) or any(
+            n is not None and m != n for m, n in zip(a.shape, shape, strict=True)):
+        want = " x ".join("k" if n is None else str(n) for n in shape)
+        raise ModelError(f"{path}: {key}: expected a real {want} array, got {a.dtype} "
+                         f"{' x '.join(map(str, a.shape)) or 'scalar'}")
+    a = a.astype(float)
+    if not np.all(np.isfinite(a)):
+        raise ModelError(f"{path}: {key}: non-finite entries (NaN or inf)")
+    return a
+
+
+def _check_pencil(path, M, K) -> None:
+    """The reduced ``M`` symmetric positive definite and ``K`` symmetric positive semidefinite
+    (as ``V^T M V``, ``V^T K V`` are): else every frequency of the model would be wrong."""
+    for key, A in (("M", M), ("K", K)):
+        if np.abs(A - A.T).max(initial=0.0) > 1e-10 * np.abs(A).max(initial=0.0):
+            raise ModelError(f"{path}: {key}: not symmetric")
+    try:
+        np.linalg.cholesky(M)
+    except np.linalg.LinAlgError:
+        raise ModelError(f"{path}: M: not positive definite") from None
+    w = np.linalg.eigvalsh(K) if len(K) else np.zeros(0)
+    if len(w) and w[0] < -1e-8 * max(abs(w[-1]), 1e-300):
+        raise ModelError(f"{path}: K: not positive semidefinite (eigenvalue {w[0]:.3g}, the "
+                         f"largest {w[-1]:.3g})")
+
+
+def load_component(path) -> ReducedComponent:
+    """Read a reduced component written by :func:`save_component`, every array checked."""
+    z = _arrays(path)
+    missing = [k for k in COMPONENT_ARRAYS if k not in z]
+    if missing:
+        raise ModelError(f"{path}: not a reduced component written by epa (no array "
+                         f"{', '.join(missing)})")
+    if z["name"].dtype.kind != "U" or z["name"].ndim != 0:
+        raise ModelError(f"{path}: name: expected a string, got {z['name'].dtype} "
+                         f"{z['name'].shape}")
+    M = _real_array(path, "M", z["M"], (None, None))
+    r = M.shape[0]
+    M = _real_array(path, "M", M, (r, r))
+    K = _real_array(path, "K", z["K"], (r, r))
+    _check_pencil(path, M, K)
+    conn = {k[5:]: _real_array(path, k, z[k], (6, r)) for k in z if k.startswith("conn_")}
+    keys = _real_array(path, "dof_keys", z["dof_keys"], (None, 2))
+    dof_rows = _real_array(path, "dof_rows", z["dof_rows"], (len(keys), r))
+    nodes = _real_array(path, "connection_nodes", z["connection_nodes"], (None, 2))
+    names = z["connection_names"]
+    if names.size == 0 == len(nodes):  # no connections: numpy saved an empty float array
+        names = np.zeros(0, dtype=str)
+    if names.dtype.kind != "U" or names.shape != (len(nodes),) or set(names) != set(conn):
+        raise ModelError(f"{path}: connection_names: expected the {len(conn)} connection "
+                         f"names of its conn_ arrays ({', '.join(conn) or 'none'}), got "
+                         f"{names.tolist()!r}")
+    rows = {(int(n), int(s)): dof_rows[i] for i, (n, s) in enumerate(keys)}
+    rigid = _real_array(path, "rigid", z["rigid"], (r, None)) if "rigid" in z else None
+    if rigid is not None and rigid.shape[1] > 6:
+        raise ModelError(f"{path}: rigid: {rigid.shape[1]} rigid motions (at most 6)")
+    return ReducedComponent(str(z["name"]), M, K, conn, rows, None,
+                            {int(n): str(s) for (n, _), s in zip(nodes, names, strict=True)},
+                            rigid)
+
+
 def _provenance_of(path) -> dict:
-    with np.load(path, allow_pickle=False) as z:
-        return json.loads(str(z["provenance"])) if "provenance" in z.files else {}
+    z = _arrays(path)
+    try:
+        prov = json.loads(str(z["provenance"])) if "provenance" in z else {}
+    except ValueError as e:
+        raise ModelError(f"{path}: provenance: not JSON ({e})") from None
+    if not isinstance(prov, dict):
+        raise ModelError(f"{path}: provenance: expected a JSON object, got {prov!r}")
+    return prov
 
 
 # -- topology as JSON ----------------------------------------------------------------------------
@@ -187,7 +257,8 @@ def _json(obj):
 
 
 def load_model(directory, bases: bool = False) -> ReducedModel:
-    """Read a method folder written by :func:`save_model` (``bases``: the ``V_c`` too)."""
+    """Read a method folder written by :func:`save_model` (``bases``: the ``V_c`` too); every
+    file is checked against the others, so that a corrupt one is an error naming it."""
     d = Path(directory)
     meta_path = d / "model.json"
     if not meta_path.is_file():
@@ -195,24 +266,92 @@ def load_model(directory, bases: bool = False) -> ReducedModel:
                          "`epa reduce` (a folder from an older version needs a new run)")
     try:
         meta = json.loads(meta_path.read_text())
-        if meta.get("format") != FORMAT:
-            raise ValueError(f"format {meta.get('format')!r}, expected {FORMAT!r}")
+        if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+            raise ValueError(f"format {meta.get('format') if isinstance(meta, dict) else meta!r}"
+                             f", expected {FORMAT!r}")
+        if meta.get("format_version") != FORMAT_VERSION:
+            raise ValueError(f"format_version {meta.get('format_version')!r}, this version "
+                             f"reads {FORMAT_VERSION}")
         topo = topology_from_json(meta["topology"])
-    except (ValueError, KeyError, TypeError) as e:
+        files = meta["components"]
+        if not isinstance(meta["method"], str) or not isinstance(files, dict) or not all(
+                isinstance(f, str) and f == Path(f).name for f in files.values()):
+            raise ValueError("method must be a string and components a table of name = "
+                             "\"file.npz\" in this folder")
+    except (ValueError, KeyError, TypeError, AttributeError) as e:
         raise ModelError(f"{meta_path}: not a reduced model ({type(e).__name__}: {e})") \
             from None
     prov = meta.get("provenance", {})
+    if not isinstance(prov, dict):
+        raise ModelError(f"{meta_path}: provenance: expected a JSON object, got {prov!r}")
+    if set(files) != set(topo.components):
+        raise ModelError(f"{meta_path}: components {sorted(files)} differ from the topology's "
+                         f"{sorted(topo.components)}")
     comps = {}
-    for name, fname in meta["components"].items():
+    for name, fname in files.items():
         path = d / fname
         if not path.is_file():
             raise ModelError(f"{meta_path}: component {name!r}: {path} is missing")
         _check_same_model(meta_path, prov, path, _provenance_of(path))
         comps[name] = load_component(path)
-        if bases and (d / f"basis_{safe_name(name)}.npy").is_file():
-            comps[name].V = np.load(d / f"basis_{safe_name(name)}.npy", mmap_mode="r")
-    return ReducedModel(meta["method"], comps, topo, parse_damping(meta["damping"]),
-                        meta.get("rigid_ref"), prov, meta.get("bases", {}))
+        basis = d / f"basis_{safe_name(name)}.npy"
+        if bases and basis.is_file():
+            comps[name].V = _load_basis(basis, comps[name].r)
+    _check_topology(meta_path, topo, comps)
+    rigid_ref = meta.get("rigid_ref")
+    if rigid_ref is not None and not (isinstance(rigid_ref, (int, float))
+                                      and not isinstance(rigid_ref, bool)
+                                      and np.isfinite(rigid_ref) and rigid_ref > 0):
+        raise ModelError(f"{meta_path}: rigid_ref must be a number > 0 or null, got "
+                         f"{rigid_ref!r}")
+    return ReducedModel(meta["method"], comps, topo,
+                        parse_damping(meta.get("damping"), str(meta_path), "damping"),
+                        rigid_ref, prov, meta.get("bases", {}))
+
+
+def _load_basis(path, r: int) -> np.ndarray:
+    try:
+        V = np.load(path, mmap_mode="r", allow_pickle=False)
+    except (OSError, EOFError, ValueError) as e:
+        raise ModelError(f"{path}: not a basis written by epa ({type(e).__name__}: {e})") \
+            from None
+    if V.ndim != 2 or V.shape[1] != r or V.dtype.kind != "f":
+        raise ModelError(f"{path}: expected a real n x {r} basis (the component's reduced "
+                         f"size), got {V.dtype} {' x '.join(map(str, V.shape))}")
+    return V
+
+
+def _check_topology(meta_path, topo: Topology, comps: dict) -> None:
+    """Every joint and signal of ``model.json`` names a connection or DOF row the components
+    hold, with a real axis, releases and coefficients."""
+    for j in topo.joints:
+        item = f"joint {j.name!r}"
+        for comp, conn in (j.a, j.b):
+            if comp not in comps or conn not in comps[comp].conn:
+                raise ModelError(f"{meta_path}: {item}: {comp}.{conn} is not a connection of "
+                                 "the saved components")
+        axis = np.asarray(j.axis)
+        if axis.shape != (3,) or not np.all(np.isfinite(axis)) or not np.any(axis):
+            raise ModelError(f"{meta_path}: {item}: axis must be 3 finite numbers, not all 0, "
+                             f"got {axis.tolist()}")
+        if any(isinstance(x, bool) or not isinstance(x, int) or not 0 <= x < 6
+               for x in j.release) or len(set(j.release)) != len(j.release):
+            raise ModelError(f"{meta_path}: {item}: release must list distinct DOF slots "
+                             f"0..5, got {list(j.release)}")
+        if not (j.articulation is None or isinstance(j.articulation, str)) \
+                or not np.isfinite(j.angle0):
+            raise ModelError(f"{meta_path}: {item}: articulation must be a name or null and "
+                             f"angle0 a finite number")
+    for kind, signals in (("input", topo.inputs), ("output", topo.outputs)):
+        for sig in signals:
+            for t in sig.terms:
+                ok = t.component in comps and (t.node, t.slot) in comps[t.component].dof_rows \
+                    and isinstance(t.value, (int, float)) and not isinstance(t.value, bool) \
+                    and np.isfinite(t.value)
+                if not ok:
+                    raise ModelError(f"{meta_path}: {kind} {sig.name!r}: term {vars(t)} names "
+                                     "no DOF row of the saved components or has no finite "
+                                     "value")
 
 
 def _check_same_model(meta_path, prov: dict, path, other: dict) -> None:
@@ -323,6 +462,18 @@ def write_op4(model: ReducedModel, rs: ReducedSystem, path) -> str:
     return str(path)
 
 
+def _basis_of(model: ReducedModel, name: str, n: int) -> np.ndarray:
+    """Component ``name``'s basis ``V_c`` (``n`` x r), or an error saying why it is not at hand."""
+    V = model.components[name].V
+    where = f"{model.method} model of {model.topology.name!r}: component {name!r}"
+    if V is None:
+        raise ModelError(f"{where}: no basis_{safe_name(name)}.npy (reduced with save_bases = "
+                         "false): the reduced mode shapes need it")
+    if V.shape[0] != n:
+        raise ModelError(f"{where}: its basis has {V.shape[0]} rows, the component {n} DOFs")
+    return V
+
+
 def write_vtu(model: ReducedModel, rs: ReducedSystem, system, path, modes: int = 12) -> str:
     """Mode shapes at the configuration on the components' meshes, placed where the
     articulation puts them (:func:`reduction.system.placements`), for ParaView (meshio).
@@ -354,7 +505,7 @@ def write_vtu(model: ReducedModel, rs: ReducedSystem, system, path, modes: int =
             cells.append(meshio.CellBlock(ctype, np.asarray(conn) + offset))
         comp_id.append(np.full(len(c.nodes), ci))
         x_full = np.asarray(asm.P_c(name) @ k_full)
-        x_red = model.components[name].V @ k_red[rs.blocks[name]]
+        x_red = _basis_of(model, name, c.n) @ k_red[rs.blocks[name]]
         for key, x in (("full", x_full), ("reduced", x_red)):
             u = np.asarray(c.T @ x).reshape(len(c.nodes), 6, -1)[:, :3]
             data[key].append(np.einsum("ij,njk->nik", R, u))

@@ -4,10 +4,13 @@ not numbers, corrupt saved reduced models, command-line values out of range): ea
 wrong number or a half-written result file.
 """
 
+import json
 import re
+import shutil
 
 import numpy as np
 import pytest
+from arm import write_arm
 from models import beam_component
 
 from fe.matrices import write_matrices
@@ -90,3 +93,137 @@ def test_a_matrix_market_array_file_reads_as_its_coordinate_twin(mm_beam, tmp_pa
         scipy.io.mmwrite(str(dense), A, symmetry="symmetric")
         assert "array real symmetric" in dense.read_text().splitlines()[0]
         assert np.array_equal(_read_matrix_market(dense).toarray(), A)
+
+
+# -- a saved reduced model ----------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def arm_out(tmp_path_factory):
+    """The two-link arm reduced by P&A (``epa reduce``), its bases saved."""
+    d = tmp_path_factory.mktemp("arm")
+    system = write_arm(d / "model")
+    out = d / "out"
+    assert main(["reduce", str(system), "--out", str(out), "--no-plots", "--methods", "pa"]) == 0
+    return system, out
+
+
+def _npz(edit):
+    """An edit of link1.npz's arrays (a dict of them)."""
+    def apply(d):
+        z = dict(np.load(d / "link1.npz"))
+        edit(z)
+        np.savez(d / "link1.npz", **z)
+    return apply
+
+
+def _meta(edit):
+    """An edit of model.json (a dict)."""
+    def apply(d):
+        meta = json.loads((d / "model.json").read_text())
+        edit(meta)
+        (d / "model.json").write_text(json.dumps(meta))
+    return apply
+
+
+def _write(name, data):
+    return lambda d: (d / name).write_bytes(data(d / name) if callable(data) else data)
+
+
+# (id, edit of the pa folder, file named, item); before, each was an internal error (exit 3), a
+# message naming no file, or (*) exit 0 with the corrupt value used
+REDUCED_CASES = [
+    ("npz-truncated", _write("link1.npz", lambda p: p.read_bytes()[:300]), "link1.npz",
+     r"not a reduced component written by epa \(BadZipFile"),
+    ("npz-empty", _write("link1.npz", b""), "link1.npz", r"not a reduced component .*EOFError"),
+    ("npz-no-connection-row", _npz(lambda z: z.pop("conn_root")), "link1.npz",
+     r"connection_names: expected the 1 connection names of its conn_ arrays \(tip\)"),
+    ("npz-M-not-square", _npz(lambda z: z.update(M=z["M"][:, :-1])), "link1.npz",
+     r"M: expected a real 13 x 13 array, got float64 13 x 12"),
+    ("npz-M-nan", _npz(lambda z: z.update(M=z["M"] * np.nan)), "link1.npz",
+     r"M: non-finite entries"),
+    ("npz-M-not-definite", _npz(lambda z: z.update(M=-z["M"])), "link1.npz",
+     r"M: not positive definite"),
+    ("npz-K-not-symmetric (*)", _npz(lambda z: z.update(K=z["K"] + np.diag(
+        np.full(len(z["K"]) - 1, 1e-3 * np.abs(z["K"]).max()), 1))), "link1.npz",
+     r"K: not symmetric"),
+    ("npz-K-indefinite (*)", _npz(lambda z: z.update(K=z["K"] - 2 * np.abs(z["K"]).max()
+                                                     * np.eye(len(z["K"])))),
+     "link1.npz", r"K: not positive semidefinite"),
+    ("npz-M-complex (*)", _npz(lambda z: z.update(M=z["M"] * (1 + 1j))), "link1.npz",
+     r"M: expected a real k x k array, got complex128 13 x 13"),
+    ("npz-M-a-string", _npz(lambda z: z.update(M=np.array("abc"))), "link1.npz",
+     r"M: expected a real k x k array, got <U3 scalar"),
+    ("npz-dof-rows-short (*)", _npz(lambda z: z.update(dof_rows=z["dof_rows"][:, :3])),
+     "link1.npz", r"dof_rows: expected a real 1 x 13 array"),
+    ("npz-provenance-not-json", _npz(lambda z: z.update(provenance=np.array("{x"))),
+     "link1.npz", r"provenance: not JSON"),
+    ("json-a-list", _write("model.json", b"[1, 2]"), "model.json",
+     r"not a reduced model \(ValueError: format \[1, 2\]"),
+    ("json-no-components", _meta(lambda m: m.pop("components")), "model.json",
+     r"not a reduced model \(KeyError: 'components'\)"),
+    ("json-no-method", _meta(lambda m: m.pop("method")), "model.json",
+     r"not a reduced model \(KeyError: 'method'\)"),
+    ("json-newer-format (*)", _meta(lambda m: m.update(format_version=99)), "model.json",
+     r"format_version 99, this version reads 1"),
+    ("json-no-damping", _meta(lambda m: m.pop("damping")), "model.json",
+     r"damping: None is not a finite number"),
+    ("json-component-outside-the-folder", _meta(lambda m: m["components"].update(
+        link1="../other/link1.npz")), "model.json", r"components a table of name = \"file.npz\""),
+    ("json-joint-to-a-missing-connection",
+     _meta(lambda m: m["topology"]["joints"][0].update(b=["link1", "nope"])), "model.json",
+     r"joint 'shoulder': link1.nope is not a connection of the saved components"),
+    ("json-joint-to-a-missing-component",
+     _meta(lambda m: m["topology"]["joints"][0].update(a=["nope", "mount"])), "model.json",
+     r"joint 'shoulder': nope.mount is not a connection"),
+    ("json-release-not-a-slot (*)",
+     _meta(lambda m: m["topology"]["joints"][0].update(release=["zz"])), "model.json",
+     r"joint 'shoulder': release must list distinct DOF slots 0..5, got \['zz'\]"),
+    ("json-axis-of-two-numbers",
+     _meta(lambda m: m["topology"]["joints"][0].update(axis=[0.0, 1.0])), "model.json",
+     r"joint 'shoulder': axis must be 3 finite numbers"),
+    ("json-signal-on-a-missing-node",
+     _meta(lambda m: m["topology"]["inputs"][0]["terms"][0].update(node=99999)), "model.json",
+     r"input 'elbow_torque': term .*'node': 99999.* names no DOF row"),
+    ("json-signal-value-a-string",
+     _meta(lambda m: m["topology"]["outputs"][0]["terms"][0].update(value="x")), "model.json",
+     r"output 'tip_y': term .*'value': 'x'.*no finite value"),
+    ("json-component-not-in-topology",
+     _meta(lambda m: m["topology"]["components"].pop("link1")), "model.json",
+     r"components \['bus', 'link1', 'link2'\] differ from the topology's \['bus', 'link2'\]"),
+    ("json-provenance-a-list", _meta(lambda m: m.update(provenance=[1])), "model.json",
+     r"provenance: expected a JSON object, got \[1\]"),
+    ("json-rigid-ref-a-string (*)", _meta(lambda m: m.update(rigid_ref="x")), "model.json",
+     r"rigid_ref must be a number > 0 or null, got 'x'"),
+]
+
+
+@pytest.mark.parametrize("case", REDUCED_CASES, ids=[c[0] for c in REDUCED_CASES])
+def test_a_corrupt_saved_model_is_an_error_naming_the_file(arm_out, tmp_path, capsys, case):
+    _, edit, file, item = case
+    d = tmp_path / "pa"
+    shutil.copytree(arm_out[1] / "reduced" / "pa", d)
+    edit(d)
+    assert_bad_input(run(capsys, "evaluate", d, "--at", "shoulder=30,elbow=60"), d / file, item)
+
+
+@pytest.mark.parametrize("data, item", [
+    (lambda p: p.read_bytes()[:200], r"not a basis written by epa \(ValueError: mmap length"),
+    (lambda p: b"garbage", r"not a basis written by epa"),
+    (lambda p: _npy(np.zeros((3, 2))), r"expected a real n x 13 basis .*got float64 3 x 2"),
+], ids=["truncated", "garbage", "wrong-shape"])
+def test_a_corrupt_basis_is_an_error_naming_it_and_writes_no_vtu(arm_out, tmp_path, capsys,
+                                                                  data, item):
+    d = tmp_path / "pa"
+    shutil.copytree(arm_out[1] / "reduced" / "pa", d)
+    _write("basis_link1.npy", data)(d)
+    out = tmp_path / "shapes.vtu"
+    assert_bad_input(run(capsys, "export", d, "--at", "shoulder=30,elbow=60", "--method", "pa",
+                         "--format", "vtu", "--out", out), d / "basis_link1.npy", item)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pa"]
+
+
+def _npy(a) -> bytes:
+    import io
+
+    f = io.BytesIO()
+    np.save(f, a)
+    return f.getvalue()
