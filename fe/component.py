@@ -13,6 +13,7 @@ a row of ``T``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -25,6 +26,18 @@ DOF_NAMES = ("ux", "uy", "uz", "rx", "ry", "rz")
 
 class ModelError(ValueError):
     """A model that cannot be built as given: the message names the file, the item and why."""
+
+
+def finite_number(v) -> bool:
+    """``v`` is a real number (not a boolean) with a finite float value. An integer beyond
+    float range (TOML reads ``2**1100`` exactly) is not, and one beyond 64 bits is still a number
+    (``np.isfinite`` raised a TypeError on both)."""
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an int too large for a float
+        return False
 
 
 def dof_index(name: str | int) -> int:

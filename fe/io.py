@@ -180,7 +180,7 @@ from pathlib import Path
 import meshio
 import numpy as np
 
-from .component import Component, ComponentBuilder, ModelError, dof_digits
+from .component import Component, ComponentBuilder, ModelError, dof_digits, finite_number
 from .elements.lumped import add_mass, add_spring, inertia_tensor, rigid_component
 from .elements.solid import SOLID_TYPES, add_solids
 
@@ -502,7 +502,7 @@ def _number(block, key, source, label, *, default=None, positive=False, nonneg=F
             raise ModelError(f"{source}: {label}: missing key {key!r}")
         return default
     v = block[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+    if not finite_number(v):
         raise ModelError(f"{source}: {label}: {key} must be a finite number, got {v!r}")
     if positive and not v > 0:
         raise ModelError(f"{source}: {label}: {key} must be > 0, got {float(v)!r}")
@@ -512,8 +512,7 @@ def _number(block, key, source, label, *, default=None, positive=False, nonneg=F
 
 
 def _vector(v, n, source, label, key) -> np.ndarray:
-    ok = isinstance(v, (list, tuple)) and len(v) == n and all(
-        isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+    ok = isinstance(v, (list, tuple)) and len(v) == n and all(finite_number(x) for x in v)
     a = np.asarray(v, float) if ok else None
     if a is None or not np.all(np.isfinite(a)):
         raise ModelError(f"{source}: {label}: {key} must be a list of {n} numbers, got {v!r}")

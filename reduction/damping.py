@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fe import ModelError
+from fe import ModelError, finite_number
 
 KINDS = ("modal", "modes", "table", "rayleigh")
 
@@ -88,7 +88,7 @@ class Damping:
 
 
 def _number(v, src, item) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+    if not finite_number(v):
         raise ModelError(f"{src}: {item}: {v!r} is not a finite number")
     return float(v)
 

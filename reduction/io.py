@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fe import DOF_NAMES, Component, ModelError, dof_index
+from fe import DOF_NAMES, Component, ModelError, dof_index, finite_number
 from fe.io import check_keys
 
 from .settings import check_tables
@@ -120,7 +120,7 @@ def _names(blocks: list[dict], kind: str, src: str) -> list[str]:
 
 
 def _number(v, src: str, item: str, key: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+    if not finite_number(v):
         raise ModelError(f"{src}: {item}: {key} must be a finite number, got {v!r}")
     return float(v)
 
@@ -187,7 +187,7 @@ def _float_list(v, src, item):
         v = [v]
     out = []
     for x in v:
-        if isinstance(x, bool) or not isinstance(x, (int, float)) or not np.isfinite(x):
+        if not finite_number(x):
             raise ModelError(f"{src}: {item}: configuration value {x!r} is not a number")
         out.append(float(x))
     return out

@@ -19,7 +19,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from fe import ModelError
+from fe import ModelError, finite_number
 
 from .damping import Damping
 from .damping import parse as parse_damping
@@ -42,7 +42,7 @@ def _integer(lo: int, hi: int | None = None) -> Callable:
 
 def _real(lo: float, hi: float, *, closed_lo=False, closed_hi=False) -> Callable:
     def check(v, src, item):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+        if not finite_number(v):
             raise ModelError(f"{src}: {item}: must be a finite number, got {v!r}")
         ok = (v >= lo if closed_lo else v > lo) and (v <= hi if closed_hi else v < hi)
         if not ok:
@@ -73,8 +73,7 @@ def _choice(*valid) -> Callable:
 
 def band(v, src, item, *, positive_low=False) -> list[float]:
     """``[low, high]`` in Hz with ``0 <= low < high`` (``0 < low`` for a log-spaced range)."""
-    ok = isinstance(v, (list, tuple)) and len(v) == 2 and all(
-        isinstance(x, (int, float)) and not isinstance(x, bool) and np.isfinite(x) for x in v)
+    ok = isinstance(v, (list, tuple)) and len(v) == 2 and all(finite_number(x) for x in v)
     if not ok or not (v[0] > 0 if positive_low else v[0] >= 0) or v[1] <= v[0]:
         low = "0 < low" if positive_low else "0 <= low"
         raise ModelError(f"{src}: {item}: must be [low, high] in Hz with {low} < high, got {v!r}")
@@ -340,7 +339,6 @@ def complete_configuration(config: dict, parameters, where: str) -> dict:
                          f"articulation parameter ({', '.join(parameters)}) needs one (a "
                          "missing one is never taken as 0)")
     for k, v in config.items():
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
-                or not np.isfinite(v):
+        if not finite_number(v):
             raise ModelError(f"{where}: {k} = {v!r} is not a finite angle in degrees")
     return {k: float(config[k]) for k in parameters}

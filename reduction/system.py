@@ -33,7 +33,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from fe import DOF_NAMES, Component, ModelError, dof_index
+from fe import DOF_NAMES, Component, ModelError, dof_index, finite_number
 
 
 @dataclass
@@ -165,8 +165,7 @@ def joint_angles(joints: list[Joint], config: dict | None, src: str = "<code>") 
         if k not in params:
             raise ModelError(f"{src}: configuration parameter {k!r} is not an articulation of "
                              f"any joint (have: {', '.join(params) or 'none'})")
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) \
-                or not np.isfinite(v):
+        if not finite_number(v):
             raise ModelError(f"{src}: configuration {k} = {v!r} is not a number")
     return {j.name: float(config.get(j.articulation, 0.0)) + j.angle0 if j.articulation
             else j.angle0 for j in joints}
@@ -338,8 +337,7 @@ def _check_configurations(system: System) -> None:
                 raise ModelError(f"{system.source}: {table}: {k!r} is not the articulation of "
                                  f"any joint (have: {', '.join(params) or 'none'})")
             for x in np.atleast_1d(np.asarray(v, dtype=object)):
-                if isinstance(x, bool) or not isinstance(x, (int, float, np.integer,
-                                                             np.floating)) or not np.isfinite(x):
+                if not finite_number(x):
                     raise ModelError(f"{system.source}: {table}: {k} value {x!r} is not a "
                                      "number (angles in degrees)")
         missing = [p for p in params if p not in values]

@@ -227,3 +227,42 @@ def _npy(a) -> bytes:
     f = io.BytesIO()
     np.save(f, a)
     return f.getvalue()
+
+
+# -- numbers beyond 64 bits -----------------------------------------------------------------------
+BIG = 2**70  # TOML integers are exact: np.isfinite raised a TypeError on it (exit 3)
+
+
+@pytest.mark.parametrize("file, old, new, item", [
+    ("link1.toml", "E = 70e9", f"E = {BIG}", None),  # a number, just a stiff one
+    ("link1.toml", "E = 70e9", f"E = {10**400}", r"\[materials.al\]: E must be a finite number"),
+    ("link1.toml", "A = 9.42e-4", f"A = {10**400}", r"\[\[beam\]\] #1 .*A must be a finite"),
+    ("system.toml", "value = 1.0", f"value = {10**400}",
+     r"\[\[input\]\] 'elbow_torque' loads\[1\]: value must be a finite number"),
+    ("system.toml", "shoulder = [0.0, 90.0]", f"shoulder = [0.0, {10**400}]",
+     r"\[configurations\] shoulder: configuration value .* is not a number"),
+    ("system.toml", "count = 3", f"count = 3\nsvd_rtol = {BIG}",
+     r"\[reduction\] svd_rtol: must be in \(0, 1\), got 1180591620717411303424"),
+    ("system.toml", "count = 3", f"count = 3\nthreshold = {10**400}",
+     r"\[reduction\] threshold: must be a finite number"),
+    ("system.toml", "band_hz = [0.0, 40.0]", f"band_hz = [0.0, {10**400}]",
+     r"\[response\] band_hz: must be \[low, high\]"),
+    ("system.toml", "rayleigh = [0.01, 2e-5]", f"rayleigh = [{10**400}, 2e-5]",
+     r"\[response\] damping.rayleigh: 10+ is not a finite number"),
+], ids=["E-2**70", "E", "A", "load-value", "configuration", "svd_rtol", "threshold", "band",
+        "rayleigh"])
+def test_integers_beyond_64_bits_are_numbers_or_errors_naming_the_key(tmp_path, capsys, file, old,
+                                                                        new, item):
+    system = write_arm(tmp_path / "model")
+    path = system.parent / file
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new, 1))
+    argv = ["reduce", system, "--out", tmp_path / "out"] if file == "system.toml" else \
+        ["modes", path, "--count", 8]
+    result = run(capsys, *argv)
+    if item is None:
+        assert result[0] == 0, result[2]
+    else:
+        assert_bad_input(result, path, item)
+        assert not (tmp_path / "out").exists()
