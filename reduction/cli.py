@@ -194,7 +194,7 @@ def _export_parser(sub) -> None:
                    help="the kind of every output of the state space (default displacement)")
     x.add_argument("--system", default=None, metavar="SYSTEM.toml",
                    help=".vtu: the system file (default: the one the model was reduced from)")
-    x.add_argument("--modes", type=int, default=12, help=".vtu: flexible modes (default 12)")
+    x.add_argument("--modes", type=int, default=None, help=".vtu: flexible modes (default 12)")
     x.set_defaults(run=_export)
 
 
@@ -340,17 +340,20 @@ def _evaluate(args) -> int:
 def _export(args) -> int:
     from . import export
 
+    _check_export_options(args)
     (model,) = _models(args).values()
     rs = model.at(_config(args, model))
     out = Path(args.out)
     if not out.resolve().parent.is_dir():
         raise ModelError(f"{out}: --out: its folder does not exist")
+    if out.is_dir():
+        raise ModelError(f"{out}: --out: is a folder; give the file to write")
     if args.format == "vtu":
         from .io import read_system
 
         system = read_system(args.system or model.provenance.get("source", ""))
         export.check_belongs(model, system)
-        export.write_vtu(model, rs, system, out, args.modes)
+        export.write_vtu(model, rs, system, out, 12 if args.modes is None else args.modes)
     elif args.format == "op4":
         export.write_op4(model, rs, out)
     else:
@@ -359,6 +362,21 @@ def _export(args) -> int:
             ss, out, model.provenance)
     _progress(f"wrote {out}")
     return EXIT_OK
+
+
+def _check_export_options(args) -> None:
+    """Options that only one format reads are errors with the others (never silently ignored:
+    an op4 of displacement rows asked for as velocity would be a wrong model)."""
+    if args.outputs != "displacement" and args.format not in ("mat", "npz"):
+        raise ModelError(f"--outputs {args.outputs}: applies to --format mat and npz (a state "
+                         f"space), not to {args.format}")
+    if args.format != "vtu":
+        given = [o for o, v in (("--system", args.system), ("--modes", args.modes)) if v is not None]
+        if given:
+            raise ModelError(f"{' and '.join(given)}: only --format vtu reads "
+                             f"{'them' if len(given) > 1 else 'it'}, not {args.format}")
+    elif args.modes is not None and args.modes < 1:
+        raise ModelError(f"--modes must be >= 1, got {args.modes}")
 
 
 # -- epa modes -----------------------------------------------------------------------------------

@@ -201,7 +201,9 @@ def rotation(axis, angle_deg: float) -> np.ndarray:
     """Rodrigues rotation by ``angle_deg`` about unit ``axis`` (right-hand rule)."""
     k = np.asarray(axis, float)
     k = k / np.linalg.norm(k)
-    t = np.deg2rad(angle_deg)
+    # the remainder first (exact, and the identity below one turn): deg2rad of 1e20 deg keeps
+    # no digit of the angle, and cos came out -0.95 for 1e20 = 280 deg + whole turns, not 0.17
+    t = np.deg2rad(np.fmod(angle_deg, 360.0))
     Kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
     return np.eye(3) + np.sin(t) * Kx + (1 - np.cos(t)) * Kx @ Kx
 

@@ -266,3 +266,46 @@ def test_integers_beyond_64_bits_are_numbers_or_errors_naming_the_key(tmp_path, 
     else:
         assert_bad_input(result, path, item)
         assert not (tmp_path / "out").exists()
+
+
+# -- command-line values -------------------------------------------------------------------------
+EXPORT = ["--at", "shoulder=30,elbow=60", "--method", "pa"]
+
+
+@pytest.mark.parametrize("extra, item", [
+    (["--format", "op4", "--outputs", "velocity"],
+     r"--outputs velocity: applies to --format mat and npz .*not to op4"),
+    (["--format", "vtu", "--outputs", "acceleration"], r"--outputs acceleration: .*not to vtu"),
+    (["--format", "mat", "--modes", "3"], r"--modes: only --format vtu reads it, not mat"),
+    (["--format", "npz", "--system", "x.toml"], r"--system: only --format vtu reads it, not npz"),
+    (["--format", "vtu", "--modes", "0"], r"--modes must be >= 1, got 0"),
+    (["--format", "vtu", "--modes", "-3"], r"--modes must be >= 1, got -3"),
+], ids=["op4-velocity", "vtu-acceleration", "mat-modes", "npz-system", "vtu-0-modes",
+        "vtu-negative-modes"])
+def test_an_export_option_the_format_does_not_read_is_an_error(arm_out, tmp_path, capsys, extra,
+                                                               item):
+    """Before, each was ignored: exit 0 and a file of displacement outputs, 12 modes, ..."""
+    out = tmp_path / "x.out"
+    code, stdout, err = run(capsys, "export", arm_out[1], *EXPORT, *extra, "--out", out)
+    assert code == 2 and stdout == "" and err.startswith("epa: error: ") and re.search(item, err)
+    assert not out.exists()
+
+
+def test_export_to_a_folder_is_an_error_naming_out(arm_out, tmp_path, capsys):
+    """Before: '[Errno 21] Is a directory: <a temporary file> -> ...'."""
+    d = tmp_path / "existing"
+    d.mkdir()
+    assert_bad_input(run(capsys, "export", arm_out[1], *EXPORT, "--format", "mat", "--out", d),
+                     d, r"--out: is a folder; give the file to write")
+    assert list(d.iterdir()) == [] and sorted(p.name for p in tmp_path.iterdir()) == ["existing"]
+
+
+def test_an_angle_of_many_turns_is_the_angle_it_ends_at(arm_out):
+    """deg2rad(1e20) kept no digit of the angle: the arm was reassembled at about 162 deg
+    instead of 280 (1e20 = 280 + whole turns), silently."""
+    from reduction import open_reduced
+
+    model = open_reduced(arm_out[1])["pa"]
+    far, near = model.at(shoulder=0, elbow=1e20), model.at(shoulder=0, elbow=280)
+    np.testing.assert_array_equal(far.frequencies_hz, near.frequencies_hz)
+    assert not np.allclose(near.flexible_hz, model.at(shoulder=0, elbow=162).flexible_hz)
