@@ -25,6 +25,7 @@ from .damping import Damping
 from .damping import parse as parse_damping
 
 METHODS = ("pa", "epa-system", "epa-component", "cb")
+MAX_HZ = 1e100  # the top of a band: its (2 pi f)^2 is then still a float
 DEFAULT_METHODS = ("pa", "epa-system", "epa-component")  # CB is asked for by name
 
 
@@ -74,9 +75,11 @@ def _choice(*valid) -> Callable:
 def band(v, src, item, *, positive_low=False) -> list[float]:
     """``[low, high]`` in Hz with ``0 <= low < high`` (``0 < low`` for a log-spaced range)."""
     ok = isinstance(v, (list, tuple)) and len(v) == 2 and all(finite_number(x) for x in v)
-    if not ok or not (v[0] > 0 if positive_low else v[0] >= 0) or v[1] <= v[0]:
+    # high bounded so that omega^2 = (2 pi high)^2 stays a float (1e300 Hz overflowed it)
+    if not ok or not (v[0] > 0 if positive_low else v[0] >= 0) or not v[0] < v[1] <= MAX_HZ:
         low = "0 < low" if positive_low else "0 <= low"
-        raise ModelError(f"{src}: {item}: must be [low, high] in Hz with {low} < high, got {v!r}")
+        raise ModelError(f"{src}: {item}: must be [low, high] in Hz with {low} < high <= "
+                         f"{MAX_HZ:g}, got {v!r}")
     return [float(v[0]), float(v[1])]
 
 
@@ -123,6 +126,11 @@ def _residual_at(v, src, item):
     if not isinstance(v, list) or not all(isinstance(c, (dict, str)) for c in v):
         raise ModelError(f"{src}: {item}: must be 'all' or a list of design configurations "
                          f"('clock=0' or {{ clock = 0 }}), got {v!r}")
+    for c in v:
+        bad = [k for k, x in c.items() if not finite_number(x)] if isinstance(c, dict) else []
+        if bad:
+            raise ModelError(f"{src}: {item}: {c}: {bad[0]} = {c[bad[0]]!r} is not a finite "
+                             "angle in degrees")
     return [parse_configuration(c, None, src, item) if isinstance(c, str) else
             {k: float(x) for k, x in c.items()} for c in v]
 
