@@ -57,7 +57,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .component import Component, ModelError
+from .component import Component, ModelError, is_file
 
 ABAQUS_KEYS = ("abaqus",)
 LIBRARY = ("RECT", "CIRC", "PIPE", "THICK PIPE", "BOX", "I")
@@ -75,7 +75,7 @@ def abaqus_component(spec: dict, base_dir, source: str = "<code>") -> Component:
         if kind in spec:
             raise ModelError(f"{source}: give abaqus = \"file.inp\" or {kind!r}, not both")
     path = Path(base_dir) / name_file
-    if not path.is_file():
+    if not is_file(path):
         raise ModelError(f"{source}: abaqus file {name_file!r} not found (looked for "
                          f"{path.resolve()})")
     deck = read_deck(path)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
@@ -37,6 +38,15 @@ def finite_number(v) -> bool:
     try:
         return math.isfinite(v)
     except OverflowError:  # an int too large for a float
+        return False
+
+
+def is_file(path) -> bool:
+    """``Path(path).is_file()``, but False for a name the system cannot even look up (a name
+    too long, a NUL byte), which ``is_file`` raises as OSError: that name is a file not found."""
+    try:
+        return Path(path).is_file()
+    except (OSError, ValueError):
         return False
 
 

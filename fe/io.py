@@ -180,7 +180,14 @@ from pathlib import Path
 import meshio
 import numpy as np
 
-from .component import Component, ComponentBuilder, ModelError, dof_digits, finite_number
+from .component import (
+    Component,
+    ComponentBuilder,
+    ModelError,
+    dof_digits,
+    finite_number,
+    is_file,
+)
 from .elements.lumped import add_mass, add_spring, inertia_tensor, rigid_component
 from .elements.solid import SOLID_TYPES, add_solids
 
@@ -214,7 +221,7 @@ _CELL_DIM = {"vertex": 0, "line": 1, "line3": 1, "triangle": 2, "triangle6": 2, 
 def read_toml(path, what: str = "file") -> dict:
     """Parse a TOML file; a missing file, a syntax error or binary content is a ModelError."""
     path = Path(path)
-    if not path.is_file():
+    if not is_file(path):
         raise ModelError(f"{path}: {what} not found")
     try:
         return tomllib.loads(path.read_text())
@@ -231,7 +238,7 @@ def read_component(path) -> Component:
 
     path = Path(path)
     src = str(path)
-    if path.suffix.lower() == ".inp" and path.is_file():  # an Abaqus deck with its sections
+    if path.suffix.lower() == ".inp" and is_file(path):  # an Abaqus deck with its sections
         return build_component({"name": path.stem, "abaqus": path.name}, None, src, path.parent)
     if path.suffix.lower() not in (".toml", ".inp") and is_deck(path):
         comp = read_deck_component(path, {"name": path.stem}, src)
@@ -280,7 +287,7 @@ def _deck_component(spec: dict, base_dir, src: str) -> Component:
     if "mass" in nas:
         opts["mass"] = nas["mass"]
     path = Path(base_dir) / nas["file"]
-    if not path.is_file():
+    if not is_file(path):
         raise ModelError(f"{src}: nastran: deck {nas['file']!r} not found (looked for "
                          f"{path.resolve()})")
     return read_deck_component(path, spec, src, options=opts)
@@ -290,7 +297,7 @@ def read_mesh(name: str, base_dir, source: str = "<code>") -> meshio.Mesh:
     """``meshio.read`` of ``base_dir / name``, with a :class:`ModelError` for a missing, empty,
     unreadable or pointless file (meshio's own ``sys.exit`` and printed messages included)."""
     path = Path(base_dir) / name
-    if not path.is_file():
+    if not is_file(path):
         raise ModelError(f"{source}: mesh file {name!r} not found (looked for {path.resolve()})")
     what = f"{source}: mesh file {name!r}"
     if path.stat().st_size == 0:
@@ -930,6 +937,8 @@ class _Build(_Blocks):
         self.materials = spec.get("materials", {})
         if not isinstance(self.materials, dict):
             raise ModelError(f"{source}: materials must be tables [materials.NAME]")
+        for mname, mat in self.materials.items():  # the unused ones too: a typo is no material
+            check_keys(mat, MATERIAL_KEYS, source, f"[materials.{mname}]")
 
     def run(self) -> Component:
         for kind in ("beam", "shell", "solid"):

@@ -86,7 +86,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .component import DOF_NAMES, Component, ComponentBuilder, ModelError
+from .component import DOF_NAMES, Component, ComponentBuilder, ModelError, is_file
 
 FORMATS = ("matrix-market", "abaqus", "op4", "dmig")
 MATRICES_KEYS = ("stiffness", "mass", "format", "nodes", "dofs", "stiffness_name", "mass_name",
@@ -247,7 +247,7 @@ def read_matrices(table: dict, base_dir, source: str = "<code>") -> MatrixData:
 
 
 def _existing(path: Path, source, item) -> Path:
-    if not path.is_file():
+    if not is_file(path):
         raise ModelError(f"{source}: {item}: file {path.name!r} not found (looked for "
                          f"{path.resolve()})")
     return path
@@ -394,6 +394,14 @@ def _read_abaqus(path: Path, key) -> _Raw:
             i = int(np.flatnonzero(np.any(lab != np.round(lab), axis=1))[0])
             raise ModelError(f"{path}: {key}: line {i + 1}: node and DOF labels must be "
                              f"integers, got {lines[i].strip()!r}")
+        # DOFs 1..6 before the rows are merged by node * 8 + dof (a DOF 99999999 ran past the
+        # matrix: an unnamed IndexError), node labels as integers
+        dof = lab[:, [1, 3]]
+        bad = np.any((dof < 1) | (dof > 6), axis=1) | np.any(np.abs(lab) >= 2**53, axis=1)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise ModelError(f"{path}: {key}: line {i + 1}: DOFs must be 1..6 and node labels "
+                             f"integers below 2**53, got {lines[i].strip()!r}")
         lab = lab.astype(np.int64)
         if np.any(lab[:, [0, 2]] <= 0):
             i = int(np.flatnonzero(np.any(lab[:, [0, 2]] <= 0, axis=1))[0])

@@ -50,7 +50,14 @@ from unittest import mock
 import numpy as np
 
 from .assemble import element_dofs
-from .component import DOF_NAMES, Component, ComponentBuilder, ModelError, rigid_motion
+from .component import (
+    DOF_NAMES,
+    Component,
+    ComponentBuilder,
+    ModelError,
+    is_file,
+    rigid_motion,
+)
 from .elements.frame import bar_matrices, rod_matrices
 from .elements.lumped import rigid_mass_matrix
 from .elements.shell import check_shell_geometry, laminate_matrices, plane_stress
@@ -93,7 +100,7 @@ def is_deck(path) -> bool:
     path = Path(path)
     if path.suffix.lower() in DECK_SUFFIXES:
         return True
-    if path.suffix.lower() == ".toml" or not path.is_file():
+    if path.suffix.lower() == ".toml" or not is_file(path):
         return False
     try:
         with path.open(errors="replace") as f:
@@ -139,7 +146,7 @@ def read_deck(path, source: str | None = None):
 
     path = Path(path)
     src = source or str(path)
-    if not path.is_file():
+    if not is_file(path):
         raise ModelError(f"{src}: Nastran deck not found (looked for {path.resolve()})")
     cend, bulk = _sections(path)
     punch = not cend
@@ -921,14 +928,16 @@ class _Deck:
         """The set the case control selects (the first subcase's, else the global one), or the
         component file's ``spc = ID`` / ``mpc = ID``."""
         if key.lower() in self.spec:
-            return int(self.spec[key.lower()]), "component file"
+            return self._set_id(self.spec[key.lower()], f"nastran {key.lower()}"), \
+                "component file"
         cc = self.m.case_control_deck
         if cc is None:
             return None, None
         found = []
         for sid, sub in sorted(cc.subcases.items()):
             if sub.has_parameter(key)[0]:
-                found.append((sid, int(sub.get_parameter(key)[0])))
+                found.append((sid, self._set_id(sub.get_parameter(key)[0],
+                                                f"case control {key}")))
         if not found:
             return None, None
         chosen = next((v for s, v in found if s > 0), found[0][1])
@@ -937,6 +946,15 @@ class _Deck:
                                  f"({sorted({v for _, v in found})}); the first, {chosen}, is "
                                  "used")
         return chosen, "case control"
+
+    def _set_id(self, v, item: str) -> int:
+        """A set ID (an integer >= 1; ``1.5``, ``true`` or ``1e999`` are no set, where ``int``
+        took 1.5 for 1 and raised an unnamed ValueError on the others)."""
+        if isinstance(v, str) and v.strip().isdigit():
+            v = int(v)
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+            raise self.fail(item, f"a set ID must be an integer >= 1, got {v!r}")
+        return int(v)
 
     def constraints(self) -> None:
         """SPC/SPC1/SPCADD of the selected set, GRID PS, MPC/MPCADD of the selected set."""

@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fe import DOF_NAMES, Component, ModelError, dof_index, finite_number
+from fe import DOF_NAMES, Component, ModelError, dof_index, finite_number, is_file
 from fe.io import check_keys
 
 from .settings import check_tables
@@ -82,7 +82,7 @@ def read_system(path) -> System:
     for name, file in comps.items():
         if not isinstance(file, str) or not file:
             raise ModelError(f"{src}: components.{name}: must be a file name, got {file!r}")
-        if not (path.parent / file).is_file():
+        if not is_file(path.parent / file):
             raise ModelError(f"{src}: components.{name}: component file {file!r} not found "
                              f"(looked for {(path.parent / file).resolve()})")
         c = read_component(path.parent / file)

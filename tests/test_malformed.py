@@ -309,3 +309,60 @@ def test_an_angle_of_many_turns_is_the_angle_it_ends_at(arm_out):
     far, near = model.at(shoulder=0, elbow=1e20), model.at(shoulder=0, elbow=280)
     np.testing.assert_array_equal(far.frequencies_hz, near.frequencies_hz)
     assert not np.allclose(near.flexible_hz, model.at(shoulder=0, elbow=162).flexible_hz)
+
+
+# -- system and component files ------------------------------------------------------------------
+@pytest.mark.parametrize("file, old, new, item", [
+    # float('x') raised an unnamed ValueError, float([1]) a TypeError (exit 3)
+    ("system.toml", "count = 3", 'count = 3\nresidual_at = [{ shoulder = "x", elbow = 0 }]',
+     r"\[reduction\] residual_at: .*shoulder = 'x' is not a finite angle"),
+    ("system.toml", "count = 3", "count = 3\nresidual_at = [{ shoulder = [1], elbow = 0 }]",
+     r"\[reduction\] residual_at: .*shoulder = \[1\] is not a finite angle"),
+    # (2 pi 1e300)^2 overflowed in the zeros' band: an OverflowError after the whole sweep
+    ("system.toml", "band_hz = [0.0, 40.0]", "band_hz = [0.0, 1e300]",
+     r"\[response\] band_hz: must be \[low, high\] in Hz with 0 <= low < high <= 1e\+100"),
+    # '[Errno 36] File name too long', naming neither the system file nor the item
+    ("system.toml", 'link1 = "link1.toml"', f'link1 = "{"a" * 5000}.toml"',
+     r"components.link1: component file 'a+\.toml' not found"),
+    ("link1.toml", 'mesh = "link1.inp"', f'mesh = "{"a" * 5000}.inp"',
+     r"mesh file 'a+\.inp' not found"),
+    # a material that is no table, or has a misspelt key, was ignored while no block used it
+    ("link1.toml", "[materials.al]", "[materials]\nsteel = 7.8\n[materials.al]",
+     r"\[materials.steel\] must be a table, got 7.8"),
+    ("link1.toml", "[materials.al]", "[materials.steel]\nE = 2e11\nrho = 7800\nnuu = 0.3\n"
+     "[materials.al]", r"\[materials.steel\]: unknown key 'nuu' \(did you mean 'nu'\?\)"),
+], ids=["residual-at-string", "residual-at-list", "band-1e300", "component-name-too-long",
+        "mesh-name-too-long", "material-not-a-table", "unused-material-misspelt"])
+def test_bad_system_or_component_value_is_an_error_before_any_solve(tmp_path, capsys, file, old,
+                                                                      new, item):
+    system = write_arm(tmp_path / "model")
+    path = system.parent / file
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new, 1))
+    assert_bad_input(run(capsys, "reduce", system, "--out", tmp_path / "out"), path, item)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("value", ["1E999", "X", "1.5", "0"])
+def test_a_case_control_spc_that_is_no_set_id_is_an_error_naming_the_deck(tmp_path, capsys,
+                                                                          value):
+    """int('1E999') raised an unnamed ValueError."""
+    from test_nastran import cantilever, deck
+
+    p = deck(tmp_path, cantilever(n=3), case=f"SPC = {value}\n")
+    assert_bad_input(run(capsys, "modes", p, "--count", 3), p,
+                     rf"case control SPC: a set ID must be an integer >= 1, got '?{value}'?")
+
+
+def test_an_abaqus_matrix_dof_label_out_of_range_names_the_file_and_line(tmp_path, capsys):
+    """DOF 99999999 ran past the merged rows: 'axis 1 index 25 exceeds matrix dimension 25'."""
+    beam = beam_component("beam", [([0.0, 0.0, 0.0], [2.0, 0.0, 0.0])], 3,
+                          connections={"root": [0.0, 0.0, 0.0]})
+    files = write_matrices(beam, tmp_path, "abaqus", stem="b")
+    lines = files["stiffness"].read_text().splitlines()
+    k = next(i for i, ln in enumerate(lines) if ln.startswith("2,3, 2,3,"))
+    lines[k] = lines[k].replace("2,3, 2,3,", "2,3, 2,99999999,")
+    files["stiffness"].write_text("\n".join(lines) + "\n")
+    assert_bad_input(run(capsys, "modes", files["component"], "--count", 4), files["stiffness"],
+                     r"stiffness: line \d+: DOFs must be 1..6 .*'2,3, 2,99999999,")
