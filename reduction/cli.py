@@ -208,7 +208,8 @@ def _galileo_parser(sub) -> None:
                         "integer refinement level (default small)")
     g.add_argument("--out", default="galileo-out", metavar="DIR")
     g.add_argument("--write-model", default=None, metavar="DIR",
-                   help="write the model as mesh + TOML files (DIR/system.toml) and stop")
+                   help="write the model as mesh + TOML files (DIR/system.toml) and stop (into "
+                        "a folder that is not empty only with --force)")
     g.add_argument("--no-paper-variant", action="store_true",
                    help="skip the second study (projection at 300 deg)")
     g.add_argument("--zeros-at", choices=["all", "design", "none"], default="all",
@@ -258,7 +259,10 @@ def _reduce(args) -> int:
     overrides = {"projection": args.projection, "count": args.count, "cb_modes": args.cb_modes}
     if args.methods is not None:
         overrides["methods"] = [m.strip() for m in args.methods.split(",") if m.strip()]
-    settings_of(system, overrides)  # every setting checked before any solve
+    settings = settings_of(system, overrides)  # every setting checked before any solve
+    if args.cb_modes is not None and "cb" not in settings.methods:
+        raise ModelError(f"{system.source}: --cb-modes {args.cb_modes}: applies to method cb, "
+                         f"which this run does not build (methods: {', '.join(settings.methods)})")
     check_output(args.out, args.force)
     from .distributed import SystemRecipe
 
@@ -274,7 +278,9 @@ def _galileo(args) -> int:
     from examples.galileo.model import write_model
     from examples.galileo.report import galileo_job
 
+    _check_size(args.size)
     if args.write_model:
+        _check_model_folder(Path(args.write_model), args.force)
         write_model(args.size, args.write_model)
         _progress(f"wrote {Path(args.write_model) / 'system.toml'} and its components")
         return EXIT_OK
@@ -290,6 +296,39 @@ def _galileo(args) -> int:
                               force=args.force, sweep_factory=factory)
     _progress(f"wrote {Path(args.out) / 'report.md'} ({summary['timings_s']['total']:.1f} s)")
     return EXIT_OK
+
+
+# the Galileo model's size: DOFs ~ 260 level^2, memory ~ 15 kB a DOF (`large`, level 62: 1e6
+# DOFs, 14.5 GiB at its peak)
+DOFS_PER_LEVEL2, BYTES_PER_DOF = 260, 15e3
+
+
+def _check_size(size: str) -> None:
+    """A refinement level whose model cannot fit in twice this machine's memory is an error
+    before any work (``--size 10000`` was killed by the kernel, with no message)."""
+    from examples.galileo.model import level_of
+
+    level = level_of(size)
+    need = DOFS_PER_LEVEL2 * level**2 * BYTES_PER_DOF
+    try:
+        have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # not on this system: no check
+        return
+    if need > 2 * have:
+        raise ModelError(f"--size {size}: refinement level {level} is about "
+                         f"{DOFS_PER_LEVEL2 * level**2:.2g} DOFs, which need about "
+                         f"{need / 2**30:.0f} GiB; this machine has {have / 2**30:.0f} GiB")
+
+
+def _check_model_folder(d: Path, force: bool) -> None:
+    """``--write-model DIR`` writes system.toml and the component files into DIR: an existing
+    file there is replaced only with ``--force`` (another model's system.toml was overwritten
+    without a word)."""
+    if d.exists() and not d.is_dir():
+        raise ModelError(f"{d}: --write-model exists and is not a folder")
+    if d.is_dir() and not force and any(d.iterdir()):
+        raise ModelError(f"{d}: --write-model: the folder is not empty, and its files would be "
+                         "overwritten: give --force, or another folder")
 
 
 # -- epa evaluate / epa export -------------------------------------------------------------------
@@ -395,6 +434,9 @@ def _modes(args) -> int:
     spec = {} if is_deck else _read_toml(path)
     if "components" in spec:
         result = _system_modes(args)
+    elif args.at is not None:  # a component has no articulation: --at would be ignored
+        raise ModelError(f"{path}: --at {args.at}: a component file has no articulation "
+                         "parameters (--at is for a system file)")
     else:
         result = _component_modes(args)
     for w in result["warnings"]:

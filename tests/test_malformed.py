@@ -366,3 +366,40 @@ def test_an_abaqus_matrix_dof_label_out_of_range_names_the_file_and_line(tmp_pat
     files["stiffness"].write_text("\n".join(lines) + "\n")
     assert_bad_input(run(capsys, "modes", files["component"], "--count", 4), files["stiffness"],
                      r"stiffness: line \d+: DOFs must be 1..6 .*'2,3, 2,99999999,")
+
+
+def test_write_model_into_a_folder_that_is_not_empty_needs_force(tmp_path, capsys):
+    """It overwrote the system.toml (and link files) of another model without a word."""
+    system = write_arm(tmp_path / "arm")
+    before = system.read_text()
+    assert_bad_input(run(capsys, "galileo", "--size", "paper", "--write-model", system.parent),
+                     system.parent, r"--write-model: the folder is not empty.*--force")
+    assert system.read_text() == before and not (system.parent / "rotor.toml").exists()
+    assert_bad_input(run(capsys, "galileo", "--size", "paper", "--write-model", system),
+                     system, r"--write-model exists and is not a folder")
+    assert run(capsys, "galileo", "--size", "paper", "--write-model", system.parent,
+               "--force")[0] == 0
+    assert "galileo" in system.read_text() and (system.parent / "rotor.toml").is_file()
+
+
+def test_a_galileo_size_beyond_this_machine_is_an_error_before_any_work(tmp_path, capsys):
+    """--size 10000 (2.6e10 DOFs) was killed by the kernel (SIGKILL, no message)."""
+    code, out, err = run(capsys, "galileo", "--size", "10000", "--write-model", tmp_path / "m")
+    assert code == 2 and out == "" and not (tmp_path / "m").exists()
+    assert re.match(r"epa: error: --size 10000: refinement level 10000 is about 2\.6e\+10 DOFs, "
+                    r"which need about \d+ GiB; this machine has \d+ GiB", err), err
+
+
+@pytest.mark.parametrize("argv, item", [
+    (["modes", "{link1}", "--at", "elbow=30"],
+     r"link1.toml: --at elbow=30: a component file has no articulation parameters"),
+    (["reduce", "{system}", "--out", "{out}", "--methods", "pa", "--cb-modes", "3"],
+     r"system.toml: --cb-modes 3: applies to method cb, which this run does not build "
+     r"\(methods: pa\)"),
+], ids=["modes-at-on-a-component", "cb-modes-without-cb"])
+def test_an_option_the_command_would_ignore_is_an_error(tmp_path, capsys, argv, item):
+    system = write_arm(tmp_path / "model")
+    names = {"link1": system.parent / "link1.toml", "system": system, "out": tmp_path / "out"}
+    result = run(capsys, *[a.format(**names) for a in argv])
+    assert_bad_input(result, system.parent, item)
+    assert not (tmp_path / "out").exists()
