@@ -104,7 +104,12 @@ def cluster(workers: int | None = None, scheduler: str | None = None,
         raise ModelError("give either --workers N or --scheduler ADDRESS")
     distributed = _distributed()
     if scheduler is not None:
-        with distributed.Client(scheduler) as client:
+        try:
+            client = distributed.Client(scheduler)
+        except (OSError, ValueError, TypeError) as e:  # no scheduler there, a malformed address
+            raise ModelError(f"--scheduler {scheduler}: cannot connect ({type(e).__name__}: "
+                             f"{e})") from None
+        with client:
             yield client
         return
     if workers < 1:

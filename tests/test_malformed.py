@@ -403,3 +403,13 @@ def test_an_option_the_command_would_ignore_is_an_error(tmp_path, capsys, argv, 
     result = run(capsys, *[a.format(**names) for a in argv])
     assert_bad_input(result, system.parent, item)
     assert not (tmp_path / "out").exists()
+
+
+def test_a_scheduler_address_that_is_no_address_is_an_error_naming_the_option(tmp_path, capsys):
+    """'missing port number in address' named neither the option nor what it was for."""
+    pytest.importorskip("distributed")
+    system = write_arm(tmp_path / "model")
+    code, out, err = run(capsys, "reduce", system, "--out", tmp_path / "out", "--scheduler",
+                         "garbage")
+    assert code == 2 and out == "" and not (tmp_path / "out").exists()
+    assert err.startswith("epa: error: --scheduler garbage: cannot connect (ValueError: "), err
