@@ -29,6 +29,11 @@ class ModelError(ValueError):
     """A model that cannot be built as given: the message names the file, the item and why."""
 
 
+# the largest coordinate of a node: lengths squared (inertia, the distances of masses and
+# connections to nodes) stay finite; 1e300 passed as finite and overflowed in the mass properties
+COORDINATE_LIMIT = 1e100
+
+
 def finite_number(v) -> bool:
     """``v`` is a real number (not a boolean) with a finite float value. An integer beyond
     float range (TOML reads ``2**1100`` exactly) is not, and one beyond 64 bits is still a number

@@ -181,6 +181,7 @@ import meshio
 import numpy as np
 
 from .component import (
+    COORDINATE_LIMIT,
     Component,
     ComponentBuilder,
     ModelError,
@@ -609,10 +610,12 @@ def mesh_points(mesh: meshio.Mesh, source: str = "<code>") -> np.ndarray:
         raise ModelError(f"{source}: mesh points must be 2D or 3D, got shape {P.shape}")
     if P.shape[1] == 2:
         P = np.column_stack([P, np.zeros(len(P))])
-    bad = ~np.all(np.isfinite(P), axis=1)
+    bad = ~np.all(np.abs(P) <= COORDINATE_LIMIT, axis=1)  # NaN too
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ModelError(f"{source}: mesh node {i} has non-finite coordinates {P[i].tolist()} "
+        what = "non-finite coordinates" if not np.all(np.isfinite(P[i])) else \
+            f"coordinates beyond {COORDINATE_LIMIT:g} (their squares overflow)"
+        raise ModelError(f"{source}: mesh node {i} has {what} {P[i].tolist()} "
                          f"({int(bad.sum())} such nodes)")
     return P
 
@@ -1030,8 +1033,13 @@ class _Build(_Blocks):
             for k in ("theory", "mass"):
                 if k in block:
                     props[k] = str(block[k])
-            add_beams(b, conn, E=mat["E"], rho=mat["rho"], nu=mat.get("nu"), G=mat.get("G"),
-                      what=label, **props)
+            try:
+                add_beams(b, conn, E=mat["E"], rho=mat["rho"], nu=mat.get("nu"), G=mat.get("G"),
+                          what=label, **props)
+            except ModelError as e:  # the element routines' own checks name no file
+                if str(e).startswith(src):
+                    raise
+                raise ModelError(f"{src}: {label}: {e}") from None
 
     def claim(self, label, cell_type, conn):
         """A cell given properties by two blocks would count twice: an error."""

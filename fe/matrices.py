@@ -86,7 +86,14 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .component import DOF_NAMES, Component, ComponentBuilder, ModelError, is_file
+from .component import (
+    COORDINATE_LIMIT,
+    DOF_NAMES,
+    Component,
+    ComponentBuilder,
+    ModelError,
+    is_file,
+)
 
 FORMATS = ("matrix-market", "abaqus", "op4", "dmig")
 MATRICES_KEYS = ("stiffness", "mass", "format", "nodes", "dofs", "stiffness_name", "mass_name",
@@ -595,11 +602,12 @@ def read_node_table(path) -> tuple[np.ndarray, np.ndarray]:
         if not len(a):
             raise ModelError(f"{path}: the node table is empty (id, x, y, z per line)")
         bad = np.flatnonzero((a[:, 0] != np.round(a[:, 0])) | (a[:, 0] < 1)
-                             | ~np.all(np.isfinite(a), axis=1))
+                             | ~np.all(np.abs(a[:, 1:]) <= COORDINATE_LIMIT, axis=1))
         if len(bad):
             k = int(bad[0])
             raise ModelError(f"{path}: line {lines[k]}: a node ID must be an integer >= 1 with "
-                             f"finite coordinates, got {data[k]!r}")
+                             f"finite coordinates of at most {COORDINATE_LIMIT:g}, got "
+                             f"{data[k]!r}")
         ids, xyz = a[:, 0].astype(np.int64), a[:, 1:]
     u, first, counts = np.unique(ids, return_index=True, return_counts=True)
     if np.any(counts > 1):

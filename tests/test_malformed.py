@@ -413,3 +413,27 @@ def test_a_scheduler_address_that_is_no_address_is_an_error_naming_the_option(tm
                          "garbage")
     assert code == 2 and out == "" and not (tmp_path / "out").exists()
     assert err.startswith("epa: error: --scheduler garbage: cannot connect (ValueError: "), err
+
+
+def test_a_node_coordinate_whose_square_overflows_is_an_error_naming_the_node(tmp_path, capsys):
+    """1e300 passed as finite: overflow warnings in the mass properties, then an orientation
+    error naming no file (or, on a node table, exit 0 with inf in the mass properties)."""
+    system = write_arm(tmp_path / "model")
+    inp = system.parent / "link1.inp"
+    lines = inp.read_text().splitlines()
+    k = next(i for i, ln in enumerate(lines) if ln.startswith("2, "))
+    lines[k] = "2, 1e300, 0.0, 0.0"
+    inp.write_text("\n".join(lines) + "\n")
+    assert_bad_input(run(capsys, "modes", system.parent / "link1.toml"), "link1.toml",
+                     r"mesh node 1 has coordinates beyond 1e\+100 \(their squares overflow\) "
+                     r"\[1e\+300, 0.0, 0.0\]")
+
+
+def test_a_node_table_coordinate_whose_square_overflows_is_an_error(mm_beam, capsys):
+    nodes = mm_beam["nodes"]
+    lines = nodes.read_text().splitlines()
+    lines[2] = lines[2].split(",")[0] + ", 1e300, 0, 0"
+    nodes.write_text("\n".join(lines) + "\n")
+    assert_bad_input(run(capsys, "modes", mm_beam["component"], "--count", 4), nodes,
+                     r"line 3: a node ID must be an integer >= 1 with finite coordinates of at "
+                     r"most 1e\+100")
