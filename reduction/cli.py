@@ -385,8 +385,10 @@ def _export(args) -> int:
     out = Path(args.out)
     if not out.resolve().parent.is_dir():
         raise ModelError(f"{out}: --out: its folder does not exist")
-    if out.is_dir():
-        raise ModelError(f"{out}: --out: is a folder; give the file to write")
+    side = Path(f"{out}.json")  # op4 and vtu write this sidecar after the file itself
+    for f in (out, side) if args.format in ("op4", "vtu") else (out,):
+        if f.is_dir():  # checked first: the file without its sidecar would be half a result
+            raise ModelError(f"{f}: --out: is a folder; give the file to write")
     if args.format == "vtu":
         from .io import read_system
 
@@ -572,8 +574,13 @@ def _system_modes(args) -> dict:
             f"{system.source}: at {at}: found {e.found} rigid-body modes, expected {e.expected} "
             f"(6 x bodies - locked joint DOFs = 6 x {bodies} - {locked}): a joint releases more "
             "than it should, a component is a mechanism, or a release is missing") from None
-    except (eigen.ScaleError, np.linalg.LinAlgError) as e:
+    except eigen.ScaleError as e:
         raise ModelError(f"{system.source}: at {at}: {e}") from None
+    except np.linalg.LinAlgError as e:  # numpy's message alone names no part of the model
+        raise ModelError(f"{system.source}: at {at}: the assembled system could not be "
+                         f"factorised ({e}): its mass or stiffness is numerically singular, e.g. "
+                         "a mass or a centre of mass far from every node, or a component "
+                         "without mass") from None
     except eigen.ModeAccuracyError as e:
         raise ModelError(f"{system.source}: at {at}: the eigensolver did not reach its accuracy: "
                          f"{e}") from None

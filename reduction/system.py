@@ -657,7 +657,14 @@ def rigid_modes(system: System, asm: Assembled) -> np.ndarray | None:
         return None
     X = np.asarray(R @ N)[asm.masters]
     Mx = X.T @ (asm.M @ X)
-    L = np.linalg.cholesky(0.5 * (Mx + Mx.T))
+    try:
+        L = np.linalg.cholesky(0.5 * (Mx + Mx.T))
+    except np.linalg.LinAlgError:  # numpy's "Matrix is not positive definite" named nothing
+        w = np.linalg.eigvalsh(0.5 * (Mx + Mx.T))
+        raise ModelError(f"{system.source}: at {asm.config or 'all angles zero'}: the mass of "
+                         f"the system's {len(w)} rigid-body motions is numerically singular "
+                         f"(eigenvalues {w[0]:.3g} to {w[-1]:.3g}): a mass or a centre of mass "
+                         "far from every node, or masses of wildly different scales") from None
     return np.linalg.solve(L, X.T).T
 
 

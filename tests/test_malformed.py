@@ -437,3 +437,25 @@ def test_a_node_table_coordinate_whose_square_overflows_is_an_error(mm_beam, cap
     assert_bad_input(run(capsys, "modes", mm_beam["component"], "--count", 4), nodes,
                      r"line 3: a node ID must be an integer >= 1 with finite coordinates of at "
                      r"most 1e\+100")
+
+
+def test_op4_whose_sidecar_cannot_be_written_writes_nothing(arm_out, tmp_path, capsys):
+    """The .op4 was written, then its .op4.json failed ('[Errno 21] Is a directory'): half a
+    result."""
+    out = tmp_path / "m.op4"
+    (tmp_path / "m.op4.json").mkdir()
+    assert_bad_input(run(capsys, "export", arm_out[1], *EXPORT, "--format", "op4", "--out", out),
+                     "m.op4.json", r"--out: is a folder")
+    assert not out.exists()
+
+
+def test_a_centre_of_mass_far_from_every_node_is_an_error_naming_the_system(tmp_path, capsys):
+    """numpy's bare 'Matrix is not positive definite' (epa reduce: naming no file)."""
+    system = write_arm(tmp_path / "model")
+    bus = system.parent / "bus.toml"
+    bus.write_text(bus.read_text().replace("center = [-0.8, 0.0, 0.0]",
+                                           "center = [99999999.0, 0.0, 0.0]"))
+    for argv in (["modes", system], ["reduce", system, "--out", tmp_path / "out"]):
+        assert_bad_input(run(capsys, *argv), system,
+                         r"the mass of the system's 8 rigid-body motions is numerically singular")
+    assert not (tmp_path / "out").exists()
