@@ -238,6 +238,9 @@ class ReducedSystem:
     # -- gains and responses -------------------------------------------------------------------
     def _index(self, name, names, what) -> int:
         if isinstance(name, (int, np.integer)) and not isinstance(name, bool):
+            if not 0 <= name < len(names):  # -1 counted from the end: another signal, silently
+                raise ModelError(f"{self.model.topology.name}: {what} index {int(name)} is not "
+                                 f"in 0..{len(names) - 1} ({', '.join(names)})")
             return int(name)
         if name not in names:
             raise ModelError(f"{self.model.topology.name}: no {what} {name!r} (have: "
@@ -266,6 +269,9 @@ class ReducedSystem:
         ``band_hz`` of every pair (:func:`reduction.response.transmission_zeros`, dense);
         ``.classified()`` gives each with its kind (imaginary pair, real pair: a
         non-minimum-phase zero, complex quartet)."""
+        from .settings import band
+
+        band_hz = band(band_hz, self.model.topology.name, "zeros() band_hz")
         return response.pair_zeros(self.K, self.M, self.G, self.H, band_hz)
 
     def frf(self, freqs_hz, outputs: str = "displacement") -> np.ndarray:
@@ -275,6 +281,7 @@ class ReducedSystem:
             -w^2 (acceleration)
         """
         kind = _kind(outputs)
+        freqs_hz = _frequencies(freqs_hz, f"{self.model.topology.name}: frf()")
         w, Z, nr = self._eig
         om = np.sqrt(w)
         Hd = response.modal_frf(freqs_hz, w, Z, self.G, self.H, self.model.damping.ratios(om),
@@ -327,11 +334,27 @@ class ReducedSystem:
         """Full-order shapes of the reduced modes on a component's DOFs, ``V_c (P Z)_c``
         (only where the basis ``V_c`` is at hand: a model built in this session, or saved with
         its bases)."""
+        if component not in self.model.components:
+            raise ModelError(f"{self.model.topology.name}: no component {component!r} (have: "
+                             f"{', '.join(self.model.components)})")
         rc = self.model.components[component]
         if rc.V is None:
             raise ModelError(f"{self.model.method}: component {component!r} has no basis V here "
                              "(saved without bases)")
         return rc.V @ (self.P @ self.modes)[self.blocks[component]]
+
+
+def _frequencies(freqs_hz, where: str) -> np.ndarray:
+    """Frequencies in Hz as a 1-D float array, each finite and >= 0 (NaN gave NaN responses,
+    a string an unnamed ValueError)."""
+    try:
+        f = np.atleast_1d(np.asarray(freqs_hz, dtype=float))
+    except (TypeError, ValueError):
+        raise ModelError(f"{where}: frequencies must be numbers in Hz, got {freqs_hz!r}") from None
+    if f.ndim != 1 or not np.all(np.isfinite(f)) or np.any(f < 0):
+        raise ModelError(f"{where}: frequencies must be a list of finite numbers >= 0 Hz, got "
+                         f"{np.asarray(freqs_hz).tolist()!r}")
+    return f
 
 
 def _kind(kind: str) -> str:

@@ -184,6 +184,11 @@ def configurations(values: dict, grid: bool = False, src: str = "<code>",
     empty = [k for k, v in zip(names, lists, strict=True) if not len(v)]
     if empty:
         raise ModelError(f"{src}: {item}: {empty[0]} = []: give at least one angle")
+    for k, v in zip(names, lists, strict=True):  # float('x') below named nothing
+        bad = [x for x in v if not finite_number(x)]
+        if bad:
+            raise ModelError(f"{src}: {item}: {k} value {bad[0]!r} is not a finite angle in "
+                             "degrees")
     if grid:
         mesh = np.meshgrid(*lists, indexing="ij")
         return [{k: float(m.flat[i]) for k, m in zip(names, mesh, strict=True)}

@@ -459,3 +459,30 @@ def test_a_centre_of_mass_far_from_every_node_is_an_error_naming_the_system(tmp_
         assert_bad_input(run(capsys, *argv), system,
                          r"the mass of the system's 8 rigid-body motions is numerically singular")
     assert not (tmp_path / "out").exists()
+
+
+# -- the Python API ----------------------------------------------------------------------------
+@pytest.mark.parametrize("call, item", [
+    (lambda rs: rs.gain(5, 0), r"arm: output index 5 is not in 0..1 \(tip_y, bus_rz\)"),
+    (lambda rs: rs.gain(-1, 0), r"arm: output index -1 is not in 0..1"),  # was bus_rz, silently
+    (lambda rs: rs.state_space(inputs=[7]), r"arm: input index 7 is not in 0..0"),
+    (lambda rs: rs.frf([np.nan]), r"frf\(\): frequencies must be a list of finite numbers >= 0"),
+    (lambda rs: rs.frf([-1.0]), r"frf\(\): frequencies must be a list of finite numbers >= 0"),
+    (lambda rs: rs.frf(["x"]), r"frf\(\): frequencies must be numbers in Hz, got \['x'\]"),
+    (lambda rs: rs.mode_shapes("nope"), r"arm: no component 'nope' \(have: bus, link1, link2\)"),
+    (lambda rs: rs.zeros([10.0, 1.0]), r"arm: zeros\(\) band_hz: must be \[low, high\]"),
+    (lambda rs: rs.zeros("x"), r"arm: zeros\(\) band_hz: must be \[low, high\]"),
+    (lambda rs: rs.model.over(shoulder=["x"], elbow=[1.0]),
+     r"over\(\): shoulder value 'x' is not a finite angle"),
+], ids=["gain-index", "gain-negative-index", "input-index", "frf-nan", "frf-negative",
+        "frf-string", "mode-shapes-unknown", "zeros-band-reversed", "zeros-band-string",
+        "over-string"])
+def test_a_bad_api_argument_is_a_model_error_naming_the_item(arm_out, call, item):
+    """Before: IndexError, KeyError, an unnamed ValueError, NaN responses, or (a negative
+    index) another signal's gain."""
+    from fe import ModelError
+    from reduction import open_reduced
+
+    rs = open_reduced(arm_out[1])["pa"].at(shoulder=30, elbow=60)
+    with pytest.raises(ModelError, match=item):
+        call(rs)
