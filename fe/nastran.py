@@ -51,6 +51,7 @@ import numpy as np
 
 from .assemble import element_dofs
 from .component import (
+    COORDINATE_LIMIT,
     DOF_NAMES,
     Component,
     ComponentBuilder,
@@ -235,6 +236,12 @@ class _Deck:
         self.params = {k: p.values for k, p in model.params.items()}
         self.wtmass = self._param_float("WTMASS", 1.0)
         self.k6rot = self._param_float("K6ROT", 100.0)
+        # a negative WTMASS made every mass negative (exit 0, frequencies of 1e9 Hz); a negative
+        # K6ROT the shells' drilling stiffness
+        if not self.wtmass > 0:
+            raise self.fail("PARAM WTMASS", f"must be > 0, got {self.wtmass}")
+        if not self.k6rot >= 0:
+            raise self.fail("PARAM K6ROT", f"must be >= 0, got {self.k6rot}")
         coup = self._param_float("COUPMASS", -1.0)
         auto = str(self.params.get("AUTOSPC", ["YES"])[0]).strip().upper()
         self.autospc = auto not in ("NO", "N", "0")
@@ -256,10 +263,13 @@ class _Deck:
         if key not in self.params:
             return default
         try:
-            return float(self.params[key][0])
+            v = float(self.params[key][0])
         except (TypeError, ValueError):
             raise ModelError(f"{self.src}: PARAM {key}: not a number: "
                              f"{self.params[key][0]!r}") from None
+        if not np.isfinite(v):
+            raise ModelError(f"{self.src}: PARAM {key}: not a finite number: {v}")
+        return v
 
     def fail(self, item: str, msg: str) -> ModelError:
         return ModelError(f"{self.src}: {item}: {msg}")
@@ -362,6 +372,11 @@ class _Deck:
         keep = np.isin(nid_cp_cd[:, 0], list(m.nodes))
         self.ids = nid_cp_cd[keep, 0].astype(np.int64)
         self.X = np.asarray(xyz, float)[keep]
+        bad = ~np.all(np.abs(self.X) <= COORDINATE_LIMIT, axis=1)  # NaN too: it was kept
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise self.fail(f"GRID {self.ids[i]}", f"position {self.X[i].tolist()} in basic is "
+                            f"not finite or beyond {COORDINATE_LIMIT:g}")
         self.cd = nid_cp_cd[keep, 2].astype(np.int64)
         self.index = {int(g): i for i, g in enumerate(self.ids)}
         self.Lam = np.tile(np.eye(3), (len(self.ids), 1, 1))
@@ -440,6 +455,8 @@ class _Deck:
             raise self.fail(f"MAT1 {mid}", f"E must be > 0, got {E}")
         if not -1.0 < nu < 0.5:
             raise self.fail(f"MAT1 {mid}", f"NU must lie in (-1, 0.5), got {nu}")
+        if not rho >= 0:  # a negative density gave a negative mass and exit 0
+            raise self.fail(f"MAT1 {mid}", f"RHO must be >= 0, got {rho}")
         if G > 0 and nu != 0 and abs(E / (2 * (1 + nu) * G) - 1) > 0.01:
             self.warnings.append(f"{self.src}: MAT1 {mid}: E, G and NU are inconsistent "
                                  f"(E / (2 (1 + NU) G) = {E / (2 * (1 + nu) * G):.4g}); bars "

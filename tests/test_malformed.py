@@ -486,3 +486,22 @@ def test_a_bad_api_argument_is_a_model_error_naming_the_item(arm_out, call, item
     rs = open_reduced(arm_out[1])["pa"].at(shoulder=30, elbow=60)
     with pytest.raises(ModelError, match=item):
         call(rs)
+
+
+@pytest.mark.parametrize("card, item", [
+    # exit 0 with a negative mass (-0.27) and frequencies of 1e9 Hz
+    (None, r"MAT1 1: RHO must be >= 0, got -2700.0"),
+    ("PARAM,WTMASS,-1.0", r"PARAM WTMASS: must be > 0, got -1.0"),
+    ("PARAM,K6ROT,-5.", r"PARAM K6ROT: must be >= 0, got -5.0"),
+    # exit 0 with a centre of mass of (nan, 0, nan), or of 7.9e299
+    ("GRID,50,,nan,0.,0.\nCONM2,9,50,,1.", r"GRID 50: position \[nan, 0.0, 0.0\] in basic is not "
+                                           r"finite or beyond 1e\+100"),
+    ("GRID,50,,1e300,0.,0.\nCONM2,9,50,,1.", r"GRID 50: position \[1e\+300, 0.0, 0.0\]"),
+], ids=["negative-rho", "negative-wtmass", "negative-k6rot", "nan-grid", "far-grid"])
+def test_a_deck_value_that_makes_no_physical_model_is_an_error(tmp_path, capsys, card, item):
+    from test_nastran import RHO, cantilever, deck
+
+    bulk = cantilever(n=3)
+    bulk = bulk.replace(f",{RHO}", f",-{RHO}") if card is None else bulk + "\n" + card
+    p = deck(tmp_path, bulk)
+    assert_bad_input(run(capsys, "modes", p, "--count", 3), p, item)
