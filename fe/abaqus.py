@@ -172,6 +172,9 @@ def _materials(deck, path) -> dict:
             current = kw.params.get("NAME", "").upper()
             if not current:
                 raise ModelError(f"{kw.label(path)}: NAME= is required")
+            if current in mats:  # the second silently replaced the first
+                raise ModelError(f"{kw.label(path)}: material {current} is defined twice "
+                                 "(names are case-insensitive)")
             mats[current] = {}
         elif kw.name in ("ELASTIC", "DENSITY") and current is not None:
             if kw.name == "ELASTIC":

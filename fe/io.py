@@ -314,6 +314,10 @@ def read_mesh(name: str, base_dir, source: str = "<code>") -> meshio.Mesh:
         raise ModelError(f"{what}: meshio cannot read it{_as_format(path)}: "
                          f"{_said(said) or 'no reason given'}") from None
     except Exception as e:  # meshio raises many types (ReadError, ValueError, IndexError, ...)
+        if isinstance(e, KeyError) and e.args and path.suffix.lower() == ".inp":
+            # meshio's Abaqus reader looks an element's node label up: 'KeyError: 999'
+            raise ModelError(f"{source}: cannot read mesh file {name!r}: an element names node "
+                             f"{e.args[0]!r}, which no *NODE line defines") from None
         raise ModelError(f"{source}: cannot read mesh file {name!r}: {type(e).__name__}: {e}"
                          f"{_binary_hint(path)}") from None
     if np.size(mesh.points) == 0:
@@ -375,6 +379,11 @@ def _abaqus_sets(text: str, mesh: meshio.Mesh) -> None:
     if node_ids is None or len(node_ids) != len(mesh.points):
         return
     all_ids = np.concatenate(elem_ids) if elem_ids else np.zeros(0, np.int64)
+    for ids, what in ((node_ids, "*NODE: node label"), (all_ids, "*ELEMENT: element id")):
+        u, counts = np.unique(ids, return_counts=True)
+        if np.any(counts > 1):  # meshio kept one of them without a word: which one, it says not
+            raise ValueError(f"{what} {int(u[counts > 1][0])} is defined {int(counts.max())} "
+                             f"times ({int(np.sum(counts > 1))} such)")
     block = np.repeat(np.arange(len(elem_ids)), [len(e) for e in elem_ids])
     local = np.concatenate([np.arange(len(e)) for e in elem_ids]) if elem_ids else all_ids
     mesh.cell_sets = {}

@@ -505,3 +505,30 @@ def test_a_deck_value_that_makes_no_physical_model_is_an_error(tmp_path, capsys,
     bulk = bulk.replace(f",{RHO}", f",-{RHO}") if card is None else bulk + "\n" + card
     p = deck(tmp_path, bulk)
     assert_bad_input(run(capsys, "modes", p, "--count", 3), p, item)
+
+
+@pytest.mark.parametrize("edit, item", [
+    # exit 0: meshio kept one of the two nodes 102 (or elements 4), the model silently another
+    (lambda t: t.replace("102, 0.5, 0.0, 0.0", "102, 0.5, 0.0, 0.0\n102, 0.7, 0.0, 0.0"),
+     r"cannot read mesh file 'frame.inp': ValueError: \*NODE: node label 102 is defined 2 times"),
+    (lambda t: t.replace("4, 104, 105", "4, 104, 105\n4, 103, 105"),
+     r"\*ELEMENT: element id 4 is defined 2 times"),
+    # exit 0 with the second definition's constants
+    (lambda t: t.replace("*MATERIAL, NAME=AL", "*MATERIAL, NAME=al\n*ELASTIC\n1e9, 0.3\n"
+                         "*DENSITY\n100\n*MATERIAL, NAME=AL"),
+     r"\*MATERIAL \(line \d+\): material AL is defined twice"),
+    # 'KeyError: 999'
+    (lambda t: t.replace("4, 104, 105", "4, 104, 999"),
+     r"an element names node 999, which no \*NODE line defines"),
+], ids=["node-twice", "element-twice", "material-twice", "element-to-a-missing-node"])
+def test_an_abaqus_deck_defining_a_thing_twice_or_not_at_all_is_an_error(tmp_path, capsys, edit,
+                                                                         item):
+    from test_abaqus import _frame_deck
+
+    text = _frame_deck("*BEAM SECTION, ELSET=BARS, MATERIAL=AL, SECTION=RECT\n0.02, 0.01\n"
+                       "0., 0., 1.\n*BEAM SECTION, ELSET=ARM, MATERIAL=AL, SECTION=RECT\n"
+                       "0.02, 0.01\n0., 0., 1.\n*BOUNDARY\nROOT, ENCASTRE\n")
+    path = tmp_path / "frame.inp"
+    path.write_text(edit(text))
+    assert path.read_text() != text
+    assert_bad_input(run(capsys, "modes", path, "--count", 3), path, item)
