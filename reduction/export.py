@@ -376,8 +376,14 @@ def open_reduced(directory, bases: bool = False) -> dict[str, ReducedModel]:
     if not found:
         raise ModelError(f"{d}: no reduced models here (expected {root}/<method>/model.json, as "
                          "`epa reduce --out DIR` writes them)")
-    models = [load_model(p, bases) for p in found]
-    return {m.method: m for m in models}
+    out = {}
+    for p in found:
+        m = load_model(p, bases)
+        if m.method in out:  # the dict kept the last one: the other folder, silently unread
+            raise ModelError(f"{p / 'model.json'}: method {m.method!r} is also the model of "
+                             f"{out[m.method][1] / 'model.json'}: one method a folder")
+        out[m.method] = (m, p)
+    return {k: m for k, (m, _) in out.items()}
 
 
 def check_belongs(model: ReducedModel, system) -> None:

@@ -532,3 +532,13 @@ def test_an_abaqus_deck_defining_a_thing_twice_or_not_at_all_is_an_error(tmp_pat
     path.write_text(edit(text))
     assert path.read_text() != text
     assert_bad_input(run(capsys, "modes", path, "--count", 3), path, item)
+
+
+def test_two_folders_of_one_method_are_an_error_naming_both(arm_out, tmp_path, capsys):
+    """A copy of reduced/pa beside it: one of the two was dropped without a word."""
+    out = tmp_path / "out"
+    shutil.copytree(arm_out[1], out)
+    shutil.copytree(out / "reduced" / "pa", out / "reduced" / "pa-old")
+    assert_bad_input(run(capsys, "evaluate", out, "--at", "shoulder=30,elbow=60"),
+                     out / "reduced" / "pa-old" / "model.json",
+                     r"method 'pa' is also the model of .*reduced/pa/model.json")
