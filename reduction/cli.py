@@ -68,9 +68,16 @@ def main(argv=None) -> int:
 
 
 def _check_environment() -> None:
-    """``EPA_FACTOR`` and ``EPA_SPMM``, where set, name a backend that exists here: checked before
-    any work, since a small model never reaches the code that reads them (a bad value would be
-    ignored) and a large one would reach it only after its files were read."""
+    """``EPA_FACTOR`` and ``EPA_SPMM``, where set, name a backend that exists here, and
+    ``EPA_SOLVE_THREADS``, ``EPA_SWEEP_STREAMS`` are counts: checked before any work, since a
+    small model never reaches the code that reads them (a bad value would be ignored) and a
+    large one would reach it only after its files were read."""
+    # counts read deep inside a run (a small model never reads EPA_SOLVE_THREADS: 'abc' was
+    # ignored there, and a ValueError naming nothing on a large one; -3 streams were one)
+    for var, low in (("EPA_SOLVE_THREADS", 0), ("EPA_SWEEP_STREAMS", 1)):
+        text = os.environ.get(var, "").strip()
+        if text and not (text.isdigit() and int(text) >= low):
+            raise ModelError(f"{var}={text!r}: expected a whole number >= {low}")
     if not any(os.environ.get(v, "").strip() for v in ("EPA_FACTOR", "EPA_SPMM")):
         return  # the common case imports nothing
     from .factor import resolve_backend, spmm_backend

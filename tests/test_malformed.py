@@ -542,3 +542,19 @@ def test_two_folders_of_one_method_are_an_error_naming_both(arm_out, tmp_path, c
     assert_bad_input(run(capsys, "evaluate", out, "--at", "shoulder=30,elbow=60"),
                      out / "reduced" / "pa-old" / "model.json",
                      r"method 'pa' is also the model of .*reduced/pa/model.json")
+
+
+@pytest.mark.parametrize("variable, value", [("EPA_SOLVE_THREADS", "abc"),
+                                             ("EPA_SOLVE_THREADS", "-2"),
+                                             ("EPA_SWEEP_STREAMS", "-3"),
+                                             ("EPA_SWEEP_STREAMS", "0")])
+def test_a_count_variable_that_is_no_count_is_an_error_before_any_work(tmp_path, capsys,
+                                                                       monkeypatch, variable,
+                                                                       value):
+    """A small model never read EPA_SOLVE_THREADS ('abc' ignored, exit 0), and -3 streams ran
+    as one."""
+    monkeypatch.setenv(variable, value)
+    system = write_arm(tmp_path / "model")
+    code, out, err = run(capsys, "modes", system.parent / "link1.toml")
+    assert code == 2 and out == ""
+    assert err.startswith(f"epa: error: {variable}={value!r}: expected a whole number >= "), err
