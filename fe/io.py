@@ -224,8 +224,13 @@ def read_toml(path, what: str = "file") -> dict:
     path = Path(path)
     if not is_file(path):
         raise ModelError(f"{path}: {what} not found")
+    data = path.read_bytes()
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise ModelError(f"{path}: the file is UTF-16 text: TOML is UTF-8 (save it as UTF-8)")
     try:
-        return tomllib.loads(path.read_text())
+        # utf-8-sig: a byte-order mark (Windows editors write one) was 'Invalid statement (at
+        # line 1, column 1)'
+        return tomllib.loads(data.decode("utf-8-sig"))
     except tomllib.TOMLDecodeError as e:
         raise ModelError(f"{path}: TOML syntax error: {e}") from None
     except UnicodeDecodeError as e:

@@ -558,3 +558,18 @@ def test_a_count_variable_that_is_no_count_is_an_error_before_any_work(tmp_path,
     code, out, err = run(capsys, "modes", system.parent / "link1.toml")
     assert code == 2 and out == ""
     assert err.startswith(f"epa: error: {variable}={value!r}: expected a whole number >= "), err
+
+
+def test_a_toml_file_with_a_byte_order_mark_reads_and_utf16_says_what_it_is(tmp_path, capsys):
+    """A BOM (Windows editors write one) was 'TOML syntax error: Invalid statement (at line 1,
+    column 1)'; UTF-16 'not a text file: 'utf-8' codec can't decode byte 0xff'."""
+    system = write_arm(tmp_path / "model")
+    link1 = system.parent / "link1.toml"
+    plain = run(capsys, "modes", link1, "--count", 8, "--json")
+    link1.write_bytes(b"\xef\xbb\xbf" + link1.read_bytes())
+    with_bom = run(capsys, "modes", link1, "--count", 8, "--json")
+    assert with_bom[0] == 0 and json.loads(with_bom[1])["frequencies_hz"] == \
+        json.loads(plain[1])["frequencies_hz"]
+    link1.write_text(link1.read_text(encoding="utf-8-sig"), encoding="utf-16")
+    assert_bad_input(run(capsys, "modes", system), link1,
+                     r"the file is UTF-16 text: TOML is UTF-8")
