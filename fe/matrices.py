@@ -23,7 +23,8 @@ Formats
 -------
 ``"matrix-market"`` (``.mtx`` starting ``%%MatrixMarket``, ``.mm``)
     ``coordinate`` or ``array``, ``general``, ``symmetric`` or ``skew-symmetric`` storage,
-    read strictly (``_read_matrix_market``). Rows follow the ``dofs`` table.
+    read by ``scipy.io.mmread`` once its text is checked (``_read_matrix_market``). Rows
+    follow the ``dofs`` table.
 ``"abaqus"`` (any other ``.mtx``)
     The text written by ``*MATRIX GENERATE, STIFFNESS, MASS`` with ``*MATRIX OUTPUT, STIFFNESS,
     MASS, FORMAT=MATRIX INPUT`` (the default; ``job_STIF2.mtx`` and ``job_MASS2.mtx``): one
@@ -80,6 +81,7 @@ component 0 is a Nastran scalar point, as for a reduced model's generalised coor
 from __future__ import annotations
 
 import io
+import re
 from pathlib import Path
 
 import numpy as np
@@ -298,93 +300,74 @@ def _read_one(fmt, path: Path, name, key) -> _Raw:
 
 MM_SYMMETRY = ("general", "symmetric", "skew-symmetric")
 
+# what a Matrix Market entry line may hold (a real or integer value; inf and nan are read, and
+# the component's checks reject them with their position)
+_MM_NUMBER = rb"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[+-]?(?i:inf|infinity|nan)"
+_MM_LINES = {  # every line after the size line: entries or blank lines, nothing else
+    coordinate: re.compile(rb"(?:[ \t]*(?:" + (rb"\d+[ \t]+\d+[ \t]+" if coordinate else b"")
+                           + rb"(?:" + _MM_NUMBER + rb")[ \t]*)?\r?\n)*+")
+    for coordinate in (True, False)}
+_MM_SKIP = re.compile(rb"(?:[ \t]*(?:%[^\n]*)?\r?\n)*+")  # comments and blank lines
+
 
 def _read_matrix_market(path: Path, key: str = "matrix") -> sp.csr_matrix:
-    """A real Matrix Market file (``coordinate`` or ``array``; ``real`` or ``integer``;
-    ``general``, ``symmetric`` or ``skew-symmetric``), read strictly.
+    """``scipy.io.mmread`` of a real Matrix Market file (``coordinate`` or ``array``; ``real``
+    or ``integer``; ``general``, ``symmetric`` or ``skew-symmetric``), its text checked first.
 
-    Not through ``scipy.io.mmread``: its reader (fast_matrix_market) takes ``1e+`` for 1.0,
-    drops a line's extra fields, and crashes the interpreter on a NUL byte or on a number cut
-    off at the end of the file; here every entry line must hold exactly its numbers, and the
-    count of entries must be the one the size line gives.
+    scipy's reader (fast_matrix_market) takes ``1e+`` for 1.0 and ``3.5.1`` for 3.5, reads a
+    line with a number missing or one too many without a word (taking the next line's numbers),
+    and crashes the interpreter on a NUL byte or on a number cut off at the end of the file:
+    :func:`_checked_matrix_market` lets none of these through. The reading is scipy's.
     """
+    import scipy.io
+
+    data = _checked_matrix_market(path, key)
+    try:
+        A = scipy.io.mmread(io.BytesIO(data))
+    except ValueError as e:  # an index out of range, the entry count (line numbers are its own)
+        raise ModelError(f"{path}: {key}: {e}") from None
+    return sp.csr_matrix(A, dtype=float)
+
+
+def _checked_matrix_market(path: Path, key: str) -> bytes:
+    """The file's bytes (with a final newline) once header, size line and every entry line are
+    well formed: a :class:`ModelError` naming the first line that is not."""
     data = path.read_bytes()
     nul = data.find(b"\x00")
     if nul >= 0:
         raise ModelError(f"{path}: {key}: binary data (a NUL byte at offset {nul}): not a "
                          "Matrix Market text file")
-    lines = data.decode("latin-1").splitlines()
-    head = lines[0].lower().split() if lines else []
+    if not data.endswith(b"\n"):
+        data += b"\n"
+    eol = data.index(b"\n")
+    first = data[:eol].decode("latin-1")
+    head = first.lower().split()
     if len(head) != 5 or head[:2] != ["%%matrixmarket", "matrix"] or head[2] not in (
             "coordinate", "array") or head[3] not in ("real", "integer") \
             or head[4] not in MM_SYMMETRY:
         raise ModelError(f"{path}: {key}: line 1: expected '%%MatrixMarket matrix coordinate|"
                          f"array real|integer general|symmetric|skew-symmetric', got "
-                         f"{lines[0][:80] if lines else ''!r}")
-    body = [(i + 1, ln) for i, ln in enumerate(lines[1:], start=1)
-            if ln.strip() and not ln.lstrip().startswith("%")]
-    if not body:
-        raise ModelError(f"{path}: {key}: no size line after the header")
-    coordinate, symmetry = head[2] == "coordinate", head[4]
-    (size_line, size_text), entries = body[0], body[1:]
-    size = size_text.split()
-    if len(size) != (3 if coordinate else 2) or not all(x.isdigit() for x in size):
-        raise ModelError(f"{path}: {key}: line {size_line}: expected the size 'rows columns"
-                         f"{' entries' if coordinate else ''}' as integers, got {size_text!r}")
-    nr, nc = int(size[0]), int(size[1])
-    n = int(size[2]) if coordinate else (nr * nc if symmetry == "general" else
-                                          nr * (nr + 1) // 2 - (nr if symmetry != "symmetric"
-                                                                else 0))
-    if len(entries) != n:
-        raise ModelError(f"{path}: {key}: the size line (line {size_line}) gives {n} entries, "
-                         f"the file holds {len(entries)} (truncated, or lines added)")
-    if symmetry != "general" and nr != nc:
-        raise ModelError(f"{path}: {key}: a {symmetry} matrix must be square, got {nr} x {nc}")
-    width = 3 if coordinate else 1
-    try:
-        a = np.loadtxt([ln for _, ln in entries], ndmin=2, dtype=float) if entries else \
-            np.zeros((0, width))
-    except ValueError as e:
-        raise ModelError(f"{path}: {key}: {_bad_line(entries, width)}expected {width} "
-                         f"number(s) a line: {e}") from None
-    if a.shape[1] != width:
-        raise ModelError(f"{path}: {key}: line {entries[0][0]}: expected {width} number(s) a "
-                         f"line, got {a.shape[1]}")
-    if coordinate:
-        r, c, v = a[:, 0], a[:, 1], a[:, 2]
-        bad = (r != np.round(r)) | (c != np.round(c)) | (r < 1) | (r > nr) | (c < 1) | (c > nc)
-        if bad.any():
-            k = int(np.flatnonzero(bad)[0])
-            raise ModelError(f"{path}: {key}: line {entries[k][0]}: row and column must be "
-                             f"integers in 1..{nr} and 1..{nc}, got {entries[k][1].strip()!r}")
-        r, c = r.astype(np.int64) - 1, c.astype(np.int64) - 1
-    else:  # column-major; a symmetric one holds the lower triangle
-        if symmetry == "general":
-            c, r = np.divmod(np.arange(n), nr)
-        else:
-            r, c = np.tril_indices(nr, 0 if symmetry == "symmetric" else -1)
-            order = np.lexsort((r, c))
-            r, c = r[order], c[order]
-        v = a[:, 0]
-    if symmetry != "general":
-        off = r != c
-        sign = 1.0 if symmetry == "symmetric" else -1.0
-        r, c, v = np.r_[r, c[off]], np.r_[c, r[off]], np.r_[v, sign * v[off]]
-    return sp.coo_matrix((v, (r, c)), shape=(nr, nc)).tocsr()
+                         f"{first[:80]!r}")
+    coordinate = head[2] == "coordinate"
+    at = _MM_SKIP.match(data, eol + 1).end()
+    size_end = data.find(b"\n", at) + 1
+    size = data[at:size_end].decode("latin-1").strip()
+    if not size_end or not re.fullmatch(r"\d+\s+\d+" + (r"\s+\d+" if coordinate else ""), size):
+        raise ModelError(f"{path}: {key}: line {_line_number(data, at)}: expected the size "
+                         f"'rows columns{' entries' if coordinate else ''}' as integers, got "
+                         f"{size[:60]!r}")
+    ok = _MM_LINES[coordinate].match(data, size_end).end()
+    if ok < len(data):
+        text = data[ok:data.find(b"\n", ok)].decode("latin-1").strip()
+        width = 3 if coordinate else 1
+        raise ModelError(f"{path}: {key}: line {_line_number(data, ok)}: {text[:60]!r}: "
+                         f"expected {width} number(s) a line"
+                         f"{' (row, column, value)' if coordinate else ''}")
+    return data
 
 
-def _bad_line(entries, width) -> str:
-    """``"line N: "`` of the first entry line that is not ``width`` numbers (on the error path
-    only: numpy's message counts rows from 0 or 1 depending on the error)."""
-    for number, ln in entries:
-        fields = ln.split()
-        try:
-            if len(fields) == width and [float(x) for x in fields]:
-                continue
-        except ValueError:
-            pass
-        return f"line {number}: {ln.strip()[:60]!r}: "
-    return ""
+def _line_number(data: bytes, offset: int) -> int:
+    return data.count(b"\n", 0, offset) + 1
 
 
 def _read_abaqus(path: Path, key) -> _Raw:

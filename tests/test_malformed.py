@@ -52,7 +52,8 @@ def _line(k, edit):
 
 # line 3 is the size line, 4 the first entry ('1 1 value'); scipy's reader crashed the
 # interpreter on the first two cases (a segmentation fault), read `1e+` as 1.0 and took a
-# two-number line for an entry without complaint
+# two-number line for an entry without complaint: the text is checked before it reads; the
+# last cases are scipy's own messages
 MM_CASES = [
     ("number-cut-at-eof", lambda t: t.rstrip("\n")[:-3], r"line 63: '24 24 [0-9.]+e': expected 3 number"),
     ("nul-byte", _line(5, lambda ln: ln[:6] + "\x00\x00" + ln[6:]),
@@ -60,10 +61,13 @@ MM_CASES = [
     ("truncated-exponent", _line(5, lambda ln: ln[:-2]),
      r"line 6: '[^']*e[-+]': expected 3 number"),
     ("two-numbers-a-line", _line(5, lambda ln: ln.split(" ", 1)[1]), r"line 6: '.*': expected 3 number"),
+    ("four-numbers-a-line", _line(5, lambda ln: ln + " 7"), r"line 6: '.* 7': expected 3 number"),
+    ("two-decimal-points", _line(5, lambda ln: ln + ".5"), r"line 6: '.*\.5': expected 3 number"),
+    ("lines-added", lambda t: t + "1 1 1.0\n", r"Line 64: Too many lines in file"),
     ("lines-missing", lambda t: "\n".join(t.splitlines()[:-4]) + "\n",
-     r"the size line \(line 3\) gives 60 entries, the file holds 56"),
+     r"Truncated file\. Expected another 4 lines"),
     ("index-out-of-range", _line(5, lambda ln: "99" + ln[ln.index(" "):]),
-     r"line 6: row and column must be integers in 1..24"),
+     r"Line 6: Row index out of bounds"),
     ("not-a-header", _line(0, lambda ln: ln.replace("real", "complex")),
      r"line 1: expected '%%MatrixMarket matrix"),
 ]
