@@ -33,6 +33,17 @@ def assert_bad_input(result, file, item):
     assert re.search(item, err), err
 
 
+
+def arm_with_edit(tmp_path, file, old, new):
+    """The arm model written to ``tmp_path / "model"`` with ``old`` replaced by ``new`` (once) in
+    its ``file``: the system file's path and the edited file's."""
+    system = write_arm(tmp_path / "model")
+    path = system.parent / file
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new, 1))
+    return system, path
+
 # -- Matrix Market files ------------------------------------------------------------------------
 @pytest.fixture
 def mm_beam(tmp_path):
@@ -257,11 +268,7 @@ BIG = 2**70  # TOML integers are exact: np.isfinite raised a TypeError on it (ex
         "rayleigh"])
 def test_integers_beyond_64_bits_are_numbers_or_errors_naming_the_key(tmp_path, capsys, file, old,
                                                                         new, item):
-    system = write_arm(tmp_path / "model")
-    path = system.parent / file
-    text = path.read_text()
-    assert old in text
-    path.write_text(text.replace(old, new, 1))
+    system, path = arm_with_edit(tmp_path, file, old, new)
     argv = ["reduce", system, "--out", tmp_path / "out"] if file == "system.toml" else \
         ["modes", path, "--count", 8]
     result = run(capsys, *argv)
@@ -339,11 +346,7 @@ def test_an_angle_of_many_turns_is_the_angle_it_ends_at(arm_out):
         "mesh-name-too-long", "material-not-a-table", "unused-material-misspelt"])
 def test_bad_system_or_component_value_is_an_error_before_any_solve(tmp_path, capsys, file, old,
                                                                       new, item):
-    system = write_arm(tmp_path / "model")
-    path = system.parent / file
-    text = path.read_text()
-    assert old in text
-    path.write_text(text.replace(old, new, 1))
+    system, path = arm_with_edit(tmp_path, file, old, new)
     assert_bad_input(run(capsys, "reduce", system, "--out", tmp_path / "out"), path, item)
     assert not (tmp_path / "out").exists()
 
