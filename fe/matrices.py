@@ -204,7 +204,13 @@ def read_matrices(table: dict, base_dir, source: str = "<code>") -> MatrixData:
             if v is not None:
                 raise ModelError(f"{source}: [matrices]: {key}_name applies to op4 and dmig "
                                  f"files, not to format {fmt!r}")
-    raw = {key: _read_one(fmt, paths[key], names[key], key) for key in paths}
+    rows = dof_labels = None
+    if fmt == "matrix-market" and "dofs" in table:  # the size line checked before any reading:
+        # a size line of 3e9 x 3e9 would allocate the sparse matrix's row pointers first
+        dpath = _existing(base / str(table["dofs"]), source, "[matrices] dofs")
+        dof_labels = read_dof_table(dpath)
+        rows = (len(dof_labels), dpath.name)
+    raw = {key: _read_one(fmt, paths[key], names[key], key, rows) for key in paths}
     labelled = [r.labels is not None for r in raw.values()]
     grids = raw["stiffness"].grids or raw["mass"].grids
     if any(labelled) and not all(labelled):
@@ -220,7 +226,7 @@ def read_matrices(table: dict, base_dir, source: str = "<code>") -> MatrixData:
             raise ModelError(f"{source}: [matrices]: {fmt} files do not label their rows: give "
                              "dofs = \"dofs.csv\" (node, dof per matrix row)")
         dpath = _existing(base / str(table["dofs"]), source, "[matrices] dofs")
-        labels = read_dof_table(dpath)
+        labels = read_dof_table(dpath) if dof_labels is None else dof_labels
         K, M = raw["stiffness"].A, raw["mass"].A
         for key, A in (("stiffness", K), ("mass", M)):
             if A.shape[0] != A.shape[1]:
@@ -282,10 +288,10 @@ class _Raw:
         self.A, self.labels, self.grids = A, labels, grids
 
 
-def _read_one(fmt, path: Path, name, key) -> _Raw:
+def _read_one(fmt, path: Path, name, key, rows: tuple | None = None) -> _Raw:
     try:
         if fmt == "matrix-market":
-            return _Raw(_read_matrix_market(path, key))
+            return _Raw(_read_matrix_market(path, key, rows))
         if fmt == "abaqus":
             return _read_abaqus(path, key)
         if fmt == "op4":
@@ -310,7 +316,8 @@ _MM_LINES = {  # every line after the size line: entries or blank lines, nothing
 _MM_SKIP = re.compile(rb"(?:[ \t]*(?:%[^\n]*)?\r?\n)*+")  # comments and blank lines
 
 
-def _read_matrix_market(path: Path, key: str = "matrix") -> sp.csr_matrix:
+def _read_matrix_market(path: Path, key: str = "matrix",
+                        rows: tuple | None = None) -> sp.csr_matrix:
     """``scipy.io.mmread`` of a real Matrix Market file (``coordinate`` or ``array``; ``real``
     or ``integer``; ``general``, ``symmetric`` or ``skew-symmetric``), its text checked first.
 
@@ -318,10 +325,12 @@ def _read_matrix_market(path: Path, key: str = "matrix") -> sp.csr_matrix:
     line with a number missing or one too many without a word (taking the next line's numbers),
     and crashes the interpreter on a NUL byte or on a number cut off at the end of the file:
     :func:`_checked_matrix_market` lets none of these through. The reading is scipy's.
+    ``rows``: ``(count, file)`` of the DOF table, whose count of rows the size line must
+    give (checked before reading).
     """
     import scipy.io
 
-    data = _checked_matrix_market(path, key)
+    data = _checked_matrix_market(path, key, rows)
     try:
         A = scipy.io.mmread(io.BytesIO(data))
     except ValueError as e:  # an index out of range, the entry count (line numbers are its own)
@@ -329,7 +338,7 @@ def _read_matrix_market(path: Path, key: str = "matrix") -> sp.csr_matrix:
     return sp.csr_matrix(A, dtype=float)
 
 
-def _checked_matrix_market(path: Path, key: str) -> bytes:
+def _checked_matrix_market(path: Path, key: str, rows: tuple | None = None) -> bytes:
     """The file's bytes (with a final newline) once header, size line and every entry line are
     well formed: a :class:`ModelError` naming the first line that is not."""
     data = path.read_bytes()
@@ -356,6 +365,12 @@ def _checked_matrix_market(path: Path, key: str) -> bytes:
         raise ModelError(f"{path}: {key}: line {_line_number(data, at)}: expected the size "
                          f"'rows columns{' entries' if coordinate else ''}' as integers, got "
                          f"{size[:60]!r}")
+    r, c = (int(x) for x in size.split()[:2])
+    if rows is not None and r != c:  # (read_matrices' own checks, before the reading)
+        raise ModelError(f"{path}: {key}: not square: {r} x {c}")
+    if rows is not None and r != rows[0]:
+        raise ModelError(f"{path}: {key}: the matrix is {r} x {c} but {rows[1]} lists {rows[0]} "
+                         "DOFs (one row per matrix row)")
     ok = _MM_LINES[coordinate].match(data, size_end).end()
     if ok < len(data):
         text = data[ok:data.find(b"\n", ok)].decode("latin-1").strip()

@@ -74,6 +74,8 @@ MM_CASES = [
     ("two-numbers-a-line", _line(5, lambda ln: ln.split(" ", 1)[1]), r"line 6: '.*': expected 3 number"),
     ("four-numbers-a-line", _line(5, lambda ln: ln + " 7"), r"line 6: '.* 7': expected 3 number"),
     ("two-decimal-points", _line(5, lambda ln: ln + ".5"), r"line 6: '.*\.5': expected 3 number"),
+    ("size-line-of-3e9-rows", _line(2, lambda ln: "3000000000 3000000000 " + ln.split()[2]),
+     r"the matrix is 3000000000 x 3000000000 but b_dofs.csv lists 24 DOFs"),
     ("lines-added", lambda t: t + "1 1 1.0\n", r"Line 64: Too many lines in file"),
     ("lines-missing", lambda t: "\n".join(t.splitlines()[:-4]) + "\n",
      r"Truncated file\. Expected another 4 lines"),
