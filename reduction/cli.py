@@ -328,14 +328,25 @@ def _check_size(size: str) -> None:
 
 
 def _check_model_folder(d: Path, force: bool) -> None:
-    """``--write-model DIR`` writes system.toml and the component files into DIR: an existing
-    file there is replaced only with ``--force`` (another model's system.toml was overwritten
-    without a word)."""
+    """``--write-model DIR`` writes system.toml and the component files into DIR: a folder that
+    is not empty is written into only when it holds an earlier Galileo model (as ``--out``
+    replaces an earlier output), or with ``--force`` (another model's system.toml was
+    overwritten without a word)."""
     if d.exists() and not d.is_dir():
         raise ModelError(f"{d}: --write-model exists and is not a folder")
-    if d.is_dir() and not force and any(d.iterdir()):
-        raise ModelError(f"{d}: --write-model: the folder is not empty, and its files would be "
-                         "overwritten: give --force, or another folder")
+    if d.is_dir() and not force and any(d.iterdir()) and not _galileo_model_folder(d):
+        raise ModelError(f"{d}: --write-model: the folder is not empty and holds no earlier "
+                         "Galileo model (its system.toml), and its files would be overwritten: "
+                         "give --force, or another folder")
+
+
+def _galileo_model_folder(d: Path) -> bool:
+    """``d/system.toml`` is one ``--write-model`` wrote (its first line says so)."""
+    try:
+        with open(d / "system.toml", encoding="utf-8", errors="replace") as f:
+            return "(written by examples.galileo)" in f.readline()
+    except OSError:
+        return False
 
 
 # -- epa evaluate / epa export -------------------------------------------------------------------

@@ -382,13 +382,15 @@ def test_write_model_into_a_folder_that_is_not_empty_needs_force(tmp_path, capsy
     system = write_arm(tmp_path / "arm")
     before = system.read_text()
     assert_bad_input(run(capsys, "galileo", "--size", "paper", "--write-model", system.parent),
-                     system.parent, r"--write-model: the folder is not empty.*--force")
+                     system.parent, r"--write-model: the folder is not empty and holds no earlier Galileo model.*--force")
     assert system.read_text() == before and not (system.parent / "rotor.toml").exists()
     assert_bad_input(run(capsys, "galileo", "--size", "paper", "--write-model", system),
                      system, r"--write-model exists and is not a folder")
     assert run(capsys, "galileo", "--size", "paper", "--write-model", system.parent,
                "--force")[0] == 0
     assert "galileo" in system.read_text() and (system.parent / "rotor.toml").is_file()
+    # an earlier Galileo model is written over, as --out replaces an earlier output
+    assert run(capsys, "galileo", "--size", "paper", "--write-model", system.parent)[0] == 0
 
 
 def test_a_galileo_size_beyond_this_machine_is_an_error_before_any_work(tmp_path, capsys):
