@@ -20,11 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
-from reduction.canvas import draw_bodes
+from reduction.canvas import BodeSeries, draw_bodes
 from reduction.damping import parse as parse_damping
 from reduction.export import atomic_text
 from reduction.jsonsafe import dumps
-from reduction.report import check_output, staged, write_study
+from reduction.report import check_output, staged, study_bode_jobs, write_study
 from reduction.report.markdown import _fmt, extraneous
 from reduction.report.plots import NAMES, STYLES, config_label
 from reduction.settings import DEFAULT_METHODS
@@ -70,12 +70,21 @@ def galileo_job(size: str = "small", out="galileo-out", progress=None, paper_var
     paper = run_study(system, {**settings, "projection": "clock=300", "methods": projecting},
                       progress, full=own) if paper_variant and projecting else None
     with staged(out) as tmp:
-        S_own = write_study(own, tmp / "own", plots,
-                            f"Galileo-class model ({size}), own-configuration projection")
-        S_paper = write_study(paper, tmp / "paper-variant", plots,
-                              f"Galileo-class model ({size}), paper's variant (projection at "
-                              "clock = 300 deg)") if paper else None
-        figs = paper_figures(system, own, paper, tmp) if plots else []
+        # every Bode figure of the job in one series: one helper process draws from its end
+        # while this one writes both studies' files and maps (three series had three helper
+        # starts and three tails)
+        figs = paper_figure_jobs(system, own, paper, tmp) if plots else []
+        jobs = [] if not plots else [
+            *study_bode_jobs(own, tmp / "own"),
+            *(study_bode_jobs(paper, tmp / "paper-variant") if paper else []), *figs]
+        with BodeSeries(jobs) as series:
+            S_own = write_study(own, tmp / "own", plots,
+                                f"Galileo-class model ({size}), own-configuration projection",
+                                bodes=False)
+            S_paper = write_study(paper, tmp / "paper-variant", plots,
+                                  f"Galileo-class model ({size}), paper's variant (projection "
+                                  "at clock = 300 deg)", bodes=False) if paper else None
+            figs = series.finish()[len(jobs) - len(figs):]
         summary = {"size": size, "components": {n: c.n for n, c in system.components.items()},
                    "timings_s": {**timings, "total": time.perf_counter() - t0},
                    "own": S_own, "paper_variant": S_paper,
@@ -93,7 +102,13 @@ def _fo_at(study, clock):
 
 
 def paper_figures(system, own, paper, out: Path) -> list[str]:
-    """Fig. 3 analogue (full vs P&A at 300 deg) and Figs. 4-9 (full vs EP&A at each angle)."""
+    """Fig. 3 analogue (full vs P&A at 300 deg) and Figs. 4-9 (full vs EP&A at each angle),
+    drawn; returns their paths."""
+    return draw_bodes(paper_figure_jobs(system, own, paper, out))
+
+
+def paper_figure_jobs(system, own, paper, out: Path) -> list[tuple]:
+    """:func:`paper_figures`' figures as :class:`reduction.canvas.BodeSeries` jobs."""
     freqs = own.frf_hz
     band = own.settings.band_hz
     jobs = [("fig3_pa_300", own, 300.0, ["pa"], "P&A"),
@@ -115,7 +130,7 @@ def paper_figures(system, own, paper, out: Path) -> list[str]:
         figures.append((freqs, band, fo.frf[:, 0, 0], curves,
                         f"{what}: {system.outputs[0].name} / {system.inputs[0].name}, "
                         f"clock = {clock:g} deg", out / f"{name}.png"))
-    return draw_bodes(figures)
+    return figures
 
 
 def _gain(e, m=None):

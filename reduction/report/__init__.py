@@ -77,8 +77,13 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def write_study(study, directory: Path, plots: bool = True, title: str | None = None) -> dict:
-    """Every file of a study into ``directory`` (already staged); returns the summary."""
+def write_study(study, directory: Path, plots: bool = True, title: str | None = None,
+                bodes: bool = True) -> dict:
+    """Every file of a study into ``directory`` (already staged); returns the summary.
+
+    ``bodes=False``: the caller draws the study's Bode figures (:func:`study_bode_jobs`, one
+    :class:`reduction.canvas.BodeSeries` for several studies); they are listed all the same.
+    """
     d = Path(directory)
     files = {"reduced": {}, "plots": []}
     bases = study.settings.save_bases
@@ -87,15 +92,25 @@ def write_study(study, directory: Path, plots: bool = True, title: str | None = 
         written = save_model(model, d / "reduced" / safe_name(method), systems, bases=bases)
         files["reduced"][method] = [str(Path(f).relative_to(d)) for f in written]
     figures = []
-    if plots:
-        with BodeSeries(bode_jobs(study, d, safe_name)) as bodes:  # a helper starts on them
+    if plots and not bodes:
+        figures = [str(job[-1]) for job in study_bode_jobs(study, d)] + \
+            configuration_maps(study, d)
+        files["plots"] = [Path(f).name for f in figures]
+    elif plots:
+        with BodeSeries(study_bode_jobs(study, d)) as series:  # a helper starts on them
             maps = configuration_maps(study, d)  # meanwhile
-            figures = bodes.finish() + maps
+            figures = series.finish() + maps
         files["plots"] = [Path(f).name for f in figures]
     S = summary(study, files)
     atomic_text(d / "report.md", markdown(study.system, S, title, figures))
     atomic_text(d / "summary.json", dumps(S, indent=1))
     return S
+
+
+def study_bode_jobs(study, directory: Path) -> list[tuple]:
+    """The Bode figures :func:`write_study` draws into ``directory`` (which it creates)."""
+    Path(directory).mkdir(parents=True, exist_ok=True)
+    return bode_jobs(study, Path(directory), safe_name)
 
 
 def write_outputs(study, out, plots: bool = True, title: str | None = None,
