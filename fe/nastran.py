@@ -45,7 +45,6 @@ import itertools
 import logging
 import re
 from pathlib import Path
-from unittest import mock
 
 import numpy as np
 
@@ -159,6 +158,8 @@ def read_deck(path, source: str | None = None):
             lines = [ln for ln in lines if not ln.split("$", 1)[0].strip().upper()
                      .startswith("BEGIN")]
         return lines
+
+    from unittest import mock  # (35 ms at import: only where a deck is read)
 
     model = BDF(debug=None, log=_quiet_log())
     out = io.StringIO()
