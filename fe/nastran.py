@@ -192,7 +192,37 @@ def _pynastran_message(e: Exception) -> str:
         what = names.get(kind.group(1), kind.group(1)) if kind else "card"
         return f"{what} {m.group(1).split()[0]}: duplicate ID (two different cards with this ID)"
     first = next((ln for ln in text.splitlines() if ln.strip()), type(e).__name__)
+    first = first.replace(" on card ", " ")
+    card = _failing_card(e)
+    if card:  # 'G0 vector defining plane 1 is not defined' names no card: say which one
+        return f"{card}: pyNastran cannot read the card: {type(e).__name__}: {first}"
     return f"pyNastran cannot read the deck: {type(e).__name__}: {first}"
+
+
+def _failing_card(e: Exception) -> str | None:
+    """``NAME ID`` of the card pyNastran was reading when it raised ``e``, or None.
+
+    Many of pyNastran's messages name neither the card nor its ID (``v=[0. 0. 0.]
+    norm(v)=0.0`` for a degenerate CORD2R, ``float division by zero`` for a MAT1 with NU = -1);
+    the card being added is the ``card_obj`` of the innermost frame that has one.
+    """
+    found = None
+    tb = e.__traceback__
+    while tb is not None:
+        obj = tb.tb_frame.f_locals.get("card_obj")
+        if obj is not None and hasattr(obj, "field"):
+            found = obj
+        tb = tb.tb_next
+    if found is None:
+        return None
+    try:
+        name, ident = found.field(0), found.field(1)
+    except Exception:  # a card too short to have an ID
+        return None
+    name = str(name or "").strip().rstrip("*").upper()
+    if not name:
+        return None
+    return f"{name} {str(ident).strip()}" if ident not in (None, "") else name
 
 
 # -- the component ----------------------------------------------------------------------------------
