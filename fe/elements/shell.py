@@ -227,7 +227,11 @@ def _quad_membrane(xy, Cm, gt):
     B, DB = B.reshape(E, 16, 16), DB.reshape(E, 16, 16)
     K = np.swapaxes(B, 1, 2) @ DB
     Kci = K[:, :12, 12:]
-    return K[:, :12, :12] - Kci @ np.linalg.solve(K[:, 12:, 12:], np.swapaxes(Kci, 1, 2))
+    Kii = K[:, 12:, 12:].copy()
+    # no membrane (a PSHELL with MID2 only: Cm = 0, gamma t = 0): K_ii = K_ci = 0, nothing to
+    # condense, and the solve would fail on the zero block ('Singular matrix')
+    Kii[~np.any(Kii, axis=(1, 2))] = np.eye(4)
+    return K[:, :12, :12] - Kci @ np.linalg.solve(Kii, np.swapaxes(Kci, 1, 2))
 
 
 def _mitc4_shear_tying(xy):
