@@ -551,6 +551,11 @@ class _Deck:
                 p = self.prop(e.pid, item, ("PBAR", "PBARL") if kind == "CBAR" else
                               ("PBEAM", "PBEAML"))
                 s = self.section(p, item)
+                # a negative J or K made the torsion or shear stiffness negative (an eigensolve
+                # failure naming no card), a negative K1 was read as 'no shear flexibility'
+                for k in ("J", "K1", "K2"):
+                    if not s[k] >= 0:
+                        raise self.fail(f"{p.type} {p.pid}", f"{k} must be >= 0, got {s[k]}")
                 mat = self.mat(s["mid"], f"{p.type} {p.pid}")
                 cache[e.pid] = (s, mat)
             s, mat = cache[e.pid]
@@ -562,12 +567,19 @@ class _Deck:
             offt = (getattr(e, "offt", None) or "GGG").upper()
             if getattr(e, "bit", None) is not None:
                 offt = "GGG"
+            # OFFT = 'XYZ' was read as GGG without a word
+            if len(offt) != 3 or offt[0] not in "GB" or any(c not in "GBO" for c in offt[1:]):
+                raise self.fail(item, f"OFFT = {offt!r}: expected G or B, then two of G, B, O "
+                                "(GGG, BGG, GGO, BGO, GOG, BOG, GOO, BOO)")
             if e.g0 is not None:
                 v[i] = self.X[self.node(e.g0, item)] - self.X[a]
             else:
                 x = np.asarray(e.x, float)
                 v[i] = x if offt[0] == "B" else self.Lam[a].T @ x
             w = [np.asarray(e.wa, float), np.asarray(e.wb, float)]
+            if not np.all(np.isfinite(w)):  # was 'zero length (both nodes at [nan, nan, nan])'
+                raise self.fail(item, f"offsets WA = {w[0].tolist()}, WB = {w[1].tolist()} must "
+                                "be finite numbers")
             for k, (node, flag) in enumerate(((a, offt[1]), (b, offt[2]))):
                 if not np.any(w[k]):
                     continue
@@ -581,13 +593,20 @@ class _Deck:
                 elif flag != "B":
                     raise self.fail(item, f"OFFT = {offt!r}: expected G, B or O characters")
             wa[i], wb[i] = w
-            for k, flags in ((0, e.pa), (6, e.pb)):
-                for d in str(flags or "").replace("0", ""):
+            for k, key, flags in ((0, "PA", e.pa), (6, "PB", e.pb)):
+                digits = str(flags or "").replace("0", "")
+                # PA = 7 released end B's axial DOF; PA = -1 was an unnamed ValueError
+                if not set(digits) <= set("123456"):
+                    raise self.fail(item, f"pin flags {key} = {flags!r}: digits 1..6 only")
+                for d in digits:
                     released[i, k + int(d) - 1] = True
             A, I1, I2, J = s["A"], s["I1"], s["I2"], s["J"]
             cols["E"][i], cols["G"][i] = mat["E"], max(mat["G"], 1e-300)
             cols["A"][i], cols["I1"][i], cols["I2"][i], cols["J"][i] = A, I1, I2, J
             cols["mu"][i] = (mat["rho"] * A + s["nsm"]) * self.wtmass
+            if not cols["mu"][i] >= 0:  # a negative NSM gave a negative mass and exit 0
+                raise self.fail(item, f"mass per length RHO A + NSM = {mat['rho']} * {A} + "
+                                f"{s['nsm']} must be >= 0")
             cols["rp"][i] = (mat["rho"] * (I1 + I2) + s["nsi"]) * self.wtmass
             cols["As1"][i] = s["K1"] * A if s["K1"] > 0 else np.inf
             cols["As2"][i] = s["K2"] * A if s["K2"] > 0 else np.inf
@@ -641,11 +660,24 @@ class _Deck:
             mat = self.mat(mid, item)
             if not (a or 0) > 0:
                 raise self.fail(item, f"area A must be > 0, got {a}")
+            # a negative J gave a negative torsion stiffness, a negative NSM a negative mass:
+            # both exit 0
+            if not (j or 0.0) >= 0:
+                raise self.fail(item, f"torsion constant J must be >= 0, got {j}")
             E[i], G[i], A[i], J[i] = mat["E"], mat["G"], a, j or 0.0
             mu[i] = (mat["rho"] * a + (nsm or 0.0)) * self.wtmass
-        Ke, Me = rod_matrices(self.X[ends[:, 0]], self.X[ends[:, 1]], E=E, G=G, A=A, J=J,
-                              mass_per_length=mu,
-                              mass="consistent" if self.consistent else "bar")
+            if not mu[i] >= 0:
+                raise self.fail(item, f"mass per length RHO A + NSM = {mat['rho']} * {a} + "
+                                f"{nsm} must be >= 0")
+        try:
+            Ke, Me = rod_matrices(self.X[ends[:, 0]], self.X[ends[:, 1]], E=E, G=G, A=A, J=J,
+                                  mass_per_length=mu,
+                                  mass="consistent" if self.consistent else "bar")
+        except ModelError as err:  # 'element 0 has zero length': the index, not the card
+            m = re.search(r"element (\d+)", str(err))
+            eid = items[int(m.group(1))][0] if m else items[0][0]
+            raise self.fail(f"{kind} {eid}", re.sub(r"element \d+", "the element", str(err))) \
+                from None
         self.b.add_elements(element_dofs(ends), Ke, Me)
         for i, (_, e) in enumerate(items):
             self.mark(ends[i], bool(J[i] > 0), getattr(e, "pid", None))
@@ -670,6 +702,11 @@ class _Deck:
             corner = [getattr(e, f"T{k}", None) for k in range(1, nn + 1)]
             if getattr(e, "tflag", 0) == 1 and any(c is not None for c in corner):
                 raise self.fail(item, "TFLAG = 1 (relative corner thicknesses) is not supported")
+            if any(c is not None and not c > 0 for c in corner):
+                # T1 = ... = 0 gave a shell without stiffness or mass (exit 0), a negative one
+                # an eigensolve failure naming no card
+                raise self.fail(item, f"corner thicknesses T1..T{nn} = {corner} must be > 0 "
+                                "(or blank: the PSHELL's T)")
             if any(c is not None for c in corner):
                 t = float(np.mean([t if c is None else c for c in corner]))
             s = t / P["t"]
@@ -677,8 +714,17 @@ class _Deck:
             Db[i] = P["Db"] * s**3
             Gs[i], gt[i] = P["Gs"] * s, P["gt"] * s
             ma[i] = P["rho"] * t * self.wtmass + P["nsm"] * self.wtmass
+            if not ma[i] >= 0:  # a negative NSM: a negative mass
+                raise self.fail(item, f"mass per area RHO T + NSM = {P['rho']} * {t} + "
+                                f"{P['nsm']} must be >= 0")
             ra[i] = P["rho"] * t**3 / 12.0 * self.wtmass
-        check_shell_geometry(self.X[conn], self.src, f"{kind} (element {items[0][0]}...)")
+        try:
+            check_shell_geometry(self.X[conn], self.src, kind)
+        except ModelError as err:  # 'element 3': its index in the block, not its EID
+            m = re.search(r"element (\d+)", str(err))
+            eid = items[int(m.group(1))][0] if m else items[0][0]
+            raise ModelError(re.sub(rf"{kind}: element \d+", f"{kind} {eid}: the element",
+                                    str(err))) from None
         Ke, Me = laminate_matrices(self.X[conn], Cm=Cm, Db=Db, Gs=Gs, gamma_t=gt, mass_area=ma,
                                    rotary_area=ra, lumped=not self.consistent)
         self.b.add_elements(element_dofs(conn), Ke, Me)
@@ -693,6 +739,14 @@ class _Deck:
         t = float(p.t or 0.0)
         if not t > 0:
             raise self.fail(f"PSHELL {p.pid}", f"T must be > 0, got {p.t}")
+        if not p.mid1 and not p.mid2:  # no stiffness at all: was 'Singular matrix'
+            raise self.fail(f"PSHELL {p.pid}", "neither MID1 (membrane) nor MID2 (bending) is "
+                            "given")
+        # 12I/T^3 or TS/T < 0 made the bending or shear stiffness negative: an eigensolve
+        # failure naming no card
+        for key, v in (("12I/T**3", p.twelveIt3), ("TS/T", p.tst)):
+            if v is not None and not v > 0:
+                raise self.fail(f"PSHELL {p.pid}", f"{key} must be > 0 (or blank), got {v}")
         out = {"t": t, "Cm": np.zeros((3, 3)), "Db": np.zeros((3, 3)), "Gs": 0.0, "gt": 0.0,
                "nsm": float(p.nsm or 0.0), "rho": 0.0}
         if p.mid1:
