@@ -275,6 +275,8 @@ class _Deck:
             raise self.fail("PARAM K6ROT", f"must be >= 0, got {self.k6rot}")
         coup = self._param_float("COUPMASS", -1.0)
         auto = str(self.params.get("AUTOSPC", ["YES"])[0]).strip().upper()
+        if auto not in ("YES", "Y", "NO", "N", "1", "0"):  # 'MAYBE' was read as YES
+            raise self.fail("PARAM AUTOSPC", f"must be YES or NO, got {auto!r}")
         self.autospc = auto not in ("NO", "N", "0")
         mass = spec.get("mass", "deck")
         if mass not in ("deck", "lumped", "consistent"):
@@ -375,6 +377,15 @@ class _Deck:
         m = self.m
         if not m.nodes:
             raise self.fail("GRID", "the deck has no GRID")
+        if m.grdset is not None:
+            # pyNastran keeps GRDSET's CP only as a cross-reference it then overwrites, and its
+            # PS nowhere: a GRDSET CP or PS was silently ignored. Its defaults fill the blank
+            # fields (pyNastran reads a blank CP/CD as 0, so an explicit 0 is filled too).
+            g = m.grdset
+            for node in m.nodes.values():
+                node.cp = node.cp or g.cp or 0
+                node.cd = node.cd or g.cd or 0
+                node.ps = node.ps or g.ps or ""
         for nid, node in m.nodes.items():
             for key in ("cp", "cd"):
                 c = getattr(node, key)
@@ -802,6 +813,11 @@ class _Deck:
         for i, (eid, e) in enumerate(items):
             item = f"{kind} {eid}"
             k = e.k if kind == "CELAS2" else self.prop(e.pid, item, ("PELAS",)).k
+            # a negative spring made K indefinite: exit 0 with wrong modes, or an eigensolve
+            # failure naming no card (as for a [[spring]] block, k must be >= 0)
+            if not (k is not None and k >= 0 and np.isfinite(k)):
+                raise self.fail(item if kind == "CELAS2" else f"PELAS {e.pid}",
+                                f"K must be a finite number >= 0, got {k}")
             b = np.zeros(6)
             slots = []
             for j, (g, c) in enumerate(zip(e.nodes, (e.c1, e.c2), strict=True)):
@@ -837,6 +853,9 @@ class _Deck:
                 raise self.fail(f"PBUSH {p.pid}", "a bushing mass is not supported")
             k = np.zeros(6)
             k[:len(p.Ki)] = [float(x or 0.0) for x in p.Ki]
+            if not np.all(np.isfinite(k) & (k >= 0)):  # negative: an indefinite K, exit 0
+                raise self.fail(f"PBUSH {p.pid}", f"K1..K6 must be finite numbers >= 0, got "
+                                f"{k.tolist()}")
             ga, gb = e.nodes[0], e.nodes[1] if len(e.nodes) > 1 else None
             a = self.node(ga, item)
             b = self.node(gb, item) if gb else None
@@ -906,7 +925,13 @@ class _Deck:
                     raise self.fail(item, f"CID = {c.cid}: no such coordinate system")
                 lam = self.axes(int(c.cid), self.X[node][None])[0]
                 R6 = np.kron(np.eye(2), lam)
-                M = R6.T @ np.asarray(c.mass_matrix, float) @ R6 * self.wtmass
+                M6 = np.asarray(c.mass_matrix, float)
+                # a negative mass on the diagonal was exit 0 ('the component has no mass')
+                scale = max(float(np.abs(M6).max()), 1e-300) if np.all(np.isfinite(M6)) else 0
+                if not scale or np.linalg.eigvalsh(0.5 * (M6 + M6.T)).min() < -1e-12 * scale:
+                    raise self.fail(item, "the mass matrix M11..M66 must be finite and positive "
+                                    "semidefinite")
+                M = R6.T @ M6 @ R6 * self.wtmass
             else:
                 raise self.fail(item, f"{c.type} is not supported (supported: CONM1, CONM2)")
             rows.append(node)
@@ -926,6 +951,12 @@ class _Deck:
         ``u_D = E_D^-1 (F u_rhs - E_I u_I)``.
         """
         digits = sorted({int(c) - 1 for c in str(comps) if c in "123456"})
+        if not digits or not set(str(comps)) <= set("0123456"):
+            # SPC1 C = 0, an SPC or RBE2 with C blank ('None') constrained nothing, silently
+            shown = "blank" if str(comps) in ("None", "") else repr(str(comps))
+            raise self.fail(what, f"components {shown} of GRID {int(self.ids[node])}: give "
+                            "digits 1..6")
+        self.claim(node, digits, what, fixed=rhs is None or len(rhs) == 0)
         lam = self.Lam[node]
         F = np.zeros((6, 0)) if F is None else np.asarray(F, float)
         rhs = np.zeros(0, np.int64) if rhs is None else np.asarray(rhs, np.int64)
@@ -953,6 +984,29 @@ class _Deck:
             ind = np.concatenate([rhs, base + np.array(Ii)])
             self.b.constrain(base + np.array(D), np.tile(ind, (len(D), 1)), coef, what)
 
+    def claim(self, node: int, digits, what: str, fixed: bool) -> None:
+        """Record the GRID components a rigid element, an MPC or an SPC takes (Nastran's rule:
+        a component is dependent in one rigid element or MPC only, and never also fixed).
+
+        The builder checks this on the DOFs that carry stiffness or mass; a GRID no element
+        touches (a spider leg's free end) is left out there, so two RBE2s sharing it, or an
+        SPC on it, were silently dropped.
+        """
+        if not hasattr(self, "taken"):
+            self.taken: dict[tuple, tuple] = {}
+        for d in digits:
+            key = (int(node), int(d))
+            prev = self.taken.get(key)
+            if prev is not None and not (fixed and prev[1]):  # two SPCs on one DOF: harmless
+                if prev[0] == what:
+                    continue  # the same card twice (a GRID repeated in one RBE2)
+                raise self.fail(what, f"component {d + 1} of GRID {int(self.ids[node])} is "
+                                f"{'fixed' if fixed else 'dependent'} here and "
+                                f"{'fixed' if prev[1] else 'dependent'} in {prev[0]}: a "
+                                "component is dependent in one rigid element or MPC only, and "
+                                "never also fixed")
+            self.taken.setdefault(key, (what, fixed))
+
     def rigid_elements(self) -> None:
         for eid, r in sorted(self.m.rigid_elements.items()):
             item = f"{r.type} {eid}"
@@ -962,6 +1016,9 @@ class _Deck:
                 cm = str(r.cm)
                 identity = np.allclose(self.Lam[slaves], np.eye(3), atol=1e-12)
                 if sorted(set(cm)) == list("123456") or (identity and not cm):
+                    for s in slaves:
+                        if s != master:
+                            self.claim(s, range(6), item, fixed=False)
                     self.b.tie(master, slaves, what=item)
                 else:
                     R = rigid_motion(self.X[slaves] - self.X[master]).reshape(len(slaves), 6, 6)
@@ -988,6 +1045,13 @@ class _Deck:
         ref = self.node(r.refgrid, item)
         groups = []
         for wt, comps, gids in zip(r.weights, r.comps, r.Gijs, strict=True):
+            # a NaN weight was 'SVD did not converge', naming nothing; a negative one is no
+            # weighted mean
+            if not (wt is not None and np.isfinite(wt) and wt > 0):
+                raise self.fail(item, f"weight WT = {wt} must be a finite number > 0")
+            if not str(comps).strip("123456") == "" or not str(comps):
+                raise self.fail(item, f"components C = {comps!r} of weight {wt}: give digits "
+                                "1..6")
             for g in gids:
                 groups.append((float(wt), str(comps), self.node(g, item)))
         nodes = np.array([g[2] for g in groups])

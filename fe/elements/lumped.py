@@ -26,6 +26,10 @@ def rigid_mass_matrix(mass: float, inertia, offset=(0.0, 0.0, 0.0)) -> np.ndarra
     if not np.isfinite(mass) or mass < 0:
         raise ModelError(f"mass must be finite and >= 0, got {mass}")
     J = inertia_tensor(inertia)
+    if not np.all(np.isfinite(J)):  # eigvalsh raised an unnamed 'Eigenvalues did not converge'
+        raise ModelError(f"inertia must be finite numbers, got {J.tolist()}")
+    if not np.all(np.isfinite(offset)):
+        raise ModelError(f"offset must be finite numbers, got {np.asarray(offset).tolist()}")
     if np.any(np.linalg.eigvalsh(J) < -1e-12 * max(1.0, np.abs(J).max())):
         raise ModelError(f"inertia tensor is not positive semidefinite: {J.tolist()}")
     r = skew(offset)
