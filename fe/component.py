@@ -505,6 +505,19 @@ class ComponentBuilder:
     def _resolve_chains(self, C, S, owners):
         """``T = sum_k C^k S``; a power of ``C`` still nonzero after :attr:`MAX_CHAIN` terms means
         a closed loop of constraints."""
+        # a loop no independent slot feeds (RBE2 A -> B and RBE2 B -> A) leaves every power of
+        # C times S zero: the sum ended at once and held the loop's DOFs at zero, exit 0. Look
+        # for the loop in C itself: a strongly connected set of dependent slots, or a self-loop.
+        from scipy.sparse.csgraph import connected_components
+
+        _, label = connected_components(C, directed=True, connection="strong")
+        size = np.bincount(label)
+        loop = np.flatnonzero((size[label] > 1) | (C.diagonal() != 0))
+        if len(loop):
+            s = int(loop[0])
+            raise ModelError(f"{self.source}: component {self.name!r}: the constraints through "
+                             f"DOF {DOF_NAMES[s % 6]} of {self.node_label(s // 6)} "
+                             f"({owners.get(s, '?')}) form a closed loop")
         T = S.copy()
         P = S
         for _ in range(self.MAX_CHAIN):
