@@ -48,6 +48,11 @@ of the library sections above, the dimensions replace the first line.
 PINNED`` become supports wherever they appear (a nonzero prescribed value is an error).
 ``*PART``/``*INSTANCE`` assemblies and ``*INCLUDE`` are errors: write the input file flat.
 Sections name element sets case-insensitively, as Abaqus does.
+
+Every other keyword is one of :data:`NO_EFFECT_KEYWORDS` (steps, loads, output: ignored), one of
+:data:`CHANGING_KEYWORDS` (``*EQUATION``, ``*MPC``, ``*TRANSFORM``, ``*RIGID BODY``, ``*MASS``,
+...: an error, never silently dropped) or a warning naming it. ``*NODE, SYSTEM=C`` (or ``S``)
+is an error: the coordinates are read as x, y, z.
 """
 
 from __future__ import annotations
@@ -61,6 +66,31 @@ from .component import Component, ModelError, is_file
 
 ABAQUS_KEYS = ("abaqus",)
 LIBRARY = ("RECT", "CIRC", "PIPE", "THICK PIPE", "BOX", "I")
+READ_KEYWORDS = {
+    "HEADING", "NODE", "ELEMENT", "NSET", "ELSET", "MATERIAL", "ELASTIC", "DENSITY",
+    "SOLID SECTION", "SHELL SECTION", "SHELL GENERAL SECTION", "BEAM SECTION",
+    "BEAM GENERAL SECTION", "BOUNDARY"}
+# keywords with no part in the stiffness or mass of a modal model (steps, loads, output, the
+# material data of other analyses)
+NO_EFFECT_KEYWORDS = {
+    "STEP", "END STEP", "FREQUENCY", "STATIC", "BUCKLE", "STEADY STATE DYNAMICS", "MODAL DYNAMIC",
+    "OUTPUT", "NODE OUTPUT", "ELEMENT OUTPUT", "ENERGY OUTPUT", "NODE PRINT", "EL PRINT",
+    "NODE FILE", "EL FILE", "ENERGY PRINT", "FILE FORMAT", "RESTART", "PREPRINT", "MONITOR",
+    "CLOAD", "DLOAD", "DSLOAD", "AMPLITUDE", "SURFACE", "INITIAL CONDITIONS", "TEMPERATURE",
+    "EXPANSION", "DAMPING", "MODAL DAMPING", "PLASTIC", "CONDUCTIVITY", "SPECIFIC HEAT",
+    "PHYSICAL CONSTANTS", "ORIENTATION"}  # ORIENTATION: material axes, nothing for isotropy
+# keywords that change the stiffness, the mass or the DOFs, and that this reader does not read:
+# dropping them silently gave a different model with exit 0
+CHANGING_KEYWORDS = {
+    "EQUATION", "MPC", "TRANSFORM", "KINEMATIC COUPLING", "COUPLING", "KINEMATIC",
+    "DISTRIBUTING", "DISTRIBUTING COUPLING", "RIGID BODY", "TIE", "NONSTRUCTURAL MASS", "MASS",
+    "ROTARY INERTIA", "SPRING", "CONNECTOR SECTION", "CONNECTOR BEHAVIOR", "CONNECTOR ELASTICITY",
+    "SYSTEM", "NODAL THICKNESS", "TRANSVERSE SHEAR STIFFNESS", "BEAM ADDED INERTIA", "NORMAL",
+    "SECTION CONTROLS", "CONTACT PAIR", "CONTACT", "SURFACE INTERACTION", "GAP",
+    "MATRIX INPUT", "MATRIX ASSEMBLE", "SUBSTRUCTURE", "USER ELEMENT", "UEL PROPERTY",
+    "HYPERELASTIC", "VISCOELASTIC", "FLUID PROPERTY", "MEMBRANE SECTION", "TRUSS SECTION",
+    "SURFACE SECTION", "GASKET SECTION", "COHESIVE SECTION", "ELEMENT PROPERTIES",
+    "CENTROID", "PRE-TENSION SECTION"}
 
 
 # -- entry points ----------------------------------------------------------------------------------
@@ -81,6 +111,7 @@ def abaqus_component(spec: dict, base_dir, source: str = "<code>") -> Component:
     deck = read_deck(path)
     mesh = read_mesh(name_file, base_dir, source)
     where = str(path)
+    warnings = check_keywords(deck, where)
     blocks = deck_blocks(deck, mesh, where)
     full = {k: v for k, v in spec.items() if k != "abaqus"}
     full.setdefault("name", path.stem)
@@ -98,7 +129,28 @@ def abaqus_component(spec: dict, base_dir, source: str = "<code>") -> Component:
     ids, _ = read_inp_nodes(path)
     if len(ids) == len(build.b.nodes):
         build.b.node_ids = ids  # node labels: grid = label, "component.grid:label"
-    return build.run()
+    comp = build.run()
+    comp.notes.setdefault("warnings", []).extend(warnings)
+    return comp
+
+
+def check_keywords(deck, path) -> list[str]:
+    """Every keyword is read, has no part in a modal model, or changes the model and is an
+    error; any other keyword is a warning naming it (it is not read). Returns the warnings."""
+    unknown: dict[str, Keyword] = {}
+    for kw in deck:
+        if kw.name in CHANGING_KEYWORDS:
+            raise ModelError(f"{kw.label(path)}: *{kw.name} is not read, and it changes the "
+                             "stiffness, the mass or the DOFs of the model (the keywords read "
+                             "are listed in fe/abaqus.py and the README)")
+        if kw.name == "NODE" and kw.params.get("SYSTEM", "R").upper() != "R":
+            # cylindrical or spherical coordinates were read as x, y, z
+            raise ModelError(f"{kw.label(path)}: SYSTEM={kw.params['SYSTEM']}: only rectangular "
+                             "node coordinates (SYSTEM=R) are read")
+        if kw.name not in READ_KEYWORDS | NO_EFFECT_KEYWORDS:
+            unknown.setdefault(kw.name, kw)
+    return [f"{kw.label(path)}: *{name} is not read (if it changes the stiffness or the mass, "
+            "the model here differs)" for name, kw in unknown.items()]
 
 
 class Keyword:
@@ -189,6 +241,9 @@ def _materials(deck, path) -> dict:
                 mats[current].update(E=v[0], nu=v[1])
             else:
                 v = _numbers(kw, path, 0, "the density")
+                if len(kw.data) > 1:  # the second line (another temperature) was ignored
+                    raise ModelError(f"{kw.label(path)}: one line 'rho' (no temperature "
+                                     "dependence) is read")
                 mats[current]["rho"] = v[0]
         elif kw.name not in ("ELASTIC", "DENSITY", "EXPANSION", "DAMPING", "PLASTIC",
                              "CONDUCTIVITY", "SPECIFIC HEAT"):
@@ -270,7 +325,11 @@ def deck_blocks(deck, mesh, path) -> dict:
             EG = _numbers(kw, path, 2, "E, G")
             if len(EG) < 2:
                 raise ModelError(f"{label}: the third data line is 'E, G'")
-            rho = float(kw.params.get("DENSITY", "0"))
+            try:
+                rho = float(kw.params.get("DENSITY", "0"))
+            except ValueError:  # was "could not convert string to float: 'abc'", no file
+                raise ModelError(f"{label}: DENSITY={kw.params['DENSITY']!r} is not a number") \
+                    from None
             key = f"{kw.params.get('ELSET', '').upper()}_GENERAL"
             general[key] = {"E": EG[0], "G": EG[1], "rho": rho}
             out["beam"].append({"cells": _elset(kw, path, sets), "material": key, **props,

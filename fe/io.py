@@ -321,8 +321,20 @@ def read_mesh(name: str, base_dir, source: str = "<code>") -> meshio.Mesh:
     except Exception as e:  # meshio raises many types (ReadError, ValueError, IndexError, ...)
         if isinstance(e, KeyError) and e.args and path.suffix.lower() == ".inp":
             # meshio's Abaqus reader looks an element's node label up: 'KeyError: 999'
-            raise ModelError(f"{source}: cannot read mesh file {name!r}: an element names node "
+            # (or a *NSET line: meshio looks those up in read_buffer, the elements' in
+            # _read_cells)
+            tb, frames = e.__traceback__, []
+            while tb is not None:
+                frames.append(tb.tb_frame.f_code.co_name)
+                tb = tb.tb_next
+            where = "a *NSET" if "read_buffer" in frames and "_read_cells" not in frames \
+                else "an element"
+            raise ModelError(f"{source}: cannot read mesh file {name!r}: {where} names node "
                              f"{e.args[0]!r}, which no *NODE line defines") from None
+        if path.suffix.lower() == ".inp" and "Maximum allowed size exceeded" in str(e):
+            # meshio's np.arange of a GENERATE line 'start, end, 0'
+            raise ModelError(f"{source}: cannot read mesh file {name!r}: a *NSET or *ELSET, "
+                             "GENERATE line needs start <= end and a step >= 1") from None
         raise ModelError(f"{source}: cannot read mesh file {name!r}: {type(e).__name__}: {e}"
                          f"{_binary_hint(path)}") from None
     if np.size(mesh.points) == 0:
@@ -421,7 +433,12 @@ def _set_entries(body: list[str], generate: bool) -> list:
     if generate:
         if len(ids) % 3:
             raise ValueError(f"a GENERATE set needs start, end, step triples, got {ids.tolist()}")
-        ids = np.concatenate([np.arange(a, b + 1, c) for a, b, c in ids.reshape(-1, 3)]) \
+        triples = ids.reshape(-1, 3)
+        if np.any(triples[:, 2] < 1) or np.any(triples[:, 1] < triples[:, 0]):
+            # a step of 0 was numpy's 'Maximum allowed size exceeded'
+            bad = triples[(triples[:, 2] < 1) | (triples[:, 1] < triples[:, 0])][0].tolist()
+            raise ValueError(f"a GENERATE set needs start <= end and step >= 1, got {bad}")
+        ids = np.concatenate([np.arange(a, b + 1, c) for a, b, c in triples]) \
             if len(ids) else ids
     return [ids, *names]
 
