@@ -881,6 +881,8 @@ class _Deck:
             if getattr(e, "ocid", -1) not in (None, -1) and any(x is not None for x in e.si):
                 raise self.fail(item, "spring offsets OCID/S1-S3 are not supported")
             s = 0.5 if e.s is None else float(e.s)
+            if not 0.0 <= s <= 1.0:  # S = 5 put the spring point off the element, silently
+                raise self.fail(item, f"S = {e.s}: the spring location must lie in [0, 1]")
             P = XA + s * (XB - XA)
             R6 = np.kron(np.eye(2), lam)
             kg = R6.T @ np.diag(k) @ R6
