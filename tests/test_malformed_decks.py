@@ -1,0 +1,216 @@
+"""Malformed Nastran decks and Abaqus input files found by mutating valid ones: each is
+``epa: error: FILE: ITEM: what is wrong`` with exit 2, never a traceback, an error naming
+neither the file nor the card, or exit 0 with a card silently dropped or a value that makes the
+physics wrong (a negative stiffness or mass, a constraint that constrains nothing)."""
+
+import re
+import textwrap
+
+import numpy as np
+import pytest
+
+from fe.io import read_component
+from reduction.cli import main
+
+HEAD = "SOL 103\nCEND\nSPC = 1\nBEGIN BULK\n"
+MAT = "MAT1,1,7.e10,,0.3,2700."
+FRAME = [MAT, "PBAR,1,1,1.e-4,2.e-9,3.e-9,4.e-9", "SPC1,1,123456,1",
+         *[f"GRID,{i + 1},,{0.25 * i},0.,0." for i in range(5)],
+         *[f"CBAR,{i + 1},1,{i + 1},{i + 2},0.,0.,1." for i in range(4)]]
+PLATE = [MAT, "PSHELL,1,1,0.01,1,,1", "SPC1,1,123456,1,2,3",
+         *[f"GRID,{3 * j + i + 1},,{0.5 * i},{0.5 * j},0." for j in range(3) for i in range(3)],
+         "CQUAD4,1,1,1,2,5,4", "CQUAD4,2,1,2,3,6,5", "CTRIA3,3,1,4,5,8", "CTRIA3,4,1,4,8,7",
+         "CQUAD4,5,1,5,6,9,8"]
+G8 = "GRID,8,,1.,1.,0."
+
+
+def edit(lines, old, new):
+    assert any(old in ln for ln in lines), old
+    return [ln.replace(old, new) for ln in lines]
+
+
+def run(capsys, path):
+    code = main(["modes", str(path), "--count", "4", "--json"])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_bad(result, path, item):
+    """Exit 2, nothing on stdout, one line ``epa: error: PATH: ...`` matching ``item``."""
+    code, out, err = result
+    assert code == 2, err
+    assert out == "", out
+    assert err.startswith(f"epa: error: {path}: ") and "Traceback" not in err, err
+    assert len(err.strip().splitlines()) == 1, err
+    assert re.search(item, err), err
+
+
+# -- Nastran -----------------------------------------------------------------------------------
+NASTRAN = [
+    # pyNastran's own messages, which named no card
+    ("cbar-x-zero", edit(FRAME, "CBAR,1,1,1,2,0.,0.,1.", "CBAR,1,1,1,2,0.,0.,0."),
+     r"CBAR 1: pyNastran cannot read the card: .*G0 vector"),
+    ("cord2r-degenerate", FRAME + ["CORD2R,5,,0.,0.,0.,0.,0.,0.", ",0.,0.,0."],
+     r"CORD2R 5: pyNastran cannot read the card"),
+    ("mat1-nu-minus-1", edit(FRAME, ",0.3,", ",-1.,"), r"MAT1 1: pyNastran cannot read the card"),
+    # bars and beams
+    ("pbar-j-negative", edit(FRAME, "4.e-9", "-4.e-9"), r"PBAR 1: J must be >= 0"),
+    ("pbar-k1-negative", edit(FRAME, "4.e-9", "4.e-9\n,,,,,,,,\n,-1.,0.5"),
+     r"PBAR 1: K1 must be >= 0"),
+    ("pbar-nsm-negative", edit(FRAME, "4.e-9", "4.e-9,-5."),
+     r"CBAR 1: mass per length .* must be >= 0"),
+    ("pbeam-k-negative", FRAME + ["PBEAM,9,1,1.e-4,2.e-9,3.e-9,,4.e-9", ",,,,,,,,", ",-1.,-1.",
+                                  "CBEAM,60,9,4,5,0.,0.,1."], r"PBEAM 9: K1 must be >= 0"),
+    ("pbarl-nsm-negative", FRAME + ["PBARL,9,1,,ROD", ",0.01,-50.", "CBAR,60,9,4,5,0.,0.,1."],
+     r"CBAR 60: mass per length"),
+    ("pin-flag-7", FRAME + ["CBAR,60,1,4,5,0.,0.,1.", ",7"], r"CBAR 60: pin flags PA = 7"),
+    ("pin-flag-negative", FRAME + ["CBAR,60,1,4,5,0.,0.,1.", ",-1"],
+     r"CBAR 60: pin flags PA = -1"),
+    ("offt-bad", FRAME + ["CBAR,60,1,4,5,0.,0.,1.,XYZ"], r"CBAR 60: OFFT = 'XYZ'"),
+    ("offset-nan", FRAME + ["CBAR,60,1,4,5,0.,0.,1.", ",,,nan,0.,0."],
+     r"CBAR 60: offsets .* must be finite"),
+    # rods
+    ("prod-j-negative", FRAME + ["PROD,9,1,1.e-4,-1.e-9", "CROD,60,9,4,5"],
+     r"CROD 60: torsion constant J must be >= 0"),
+    ("conrod-j-negative", FRAME + ["CONROD,60,4,5,1,1.e-4,-1.e-9"], r"CONROD 60: torsion"),
+    ("ptube-nsm-negative", FRAME + ["PTUBE,9,1,0.02,0.001,-50.", "CTUBE,60,9,4,5"],
+     r"CTUBE 60: mass per length"),
+    ("crod-zero-length", FRAME + ["GRID,6,,1.,0.,0.", "PROD,9,1,1.e-4", "CROD,60,9,5,6"],
+     r"CROD 60: the element has zero length"),
+    # shells
+    ("pshell-no-mid", edit(PLATE, "PSHELL,1,1,0.01,1,,1", "PSHELL,1,,0.01"),
+     r"PSHELL 1: neither MID1 .* nor MID2"),
+    ("pshell-12i-negative", edit(PLATE, "PSHELL,1,1,0.01,1,,1", "PSHELL,1,1,0.01,1,-1.,1"),
+     r"PSHELL 1: 12I/T\*\*3 must be > 0"),
+    ("pshell-ts-negative", edit(PLATE, "PSHELL,1,1,0.01,1,,1", "PSHELL,1,1,0.01,1,,1,-0.8"),
+     r"PSHELL 1: TS/T must be > 0"),
+    ("pshell-nsm-negative", edit(PLATE, "PSHELL,1,1,0.01,1,,1", "PSHELL,1,1,0.01,1,,1,,-50."),
+     r"CQUAD4 1: mass per area"),
+    ("corner-thickness-zero", edit(PLATE, "CTRIA3,3,1,4,5,8", "CTRIA3,3,1,4,5,8\n,,,0.,0.,0."),
+     r"CTRIA3 3: corner thicknesses"),
+    ("quad-degenerate-names-eid", PLATE + ["CQUAD4,9,1,1,1,5,4"],
+     r"CQUAD4 9: the element is degenerate"),
+    # springs and masses
+    ("celas2-negative", FRAME + ["CELAS2,30,-1.e6,5,1"], r"CELAS2 30: K must be .* >= 0"),
+    ("pelas-negative", FRAME + ["PELAS,8,-1.e5", "CELAS1,30,8,5,1"], r"PELAS 8: K must be"),
+    ("pbush-negative", FRAME + ["PBUSH,9,K,-1.e6,1.e6,1.e6,1.e6,1.e6,1.e6",
+                                "CBUSH,70,9,5,,,,,0"], r"PBUSH 9: K1\.\.K6 must be"),
+    ("cbush-s-outside", FRAME + ["PBUSH,9,K,1.e6,1.e6,1.e6", "CBUSH,70,9,4,5,0.,0.,1.,,",
+                                 ",5."], r"CBUSH 70: S = 5"),
+    ("conm1-negative", FRAME + ["CONM1,20,5,,-1.,,-1.,,,-1."],
+     r"CONM1 20: the mass matrix .* positive semidefinite"),
+    ("conm2-inertia-nan", FRAME + ["CONM2,20,5,,1.", ",nan"], r"CONM2 20: inertia must be finite"),
+    # constraints
+    ("spc1-component-0", edit(FRAME, "SPC1,1,123456,1", "SPC1,1,0,1"),
+     r"SPC1 1: components '0' of GRID 1"),
+    ("spc-component-blank", FRAME + ["SPC,1,5,,0."], r"SPC 1: components '0' of GRID 5"),
+    ("rbe2-cm-blank", FRAME + [G8, "RBE2,40,5,,8", "CONM2,1,8,,5."],
+     r"RBE2 40: components blank of GRID 8"),
+    ("rbe2-shared-dependent", FRAME + [G8, "RBE2,40,5,123456,8", "RBE2,41,4,123456,8"],
+     r"RBE2 41: component 1 of GRID 8 is dependent here and dependent in RBE2 40"),
+    ("spc-on-rbe2-dependent", FRAME + [G8, "RBE2,40,5,123456,8", "SPC1,1,1,8"],
+     r"SPC1 1: component 1 of GRID 8 is fixed here and dependent in RBE2 40"),
+    ("rbe2-loop", FRAME + [G8, "RBE2,40,5,123456,8", "RBE2,41,8,123456,5"],
+     r"the constraints through DOF .* \(RBE2 4[01]\) form a closed loop"),
+    ("rbe3-weight-nan", PLATE + ["GRID,20,,0.5,0.5,1.", "RBE3,50,,20,123456,nan,123,1,3,",
+                                 ",7,9"], r"RBE3 50: weight WT = nan"),
+    ("rbe3-weight-negative", PLATE + ["GRID,20,,0.5,0.5,1.", "RBE3,50,,20,123456,-1.,123,1,3,",
+                                      ",7,9"], r"RBE3 50: weight WT = -1.0"),
+    ("grdset-cp-missing", FRAME + ["GRDSET,,7"], r"GRID 1: CP = 7: no such coordinate system"),
+    ("param-autospc", FRAME + ["PARAM,AUTOSPC,MAYBE"], r"PARAM AUTOSPC: must be YES or NO"),
+]
+
+
+@pytest.mark.parametrize(("lines", "item"), [c[1:] for c in NASTRAN], ids=[c[0] for c in NASTRAN])
+def test_malformed_nastran_deck_is_an_error_naming_the_deck_and_card(tmp_path, capsys, lines,
+                                                                     item):
+    path = tmp_path / "deck.bdf"
+    path.write_text(HEAD + "\n".join(lines) + "\nENDDATA\n")
+    assert_bad(run(capsys, path), path, item)
+
+
+def test_a_deck_named_by_a_component_file_reports_the_deck(tmp_path, capsys):
+    (tmp_path / "arm.bdf").write_text(HEAD + "\n".join(FRAME + ["CELAS2,30,-1.e6,5,1"]) +
+                                      "\nENDDATA\n")
+    (tmp_path / "arm.toml").write_text('name = "arm"\nnastran = "arm.bdf"\n')
+    assert_bad(run(capsys, tmp_path / "arm.toml"), tmp_path / "arm.bdf", r"CELAS2 30: K must")
+
+
+def test_grdset_cp_moves_the_grids_and_pshell_mid2_only_is_read(tmp_path):
+    """GRDSET's CP was silently ignored (pyNastran keeps it only as a cross-reference); a
+    bending-only PSHELL was 'Singular matrix'."""
+    path = tmp_path / "g.bdf"
+    path.write_text(HEAD + "\n".join(FRAME + ["GRDSET,,9", "CORD2R,9,,10.,0.,0.,10.,0.,1.",
+                                              ",11.,0.,0."]) + "\nENDDATA\n")
+    np.testing.assert_allclose(read_component(path).nodes[:5, 0], 10 + 0.25 * np.arange(5))
+    plate = tmp_path / "p.bdf"
+    plate.write_text(HEAD + "\n".join(edit(PLATE, "PSHELL,1,1,0.01,1,,1", "PSHELL,1,,0.01,1"))
+                     + "\nENDDATA\n")
+    comp = read_component(plate)
+    assert comp.n == 18  # w, rx, ry of the six free GRIDs: no membrane, in-plane DOFs removed
+
+
+# -- Abaqus ------------------------------------------------------------------------------------
+BEAM = textwrap.dedent("""\
+    *HEADING
+    frame
+    *NODE
+    1, 0.0, 0.0, 0.0
+    2, 0.5, 0.0, 0.0
+    3, 1.0, 0.0, 0.0
+    *ELEMENT, TYPE=B31, ELSET=BARS
+    1, 1, 2
+    2, 2, 3
+    *NSET, NSET=ROOT
+    1
+    *MATERIAL, NAME=AL
+    *ELASTIC
+    70e9, 0.33
+    *DENSITY
+    2700.
+    *BEAM SECTION, ELSET=BARS, MATERIAL=AL, SECTION=RECT
+    0.02, 0.01
+    0., 0., -1.
+    *BOUNDARY
+    ROOT, ENCASTRE
+    """)
+GENERAL = ("*BEAM GENERAL SECTION, ELSET=BARS, SECTION=GENERAL, DENSITY=abc\n"
+           "1e-4, 2e-9, 0., 3e-9, 4e-9\n0., 0., -1.\n70e9, 26e9")
+ABAQUS = [
+    ("equation", BEAM + "*EQUATION\n2\n3, 1, 1., 2, 1, -1.\n", r"\*EQUATION \(line 22\): .*not read"),
+    ("mpc", BEAM + "*MPC\nBEAM, 3, 2\n", r"\*MPC \(line 22\)"),
+    ("transform", BEAM + "*TRANSFORM, NSET=ROOT, TYPE=C\n0,0,0,0,0,1\n", r"\*TRANSFORM"),
+    ("kinematic-coupling", BEAM + "*KINEMATIC COUPLING, REF NODE=3\nROOT, 1, 6\n",
+     r"\*KINEMATIC COUPLING"),
+    ("rigid-body", BEAM + "*RIGID BODY, REF NODE=3, ELSET=BARS\n", r"\*RIGID BODY"),
+    ("nonstructural-mass", BEAM + "*NONSTRUCTURAL MASS, ELSET=BARS, UNITS=MASS PER LENGTH\n5.\n",
+     r"\*NONSTRUCTURAL MASS"),
+    ("node-cylindrical", BEAM.replace("*NODE\n", "*NODE, SYSTEM=C\n"),
+     r"\*NODE \(line 3\): SYSTEM=C"),
+    ("density-two-lines", BEAM.replace("2700.\n", "2700., 20.\n2600., 100.\n"),
+     r"\*DENSITY \(line 15\): one line"),
+    ("general-density-text",
+     BEAM.replace("*BEAM SECTION, ELSET=BARS, MATERIAL=AL, SECTION=RECT\n0.02, 0.01\n"
+                  "0., 0., -1.", GENERAL), r"\*BEAM GENERAL SECTION .*DENSITY='abc'"),
+    ("nset-missing-node", BEAM.replace("*NSET, NSET=ROOT\n1\n", "*NSET, NSET=ROOT\n1, 77\n"),
+     r"a \*NSET names node 77"),
+    ("generate-step-0", BEAM.replace("*NSET, NSET=ROOT\n1\n", "*NSET, NSET=ROOT, GENERATE\n"
+                                     "1, 3, 0\n"), r"GENERATE line needs .* step >= 1"),
+]
+
+
+@pytest.mark.parametrize(("text", "item"), [c[1:] for c in ABAQUS], ids=[c[0] for c in ABAQUS])
+def test_malformed_abaqus_deck_is_an_error_naming_the_file_and_keyword(tmp_path, capsys, text,
+                                                                       item):
+    path = tmp_path / "frame.inp"
+    path.write_text(text)
+    assert_bad(run(capsys, path), path, item)
+
+
+def test_an_unknown_abaqus_keyword_is_a_warning_naming_it(tmp_path, capsys):
+    path = tmp_path / "frame.inp"
+    path.write_text(BEAM + "*STEP\n*FREQUENCY\n4\n*END STEP\n*SOMETHING NEW\n1.\n")
+    code, out, err = run(capsys, path)
+    assert code == 0, err
+    assert "*SOMETHING NEW (line 26): *SOMETHING NEW is not read" in err
+    assert "STEP" not in err and "FREQUENCY" not in err
