@@ -487,7 +487,8 @@ def rod_matrices(X1, X2, *, E, G, A, J, mass_per_length, mass="consistent"):
     X1, X2 = np.atleast_2d(X1).astype(float), np.atleast_2d(X2).astype(float)
     n = len(X1)
     d = X2 - X1
-    x = d / np.linalg.norm(d, axis=1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):  # zero length: local_axes says so
+        x = d / np.linalg.norm(d, axis=1, keepdims=True)
     v = np.where(np.abs(x[:, 2:3]) > 0.9, [1.0, 0.0, 0.0], [0.0, 0.0, 1.0])
     Lam, L = local_axes(X1, X2, v)
     Ev, Gv, Av, Jv, mu = (np.broadcast_to(np.asarray(a, float), (n,))
