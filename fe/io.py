@@ -310,8 +310,11 @@ def read_mesh(name: str, base_dir, source: str = "<code>") -> meshio.Mesh:
         raise ModelError(f"{what} is empty")
     said = io.StringIO()
     try:
-        # meshio prints some of its errors (to stdout and stderr) before it exits
-        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+        # meshio prints some of its errors (to stdout and stderr) before it exits; numpy's
+        # warnings on a broken file (a GENERATE step of 0: 'divide by zero') come before the
+        # error that names it, and say nothing more
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said), \
+                np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             mesh = meshio.read(path)
         if path.suffix.lower() == ".inp":
             _abaqus_sets(path.read_text(errors="replace"), mesh)
