@@ -58,6 +58,7 @@ is an error: the coordinates are read as x, y, z.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -150,7 +151,33 @@ def check_keywords(deck, path) -> list[str]:
         if kw.name not in READ_KEYWORDS | NO_EFFECT_KEYWORDS:
             unknown.setdefault(kw.name, kw)
     return [f"{kw.label(path)}: *{name} is not read (if it changes the stiffness or the mass, "
-            "the model here differs)" for name, kw in unknown.items()]
+            "the model here differs)" for name, kw in unknown.items()] + \
+        _solid_variant_warnings(deck, path)
+
+
+# what an Abaqus solid's letters after C3Dn change, which the element read here has not
+SOLID_LETTERS = {"R": "reduced integration with hourglass control",
+                 "I": "incompatible modes (softer in bending)", "H": "the hybrid formulation",
+                 "M": "the modified formulation", "T": "temperature DOFs"}
+
+
+def _solid_variant_warnings(deck, path) -> list[str]:
+    """A warning for each solid element type that meshio reads as its plain, fully integrated
+    ``C3Dn`` (C3D8R and C3D8I as C3D8): the stiffness, so the frequencies, differ from
+    Abaqus's, most for coarse meshes in bending."""
+    seen: dict[str, Keyword] = {}
+    for kw in deck:
+        t = kw.params.get("TYPE", "").upper() if kw.name == "ELEMENT" else ""
+        m = re.fullmatch(r"(C3D(?:4|6|8|10|15|20))([A-Z]+)", t)
+        if m and t not in seen:
+            seen[t] = kw
+    out = []
+    for t, kw in seen.items():
+        base, letters = re.fullmatch(r"(C3D\d+)([A-Z]+)", t).groups()
+        what = ", ".join(SOLID_LETTERS.get(c, f"'{c}'") for c in letters)
+        out.append(f"{kw.label(path)}: TYPE={t} is read as {base} (fully integrated, without "
+                   f"{what}): its stiffness and frequencies differ from Abaqus's {t}")
+    return out
 
 
 class Keyword:

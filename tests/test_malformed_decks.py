@@ -214,3 +214,45 @@ def test_an_unknown_abaqus_keyword_is_a_warning_naming_it(tmp_path, capsys):
     assert code == 0, err
     assert "*SOMETHING NEW (line 26): *SOMETHING NEW is not read" in err
     assert "STEP" not in err and "FREQUENCY" not in err
+
+
+BLOCK = textwrap.dedent("""\
+    *NODE
+    1, 0., 0., 0.
+    2, 1., 0., 0.
+    3, 1., 1., 0.
+    4, 0., 1., 0.
+    5, 0., 0., 1.
+    6, 1., 0., 1.
+    7, 1., 1., 1.
+    8, 0., 1., 1.
+    *ELEMENT, TYPE=C3D8, ELSET=CUBE
+    1, 1, 2, 3, 4, 5, 6, 7, 8
+    *MATERIAL, NAME=AL
+    *ELASTIC
+    70e9, 0.33
+    *DENSITY
+    2700.
+    *SOLID SECTION, ELSET=CUBE, MATERIAL=AL
+    """)
+
+
+@pytest.mark.parametrize(("kind", "what"), [("C3D8", None),
+                                            ("C3D8R", "reduced integration with hourglass"),
+                                            ("C3D8I", "incompatible modes")])
+def test_a_reduced_or_incompatible_solid_is_read_as_c3d8_with_a_warning(tmp_path, capsys, kind,
+                                                                         what):
+    """meshio reads C3D8R and C3D8I as C3D8: the same matrices, so the frequencies are those of
+    the fully integrated element, and the warning says so."""
+    path = tmp_path / "cube.inp"
+    path.write_text(BLOCK.replace("TYPE=C3D8,", f"TYPE={kind},"))
+    code, out, err = run(capsys, path)
+    assert code == 0, err
+    if what is None:
+        assert "is read as" not in err
+        return
+    assert f"{path}: *ELEMENT (line 10): TYPE={kind} is read as C3D8" in err
+    assert what in err
+    plain = tmp_path / "plain.inp"
+    plain.write_text(BLOCK)
+    assert read_component(path).K.toarray().tolist() == read_component(plain).K.toarray().tolist()
