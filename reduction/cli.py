@@ -501,6 +501,18 @@ def _solve(K, M, count, frequency, source: str):
             from None
 
 
+def _count_with_mass(M, count: int) -> tuple[int, list[str]]:
+    """``count`` clamped to the DOFs that carry mass, and the warning that says so: a pencil
+    whose ``M`` has rank ``r`` has ``r`` finite frequencies (the massless DOFs are static), so
+    more modes asked for were garbage near 1e9 Hz, with residual warnings and exit 0."""
+    massive = int(np.count_nonzero(abs(M).sum(axis=1)))
+    if not 0 < massive < count:
+        return count, []
+    return massive, [f"--count {count} is more than the {massive} DOFs that carry mass: the "
+                     f"model has {massive} finite-frequency modes (its {M.shape[0] - massive} "
+                     f"massless DOFs are static), all of them listed"]
+
+
 def _count_for(n: int, count: int, what: str) -> tuple[int, list[str]]:
     """``count`` clamped to the ``n`` DOFs of the model, and the warning that says so."""
     if count <= n:
@@ -514,6 +526,8 @@ def _component_modes(args) -> dict:
 
     comp = read_component(args.model)
     count, notes = _count_for(comp.n, args.count, "component")
+    count, more = _count_with_mass(comp.M, count)
+    notes += more
     md, solver_warnings = _solve(comp.K, comp.M, count, args.frequency, str(args.model))
     report = check_component(comp, md)
     expected = report["expected_rigid_body_modes"]

@@ -256,3 +256,32 @@ def test_a_reduced_or_incompatible_solid_is_read_as_c3d8_with_a_warning(tmp_path
     plain = tmp_path / "plain.inp"
     plain.write_text(BLOCK)
     assert read_component(path).K.toarray().tolist() == read_component(plain).K.toarray().tolist()
+
+
+def test_more_modes_than_dofs_with_mass_are_clamped_with_a_warning(tmp_path, capsys):
+    """The bending-only plate lumps mass on its six free w DOFs only (Nastran's lumped shell
+    mass has no rotary inertia): six finite frequencies. --count 8 gave two ~1e9 Hz modes with
+    residual warnings and exit 0; now the six, and a warning saying why."""
+    import json
+
+    from scipy.linalg import eigh
+
+    plate = tmp_path / "p.bdf"
+    plate.write_text(HEAD + "\n".join(edit(PLATE, "PSHELL,1,1,0.01,1,,1", "PSHELL,1,,0.01,1"))
+                     + "\nENDDATA\n")
+    comp = read_component(plate)
+    massive = np.flatnonzero(abs(comp.M).sum(axis=1))
+    assert len(massive) == 6
+    code = main(["modes", str(plate), "--count", "8", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    f = np.array(json.loads(out)["frequencies_hz"])
+    assert "--count 8 is more than the 6 DOFs that carry mass" in err
+    assert "residual" not in err
+    # the finite spectrum by static condensation of the massless DOFs, dense
+    K, M = comp.K.toarray(), comp.M.toarray()
+    o = np.setdiff1d(np.arange(comp.n), massive)
+    Kc = K[np.ix_(massive, massive)] - K[np.ix_(massive, o)] @ np.linalg.solve(
+        K[np.ix_(o, o)], K[np.ix_(o, massive)])
+    w = eigh(Kc, M[np.ix_(massive, massive)], eigvals_only=True)
+    np.testing.assert_allclose(f, np.sqrt(np.clip(w, 0, None)) / (2 * np.pi), rtol=1e-8)
