@@ -285,3 +285,10 @@ def test_more_modes_than_dofs_with_mass_are_clamped_with_a_warning(tmp_path, cap
         K[np.ix_(o, o)], K[np.ix_(o, massive)])
     w = eigh(Kc, M[np.ix_(massive, massive)], eigvals_only=True)
     np.testing.assert_allclose(f, np.sqrt(np.clip(w, 0, None)) / (2 * np.pi), rtol=1e-8)
+
+
+def test_a_deck_whose_every_dof_is_fixed_is_an_error_saying_so(tmp_path, capsys):
+    """GRDSET PS = 123456 fixes every GRID: it ended in 'the mass M's largest entry is 0'."""
+    path = tmp_path / "fixed.bdf"
+    path.write_text(HEAD + "\n".join(FRAME + ["GRDSET,,,,,,,123456"]) + "\nENDDATA\n")
+    assert_bad(run(capsys, path), path, r"every DOF of the model is fixed")
