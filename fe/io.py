@@ -747,7 +747,12 @@ class _Blocks:
             for label, block in _blocks(self.spec, kind, self.src):
                 getattr(self, kind)(label, block)
         self.b.node_sets.update({k: v for k, v in self.nodesets.items()})
-        return self.b.build(autospc=autospc)
+        comp = self.b.build(autospc=autospc)
+        if comp.n == 0:  # (it ended in the eigensolve: 'the mass M's largest entry is 0')
+            raise ModelError(f"{self.src}: every DOF of the model is fixed (its supports: "
+                             "[[support]], *BOUNDARY, the SPC set or the PS field of GRID or "
+                             "GRDSET; or removed as without stiffness): no DOF is left to move")
+        return comp
 
 
     # -- nodes ------------------------------------------------------------------------------

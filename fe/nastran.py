@@ -249,9 +249,6 @@ def read_deck_component(path, spec: dict | None = None, source: str | None = Non
     comp = finish_component(spec, builder, deck.used, deck.six, deck.node_sets(), src,
                             autospc=deck.autospc)
     deck.report_autospc(comp, builder)
-    if comp.n == 0:  # (it ended in 'the mass M's largest entry is 0', naming no cause)
-        raise ModelError(f"{src}: every DOF of the model is fixed (the SPC set, the PS field "
-                         "of GRID or GRDSET, AUTOSPC): no DOF is left to move")
     comp.notes["nastran"] = deck.report
     if not deck.consistent:  # Nastran's lumping leaves rotations without mass, by design
         comp.notes["massless_dofs"] = "Nastran lumped mass"

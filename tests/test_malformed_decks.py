@@ -292,3 +292,9 @@ def test_a_deck_whose_every_dof_is_fixed_is_an_error_saying_so(tmp_path, capsys)
     path = tmp_path / "fixed.bdf"
     path.write_text(HEAD + "\n".join(FRAME + ["GRDSET,,,,,,,123456"]) + "\nENDDATA\n")
     assert_bad(run(capsys, path), path, r"every DOF of the model is fixed")
+
+
+def test_an_abaqus_deck_whose_every_node_is_encastre_is_an_error_saying_so(tmp_path, capsys):
+    path = tmp_path / "frame.inp"
+    path.write_text(BEAM.replace("*NSET, NSET=ROOT\n1\n", "*NSET, NSET=ROOT\n1, 2, 3\n"))
+    assert_bad(run(capsys, path), path, r"every DOF of the model is fixed")
