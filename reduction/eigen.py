@@ -64,7 +64,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .factor import Factor, factorize, spmm, tall
+from .factor import Factor, absolute, factorize, spmm, tall
 
 
 class RigidBodyCountError(RuntimeError):
@@ -577,7 +577,7 @@ def energy_ratio(K, X, KX=None, Kabs=None) -> np.ndarray:
     """
     K = sp.csr_matrix(K)
     if Kabs is None:
-        Kabs = sp.csr_matrix((np.abs(K.data), K.indices, K.indptr), shape=K.shape)
+        Kabs = absolute(K)
     KX = spmm(K, X) if KX is None else KX
     num = np.abs(np.einsum("ij,ij->j", X, KX))
     den = np.einsum("ij,ij->j", np.abs(X), spmm(Kabs, np.abs(X)))
@@ -626,7 +626,7 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=
             if r:
                 X -= tall(D, MD.T @ X)
         w, X, KX, MX = _rayleigh_ritz(K, M, X, MX if not steps else None)
-    Kabs = sp.csr_matrix((np.abs(K.data), K.indices, K.indptr), shape=K.shape)
+    Kabs = absolute(K)
     parts = [(X, KX, MX, w)]
     if r:  # (the measures block by block: no copies of K X and M X)
         parts.insert(0, (D, spmm(K, D), MD, np.zeros(r)))

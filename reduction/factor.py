@@ -355,6 +355,13 @@ def upper_triangle(A) -> sp.csr_matrix:
     return sp.csr_matrix((A.data[keep], A.indices[keep], before[A.indptr]), shape=A.shape)
 
 
+def absolute(A) -> sp.csr_matrix:
+    """``|A|`` entry by entry, on ``A``'s own CSR pattern (its index arrays shared, one copy of
+    the values): the scale of a row's terms in ``|A| |x|``."""
+    A = sp.csr_matrix(A)
+    return sp.csr_matrix((np.abs(A.data), A.indices, A.indptr), shape=A.shape)
+
+
 def _check_square(A) -> sp.csr_matrix:
     if not sp.issparse(A):
         raise TypeError(f"expected a scipy sparse matrix, got {type(A).__name__}")

@@ -35,6 +35,8 @@ import scipy.sparse as sp
 
 from fe import DOF_NAMES, Component, ModelError, dof_index, finite_number
 
+from .factor import absolute
+
 
 @dataclass
 class Joint:
@@ -703,7 +705,7 @@ def supported_rigid_motions(c: Component) -> np.ndarray:
         return R
     K = sp.csr_matrix(c.K)
     KR = np.asarray(K @ R)
-    Kabs = sp.csr_matrix((np.abs(K.data), K.indices, K.indptr), shape=K.shape)  # (its pattern)
+    Kabs = absolute(K)
     scale = np.asarray(Kabs @ np.abs(R)).max(axis=1)
     d = np.divide(1.0, scale, out=np.zeros_like(scale), where=scale > 0)
     # (U thin: n_c x 6 at most; Vt whole, 6 x 6, also for a component of fewer DOFs)
