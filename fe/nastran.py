@@ -225,6 +225,13 @@ def _failing_card(e: Exception) -> str | None:
     return f"{name} {str(ident).strip()}" if ident not in (None, "") else name
 
 
+def _eid_of(err: Exception, items) -> int:
+    """The EID of the element an element routine's error names by its index in the block
+    (``element 3``), ``items`` being the block's ``(eid, card)`` pairs; the first one's if none."""
+    m = re.search(r"element (\d+)", str(err))
+    return items[int(m.group(1))][0] if m else items[0][0]
+
+
 # -- the component ----------------------------------------------------------------------------------
 def read_deck_component(path, spec: dict | None = None, source: str | None = None,
                         name: str | None = None, options: dict | None = None) -> Component:
@@ -264,6 +271,8 @@ class _Deck:
     def __init__(self, model, src: str, spec: dict, name: str):
         self.m, self.src, self.name = model, src, name
         self.warnings: list[str] = []
+        # (GRID index, DOF slot) -> (card, fixed): the components constraints take (claim)
+        self.taken: dict[tuple, tuple] = {}
         self.params = {k: p.values for k, p in model.params.items()}
         self.wtmass = self._param_float("WTMASS", 1.0)
         self.k6rot = self._param_float("K6ROT", 100.0)
@@ -685,10 +694,8 @@ class _Deck:
                                   mass_per_length=mu,
                                   mass="consistent" if self.consistent else "bar")
         except ModelError as err:  # 'element 0 has zero length': the index, not the card
-            m = re.search(r"element (\d+)", str(err))
-            eid = items[int(m.group(1))][0] if m else items[0][0]
-            raise self.fail(f"{kind} {eid}", re.sub(r"element \d+", "the element", str(err))) \
-                from None
+            raise self.fail(f"{kind} {_eid_of(err, items)}",
+                            re.sub(r"element \d+", "the element", str(err))) from None
         self.b.add_elements(element_dofs(ends), Ke, Me)
         for i, (_, e) in enumerate(items):
             self.mark(ends[i], bool(J[i] > 0), getattr(e, "pid", None))
@@ -732,9 +739,8 @@ class _Deck:
         try:
             check_shell_geometry(self.X[conn], self.src, kind)
         except ModelError as err:  # 'element 3': its index in the block, not its EID
-            m = re.search(r"element (\d+)", str(err))
-            eid = items[int(m.group(1))][0] if m else items[0][0]
-            raise ModelError(re.sub(rf"{kind}: element \d+", f"{kind} {eid}: the element",
+            raise ModelError(re.sub(rf"{kind}: element \d+",
+                                    f"{kind} {_eid_of(err, items)}: the element",
                                     str(err))) from None
         Ke, Me = laminate_matrices(self.X[conn], Cm=Cm, Db=Db, Gs=Gs, gamma_t=gt, mass_area=ma,
                                    rotary_area=ra, lumped=not self.consistent)
@@ -994,8 +1000,6 @@ class _Deck:
         touches (a spider leg's free end) is left out there, so two RBE2s sharing it, or an
         SPC on it, were silently dropped.
         """
-        if not hasattr(self, "taken"):
-            self.taken: dict[tuple, tuple] = {}
         for d in digits:
             key = (int(node), int(d))
             prev = self.taken.get(key)
