@@ -165,15 +165,14 @@ def _solid_variant_warnings(deck, path) -> list[str]:
     """A warning for each solid element type that meshio reads as its plain, fully integrated
     ``C3Dn`` (C3D8R and C3D8I as C3D8): the stiffness, so the frequencies, differ from
     Abaqus's, most for coarse meshes in bending."""
-    seen: dict[str, Keyword] = {}
+    seen: dict[str, tuple] = {}  # type -> (its first *ELEMENT, plain type, letters)
     for kw in deck:
         t = kw.params.get("TYPE", "").upper() if kw.name == "ELEMENT" else ""
         m = re.fullmatch(r"(C3D(?:4|6|8|10|15|20))([A-Z]+)", t)
         if m and t not in seen:
-            seen[t] = kw
+            seen[t] = (kw, *m.groups())
     out = []
-    for t, kw in seen.items():
-        base, letters = re.fullmatch(r"(C3D\d+)([A-Z]+)", t).groups()
+    for t, (kw, base, letters) in seen.items():
         what = ", ".join(SOLID_LETTERS.get(c, f"'{c}'") for c in letters)
         out.append(f"{kw.label(path)}: TYPE={t} is read as {base} (fully integrated, without "
                    f"{what}): its stiffness and frequencies differ from Abaqus's {t}")

@@ -204,12 +204,11 @@ def read_matrices(table: dict, base_dir, source: str = "<code>") -> MatrixData:
             if v is not None:
                 raise ModelError(f"{source}: [matrices]: {key}_name applies to op4 and dmig "
                                  f"files, not to format {fmt!r}")
-    rows = dof_labels = None
+    dofs = None  # (path, labels) of the DOF table, once read
     if fmt == "matrix-market" and "dofs" in table:  # the size line checked before any reading:
         # a size line of 3e9 x 3e9 would allocate the sparse matrix's row pointers first
-        dpath = _existing(base / str(table["dofs"]), source, "[matrices] dofs")
-        dof_labels = read_dof_table(dpath)
-        rows = (len(dof_labels), dpath.name)
+        dofs = _dof_table(base, table, source)
+    rows = None if dofs is None else (len(dofs[1]), dofs[0].name)
     raw = {key: _read_one(fmt, paths[key], names[key], key, rows) for key in paths}
     labelled = [r.labels is not None for r in raw.values()]
     grids = raw["stiffness"].grids or raw["mass"].grids
@@ -225,8 +224,7 @@ def read_matrices(table: dict, base_dir, source: str = "<code>") -> MatrixData:
         if "dofs" not in table:
             raise ModelError(f"{source}: [matrices]: {fmt} files do not label their rows: give "
                              "dofs = \"dofs.csv\" (node, dof per matrix row)")
-        dpath = _existing(base / str(table["dofs"]), source, "[matrices] dofs")
-        labels = read_dof_table(dpath) if dof_labels is None else dof_labels
+        dpath, labels = dofs or _dof_table(base, table, source)
         K, M = raw["stiffness"].A, raw["mass"].A
         for key, A in (("stiffness", K), ("mass", M)):
             if A.shape[0] != A.shape[1]:
@@ -259,6 +257,12 @@ def read_matrices(table: dict, base_dir, source: str = "<code>") -> MatrixData:
     if check == "full":
         check_pencil(K, M, labels, paths)
     return MatrixData(K, M, labels, ids, xyz, held)
+
+
+def _dof_table(base: Path, table: dict, source) -> tuple[Path, np.ndarray]:
+    """The ``dofs`` file of a ``[matrices]`` table and its (node, dof) rows."""
+    dpath = _existing(base / str(table["dofs"]), source, "[matrices] dofs")
+    return dpath, read_dof_table(dpath)
 
 
 def _existing(path: Path, source, item) -> Path:

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fe import ModelError
+from fe import ModelError, finite_number
 
 from .damping import parse as parse_damping
 from .jsonsafe import json_ready
@@ -299,9 +299,7 @@ def load_model(directory, bases: bool = False) -> ReducedModel:
             comps[name].V = _load_basis(basis, comps[name].r)
     _check_topology(meta_path, topo, comps)
     rigid_ref = meta.get("rigid_ref")
-    if rigid_ref is not None and not (isinstance(rigid_ref, (int, float))
-                                      and not isinstance(rigid_ref, bool)
-                                      and np.isfinite(rigid_ref) and rigid_ref > 0):
+    if rigid_ref is not None and not (finite_number(rigid_ref) and rigid_ref > 0):
         raise ModelError(f"{meta_path}: rigid_ref must be a number > 0 or null, got "
                          f"{rigid_ref!r}")
     return ReducedModel(meta["method"], comps, topo,
@@ -346,8 +344,7 @@ def _check_topology(meta_path, topo: Topology, comps: dict) -> None:
         for sig in signals:
             for t in sig.terms:
                 ok = t.component in comps and (t.node, t.slot) in comps[t.component].dof_rows \
-                    and isinstance(t.value, (int, float)) and not isinstance(t.value, bool) \
-                    and np.isfinite(t.value)
+                    and finite_number(t.value)
                 if not ok:
                     raise ModelError(f"{meta_path}: {kind} {sig.name!r}: term {vars(t)} names "
                                      "no DOF row of the saved components or has no finite "
