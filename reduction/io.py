@@ -126,8 +126,7 @@ def _number(v, src: str, item: str, key: str) -> float:
 
 
 def _axis(v, src: str, item: str) -> np.ndarray:
-    ok = isinstance(v, list) and len(v) == 3 and all(
-        isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+    ok = isinstance(v, list) and len(v) == 3 and all(finite_number(x) for x in v)
     a = np.asarray(v, float) if ok else None
     if a is None or not np.all(np.isfinite(a)) or np.linalg.norm(a) == 0:
         raise ModelError(f"{src}: {item}: axis must be 3 numbers of nonzero length such as "

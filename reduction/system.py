@@ -791,6 +791,6 @@ def signal_terms(system_components: dict, spec_at: str, dof, value: float, src: 
         slot = dof_index(dof)
     except ModelError as e:
         raise ModelError(f"{src}: {item}: {e}") from None
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+    if not finite_number(value):
         raise ModelError(f"{src}: {item}: value must be a number, got {value!r}")
     return Term(comp, node, slot, float(value))

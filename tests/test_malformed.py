@@ -266,8 +266,10 @@ BIG = 2**70  # TOML integers are exact: np.isfinite raised a TypeError on it (ex
      r"\[response\] band_hz: must be \[low, high\]"),
     ("system.toml", "rayleigh = [0.01, 2e-5]", f"rayleigh = [{10**400}, 2e-5]",
      r"\[response\] damping.rayleigh: 10+ is not a finite number"),
+    ("system.toml", "axis = [0, 0, 1]", f"axis = [0, 0, {10**400}]",
+     r"\[\[joint\]\] 'shoulder': axis must be 3 numbers"),
 ], ids=["E-2**70", "E", "A", "load-value", "configuration", "svd_rtol", "threshold", "band",
-        "rayleigh"])
+        "rayleigh", "joint-axis"])
 def test_integers_beyond_64_bits_are_numbers_or_errors_naming_the_key(tmp_path, capsys, file, old,
                                                                         new, item):
     system, path = arm_with_edit(tmp_path, file, old, new)
