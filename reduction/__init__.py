@@ -27,7 +27,8 @@ for _name, _value in IDLE_THREADS.items():
 # not pay for the study layer's imports (scipy.signal alone is 0.6 s)
 _API = {"open_reduced": "export", "read_system": "io", "ReducedModel": "model",
         "ReducedSystem": "model", "write_outputs": "report", "Settings": "settings",
-        "settings_of": "settings", "Study": "study", "run_study": "study"}
+        "settings_of": "settings", "Study": "study", "run_study": "study",
+        "run_studies": "study"}
 
 __all__ = list(_API)
 

@@ -80,29 +80,57 @@ def run_study(system: System, overrides: dict | None = None, progress=None,
     settings, configurations)`` makes the sweep (default :class:`Sweep`, serial; e.g. a
     :class:`reduction.distributed.DaskSweep`).
     """
-    s = settings_of(system, overrides)
-    timings = {}
-    t0 = time.perf_counter()
     if full is None:
-        designs, evaluates, sweep = full_order_sweep(system, s, progress,
-                                                     sweep_factory=sweep_factory)
-        timings["component_factorisation"] = sweep.factorisation_s or sum(
-            fo.timings_s.get("factorisation", 0.0) for fo in designs + evaluates)
-    else:
-        designs, evaluates, sweep = full.designs, full.evaluates, full.sweep
-    timings["full_order"] = time.perf_counter() - t0
-    models = reduce_all(system, s, designs, sweep, timings, progress)
-    t1 = time.perf_counter()
-    comparisons = {m: [cmp.compare(fo, model, s.band_hz) for fo in designs + evaluates]
-                   for m, model in models.items()}
-    timings["compare"] = time.perf_counter() - t1
-    study = Study(system, s, designs, evaluates, models, comparisons, timings, sweep)
-    if s.responses:
-        t1 = time.perf_counter()
-        add_responses(study, progress)
-        timings["responses"] = time.perf_counter() - t1
-    timings["total"] = timings["total_before_report"] = time.perf_counter() - t0
-    return study
+        return run_studies(system, [overrides], progress, sweep_factory)[0]
+    s = settings_of(system, overrides)
+    return _reduce_and_compare(system, [s], (full.designs, full.evaluates, full.sweep),
+                               [{"full_order": 0.0}], time.perf_counter(), progress)[0]
+
+
+# the settings a study's reductions read and its full-order sweep does not: studies that differ
+# in these only can share one sweep (run_studies)
+REDUCTION_ONLY = ("methods", "projection", "svd_rtol", "residual_at", "cb_modes", "save_bases")
+
+
+def run_studies(system: System, variants: list[dict | None], progress=None,
+                sweep_factory=None) -> list[Study]:
+    """One :class:`Study` per entry of ``variants`` (overrides, as :func:`run_study` takes),
+    all on one full-order sweep: ``run_study`` of each, the full order computed once.
+
+    The variants may differ in :data:`REDUCTION_ONLY` settings (the methods, the projection,
+    ...) only; every other setting shapes the full-order results they share. Every
+    (variant, method) reduction is one task and every comparison another, run on the sweep's
+    streams side by side (:func:`_side_by_side`), so that a short study's reductions fill the
+    core a long one's (Craig-Bampton's) leaves idle. Each model and comparison has the bits
+    it has from :func:`run_study` alone (one thread per task, whatever the timing).
+
+    ``timings_s``: the first study's ``full_order`` is the sweep's wall time (the others
+    ``0.0``: lent), each study's ``reduce_<method>``, ``compare`` and ``responses`` the times
+    of its own tasks, its ``total`` the wall time of the whole call.
+    """
+    settings = [settings_of(system, o) for o in variants]
+    _check_shared(system, settings)
+    t0 = time.perf_counter()
+    designs, evaluates, sweep = full_order_sweep(system, settings[0], progress,
+                                                 sweep_factory=sweep_factory)
+    first = {"component_factorisation": sweep.factorisation_s or sum(
+        fo.timings_s.get("factorisation", 0.0) for fo in designs + evaluates),
+        "full_order": time.perf_counter() - t0}
+    timings = [first] + [{"full_order": 0.0} for _ in settings[1:]]
+    return _reduce_and_compare(system, settings, (designs, evaluates, sweep), timings, t0,
+                               progress)
+
+
+def _check_shared(system: System, settings: list[Settings]) -> None:
+    """The variants of :func:`run_studies` differ in :data:`REDUCTION_ONLY` settings only."""
+    base = settings[0].as_dict()
+    for k, s in enumerate(settings[1:], start=1):
+        other = s.as_dict()
+        differ = [n for n in base if n not in REDUCTION_ONLY and base[n] != other[n]]
+        if differ:
+            raise ValueError(f"{system.source}: study variant {k} differs from the first in "
+                             f"{', '.join(differ)}: settings of the full-order sweep they "
+                             "would share (only " + ", ".join(REDUCTION_ONLY) + " may differ)")
 
 
 def configurations_of(system: System) -> tuple[list[dict], list[dict]]:
@@ -137,39 +165,72 @@ def full_order_sweep(system: System, s: Settings, progress=None, shift=None,
 _COST_ORDER = ("cb", "epa-component", "epa-system", "pa")
 
 
-def reduce_all(system, s: Settings, designs, sweep, timings, progress=None) -> dict:
-    """One :class:`ReducedModel` per method (timed as ``reduce_<method>``).
+def _reduce_and_compare(system, settings: list[Settings], full, timings, t0,
+                        progress=None) -> list[Study]:
+    """The :class:`Study` of each of ``settings`` on the full-order results ``full``
+    (``(designs, evaluates, sweep)``).
 
-    The methods are independent: where the sweep allows streams
-    (:meth:`reduction.sweep.Sweep.side_by_side`), two run at once on one thread each (inside
-    :func:`reduction.factor.pinned_threads`), the costliest first; each model then has the bits
-    of a serial reduction at one thread, whatever the timing.
+    One task per (variant, method): the reduction, then its comparison at every configuration
+    (and its responses). The tasks are independent: where the sweep allows streams
+    (:meth:`reduction.sweep.Sweep.side_by_side`), two run at once on one thread each
+    (:func:`_side_by_side`), the costliest first (:data:`_COST_ORDER`, then the variants'
+    order), so that a comparison (much Python, little arithmetic) runs beside another
+    reduction's factorisations and solves; each model and comparison has the bits of a serial
+    run at one thread, whatever the timing. ``timings[k]`` gets ``reduce_<method>`` and the
+    sums of the variant's ``compare`` and ``responses``; ``total`` is the time from ``t0``.
     """
-    proj_fo = projection_configuration(system, s, designs)
-    prov = provenance(system, s, designs)
+    designs, evaluates, sweep = full
+    fulls = designs + evaluates
 
-    def reduce(method):
+    def task(k, method):
+        s = settings[k]
         t1 = time.perf_counter()
-        model = REDUCTORS[method](system, s, sweep, prov).reduce(designs, proj_fo)
-        dt = time.perf_counter() - t1
+        model = REDUCTORS[method](system, s, sweep, provenance(system, s, designs)).reduce(
+            designs, projection_configuration(system, s, designs))
+        t2 = time.perf_counter()
         if progress:
             progress(f"{method}: component sizes "
                      + ", ".join(f"{n} {b['dofs']}" for n, b in model.bases.items()))
-        return model, dt
+        rows = [cmp.compare(fo, model, s.band_hz) for fo in fulls]
+        t3 = time.perf_counter()
+        if s.responses:
+            freqs = s.frf_grid()
+            for fo, c in zip(fulls, rows, strict=True):
+                cmp.add_responses(c, fo, freqs, s.band_hz)
+        return model, rows, (t2 - t1, t3 - t2, time.perf_counter() - t3)
 
-    k = sweep.side_by_side(len(s.methods)) if hasattr(sweep, "side_by_side") else 1
+    jobs = sorted(((k, m) for k in range(len(settings)) for m in settings[k].methods),
+                  key=lambda j: (_COST_ORDER.index(j[1]) if j[1] in _COST_ORDER else -1, j[0]))
+    done = dict(zip(jobs, _side_by_side(sweep, [lambda j=j: task(*j) for j in jobs]),
+                    strict=True))
+    studies = []
+    for k, s in enumerate(settings):
+        t = timings[k]
+        for m in s.methods:
+            t[f"reduce_{m}"] = done[k, m][2][0]
+        t["compare"] = sum(done[k, m][2][1] for m in s.methods)
+        if s.responses:
+            t["responses"] = sum(done[k, m][2][2] for m in s.methods)
+            if progress:
+                progress(f"responses and zeros of {', '.join(s.methods)} at "
+                         f"{len(fulls)} configurations done")
+        t["total"] = t["total_before_report"] = time.perf_counter() - t0
+        studies.append(Study(system, s, designs, evaluates,
+                             {m: done[k, m][0] for m in s.methods},
+                             {m: done[k, m][1] for m in s.methods}, t, sweep))
+    return studies
+
+
+def _side_by_side(sweep, jobs: list) -> list:
+    """``[job() for job in jobs]``, on :meth:`reduction.sweep.Sweep.side_by_side` concurrent
+    threads of one core's worth of threads each (inside :func:`reduction.factor.pinned_threads`)
+    where the sweep allows it, taken in order (the costliest first is the caller's)."""
+    k = sweep.side_by_side(len(jobs)) if hasattr(sweep, "side_by_side") else 1
     if k < 2:
-        done = {m: reduce(m) for m in s.methods}
-    else:
-        order = sorted(s.methods, key=lambda m: _COST_ORDER.index(m) if m in _COST_ORDER
-                       else -1)
-        with pinned_threads(max(1, cpu_count() // k)), \
-                ThreadPoolExecutor(k, thread_name_prefix="reduce") as pool:
-            done = dict(zip(order, pool.map(reduce, order), strict=True))
-    models = {}
-    for method in s.methods:
-        models[method], timings[f"reduce_{method}"] = done[method]
-    return models
+        return [job() for job in jobs]
+    with pinned_threads(max(1, cpu_count() // k)), \
+            ThreadPoolExecutor(k, thread_name_prefix="reduce") as pool:
+        return list(pool.map(lambda job: job(), jobs))
 
 
 def projection_configuration(system, s: Settings, designs) -> FullOrder | None:
@@ -179,16 +240,6 @@ def projection_configuration(system, s: Settings, designs) -> FullOrder | None:
     pc = parse_configuration(s.projection, system.parameters, system.source,
                              "[reduction] projection")
     return next(fo for fo in designs if fo.config == pc)  # checked by settings_of
-
-
-def add_responses(study: Study, progress=None) -> None:
-    """Reduced FRFs, band errors and zeros for every comparison (in place)."""
-    freqs, band = study.settings.frf_grid(), study.settings.band_hz
-    for fo, row in study.results():
-        for c in row.values():
-            cmp.add_responses(c, fo, freqs, band)
-        if progress:
-            progress(f"responses at {fo.config} done")
 
 
 def provenance(system: System, s: Settings, designs) -> dict:

@@ -36,7 +36,7 @@ inside ``pinned_threads(1)`` (tested). Under pinned threads (``epa reduce --thre
 worker), with ``EPA_SWEEP_STREAMS=1``, or when the groups in flight would not fit in half the
 available memory (:data:`COLUMNS_IN_FLIGHT`), the groups run one at a time, as before.
 :meth:`Sweep.side_by_side` applies the same rule to the reductions
-(:func:`reduction.study.reduce_all`).
+(:func:`reduction.study._reduce_and_compare`).
 
     >>> sweep = Sweep(system, settings_of(system))              # doctest: +SKIP
     >>> fulls = sweep.run(system.design_configurations())       # doctest: +SKIP
@@ -276,7 +276,7 @@ class Sweep:
 
     def side_by_side(self, tasks: int) -> int:
         """Concurrent streams for ``tasks`` independent pieces of work on this sweep's model
-        (the reductions of :func:`reduction.study.reduce_all`): as :meth:`stream_count`, each
+        (the reductions of :func:`reduction.study._reduce_and_compare`): as :meth:`stream_count`, each
         piece holding up to :data:`COLUMNS_IN_FLIGHT` dense columns of the stacked size."""
         return self._streams(tasks, COLUMNS_IN_FLIGHT)
 

@@ -29,7 +29,7 @@ from reduction.factor import tall
 from reduction.reassembly import reassemble
 from reduction.settings import DEFAULT_METHODS as METHODS
 from reduction.settings import settings_of
-from reduction.study import run_study
+from reduction.study import run_studies, run_study
 from reduction.system import assemble, rigid_modes
 
 NEL = 100  # rotor 6 (4 NEL + 1) = 2406 DOFs, stator 6 (3 NEL + 1) = 1806 DOFs
@@ -139,6 +139,29 @@ def test_reduced_models_contain_the_full_order_rigid_body_count(free, stand):
             assert nr in (8, 2)
             for method, c in row.items():
                 assert c.rigid_body_modes == nr, (method, fo.config)
+
+
+def test_studies_on_one_sweep_equal_the_studies_one_after_the_other(stand):
+    """``run_studies`` runs both variants' reductions and comparisons side by side, on one
+    sweep: every model and comparison is the one each ``run_study`` gives alone, to the bit."""
+    system, own = stand["own"]
+    paper = stand["clock=120"][1]
+    both = run_studies(system, [QUICK, {**QUICK, "projection": "clock=120"}])
+    for one, alone in zip(both, (own, paper), strict=True):
+        assert list(one.models) == list(alone.models)
+        assert one.timings_s["total"] > 0 and f"reduce_{METHODS[0]}" in one.timings_s
+        for (fo, row), (fo_a, row_a) in zip(one.results(), alone.results(), strict=True):
+            assert fo.config == fo_a.config
+            for method, c in row.items():
+                a = row_a[method]
+                np.testing.assert_array_equal(c.system.frequencies_hz, a.system.frequencies_hz)
+                np.testing.assert_array_equal(c.gain, a.gain)
+                assert c.kept_max_rel_error == a.kept_max_rel_error
+
+
+def test_studies_that_would_need_two_sweeps_are_an_error(tiny):
+    with pytest.raises(ValueError, match="differs from the first in count"):
+        run_studies(tiny, [QUICK, {**QUICK, "count": 1}])
 
 
 def test_reduced_test_stand_has_its_two_mechanisms_exactly(stand):

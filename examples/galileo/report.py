@@ -28,7 +28,7 @@ from reduction.report import check_output, staged, study_bode_jobs, write_study
 from reduction.report.markdown import _fmt, extraneous
 from reduction.report.plots import NAMES, STYLES, config_label
 from reduction.settings import DEFAULT_METHODS
-from reduction.study import run_study
+from reduction.study import run_studies
 
 from .model import galileo_system
 
@@ -46,7 +46,7 @@ def galileo_job(size: str = "small", out="galileo-out", progress=None, paper_var
 
     ``zeros_at``: where the full-order transmission zeros are computed ("all", "design",
     "none"). ``evaluate_step``: the in-between angles are every this many degrees.
-    ``sweep_factory``: makes the full-order sweep (:func:`reduction.study.run_study`; e.g. a
+    ``sweep_factory``: makes the full-order sweep (:func:`reduction.study.run_studies`; e.g. a
     :class:`reduction.distributed.DaskSweep` whose workers rebuild the model from its size).
     """
     out = check_output(out, force)
@@ -63,12 +63,14 @@ def galileo_job(size: str = "small", out="galileo-out", progress=None, paper_var
     settings = {"zeros_at": zeros_at, **(overrides or {})}
     methods = settings.pop("methods", None) or \
         [*system.reduction.get("methods", DEFAULT_METHODS), "cb"]
-    own = run_study(system, {**settings, "methods": methods}, progress,
-                    sweep_factory=sweep_factory)
-    # the same full-order results, projected the paper's way (CB projects nothing: left out)
+    # the same full-order results, projected the paper's way too (CB projects nothing: left
+    # out); both studies' reductions side by side (run_studies)
     projecting = [m for m in methods if m != "cb"]
-    paper = run_study(system, {**settings, "projection": "clock=300", "methods": projecting},
-                      progress, full=own) if paper_variant and projecting else None
+    variants = [{**settings, "methods": methods}]
+    if paper_variant and projecting:
+        variants.append({**settings, "projection": "clock=300", "methods": projecting})
+    own, paper = [*run_studies(system, variants, progress, sweep_factory=sweep_factory),
+                  None][:2]
     with staged(out) as tmp:
         # every Bode figure of the job in one series: one helper process draws from its end
         # while this one writes both studies' files and maps (three series had three helper
