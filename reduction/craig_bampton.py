@@ -25,7 +25,16 @@ One sparse factorisation per component: ``K_ii - sigma M_ii`` (``sigma < 0``) fo
 eigensolve (:func:`reduction.eigen.modes`), reused for the constraint modes by deflated,
 shifted PCG (:func:`reduction.statics.elastic_response`: the computed modes deflated, the
 preconditioned condition number is ``1 + |sigma| / omega_(k+1)^2``). With no fixed-interface
-modes (Guyan reduction) or a dense eigensolve, ``K_ii`` itself is factorised.
+modes (Guyan reduction) or a dense eigensolve, ``K_ii`` itself is factorised. A sweep's
+factorisation of the whole component's ``A = K - sigma M`` serves instead where there is one
+(:class:`InteriorFactor`: no factorisation of CB's own):
+
+    [A  C^T; C  0] [x; lam] = [g; 0],   x = z - W S^-1 C z,   z = A^-1 g,  W = A^-1 C^T,  S = C W,
+
+with ``g`` the interior load ``f`` on the interior DOFs and zero on the pivots (``N^T g = f``):
+``C x = 0`` makes ``x = N y`` with ``y`` its interior rows, and ``N^T A N y = N^T g = f``
+(``C N = 0``), so ``y = (K_ii - sigma M_ii)^-1 f`` for ``r`` solves once (``W``) and one a
+block.
 
 Why the basis holds the component's rigid-body motions: for ``K R = 0`` the interior part of
 ``R`` solves ``N^T K (E u_R + N R_i) = 0`` with ``u_R = C R``, so ``R = Psi u_R`` exactly (to the
@@ -47,7 +56,7 @@ import scipy.sparse as sp
 from fe import DOF_NAMES, Component, ModelError
 
 from . import eigen, statics
-from .factor import FactorizationError, factorize
+from .factor import Factor, FactorizationError, factorize
 from .projection import Basis, orthonormalize
 
 RANK_RTOL = 1e-10  # of the interface rows' largest pivot: smaller ones are dependent rows
@@ -131,7 +140,9 @@ class CBBasis:
     ``Psi`` (n x r) constraint modes, ``Phi`` (n x k) fixed-interface modes (``N Phi_ik``),
     ``omega2`` (k,) their eigenvalues, ``rigid_span_error``: ``max |R - Psi C R|`` over the
     component's rigid motions ``R`` relative to ``max |R|`` (``None`` for a supported component),
-    ``timings_s``: ``interface``, ``eigensolve``, ``constraint_modes``.
+    ``timings_s``: ``interface``, ``eigensolve``, ``constraint_modes``; ``interior``: how the
+    interior was solved ("shared factorisation": a factorisation of the whole component's, an
+    :class:`InteriorFactor`; "own factorisation").
     """
 
     interface: Interface
@@ -140,22 +151,52 @@ class CBBasis:
     omega2: np.ndarray
     rigid_span_error: float | None
     timings_s: dict = field(default_factory=dict)
+    interior: str = "own factorisation"
 
     @property
     def frequencies_hz(self) -> np.ndarray:
         return np.sqrt(np.clip(self.omega2, 0.0, None)) / (2 * np.pi)
 
 
-def fixed_interface_modes(comp: Component, itf: Interface, Kii, Mii, spec) -> eigen.Modes | None:
+class InteriorFactor(Factor):
+    """``(N^T A N)^-1`` through a factorisation ``factor`` of a whole component's
+    ``A = K - sigma M`` (module text): the interior solves of Craig-Bampton with no
+    factorisation of their own. ``sigma``: the factor's shift."""
+
+    backend = "interior"
+
+    def __init__(self, factor: Factor, itf: Interface, sigma: float):
+        super().__init__(len(itf.interior), spd=True)
+        self.factor, self.itf, self.sigma = factor, itf, float(sigma)
+        self.nnz_factor = factor.nnz_factor
+        self.W = factor.solve(itf.C.T.toarray())
+        S = np.asarray(itf.C @ self.W)
+        self._S = sla.cho_factor(0.5 * (S + S.T))
+
+    def _solve(self, b: np.ndarray) -> np.ndarray:
+        g = np.zeros((self.factor.n, b.shape[1]))
+        g[self.itf.interior] = b
+        x = self.factor.solve(g)
+        x -= self.W @ sla.cho_solve(self._S, np.asarray(self.itf.C @ x))
+        return x[self.itf.interior]
+
+    def free(self) -> None:
+        """Nothing to release: the component's factorisation is its owner's (a sweep's)."""
+
+
+def fixed_interface_modes(comp: Component, itf: Interface, Kii, Mii, spec,
+                          factor: Factor | None = None) -> eigen.Modes | None:
     """The lowest modes of ``(K_ii, M_ii)``: ``spec`` of them (at most ``n_i``), or
     ``{"band_hz": [lo, hi]}``: computed (doubling the count) until one lies above ``hi``, every
-    one in ``[lo, hi]`` kept. ``None`` when none is asked for (Guyan reduction)."""
+    one in ``[lo, hi]`` kept. ``None`` when none is asked for (Guyan reduction). ``factor``:
+    a factorisation of ``K_ii - sigma M_ii`` with its ``sigma`` (an :class:`InteriorFactor`)
+    to solve with instead of one of its own."""
     ni = Kii.shape[0]
     band = spec["band_hz"] if isinstance(spec, dict) else None
     count = min(ni, 20) if band is not None else min(int(spec), ni)
     if count == 0:
         return None
-    md = _modes(comp, itf, Kii, Mii, count, None)
+    md = _modes(comp, itf, Kii, Mii, count, None, factor)
     while band is not None and md.frequencies_hz[-1] <= band[1] and count < ni:
         count = min(2 * count, ni)
         md = _modes(comp, itf, Kii, Mii, count, md)
@@ -167,9 +208,10 @@ def fixed_interface_modes(comp: Component, itf: Interface, Kii, Mii, spec) -> ei
     return md
 
 
-def _modes(comp, itf, Kii, Mii, count, previous) -> eigen.Modes:
-    kw = {} if previous is None or previous.factor is None else \
-        {"factor": previous.factor, "sigma": previous.sigma}
+def _modes(comp, itf, Kii, Mii, count, previous, factor=None) -> eigen.Modes:
+    kw = {"factor": factor, "sigma": factor.sigma} if factor is not None else {}
+    if previous is not None and previous.factor is not None:
+        kw = {"factor": previous.factor, "sigma": previous.sigma}
     try:
         return eigen.modes(Kii, Mii, count, expected_rigid=0, **kw)
     except eigen.RigidBodyCountError as e:
@@ -193,15 +235,22 @@ def interior_solve(Kii, Mii, md: eigen.Modes | None, F: np.ndarray, where: str) 
     return X + f.solve(F - Kii @ X)
 
 
-def cb_vectors(comp: Component, spec) -> CBBasis:
-    """Constraint modes and fixed-interface modes of a flexible component (module text)."""
+def cb_vectors(comp: Component, spec, factor: Factor | None = None) -> CBBasis:
+    """Constraint modes and fixed-interface modes of a flexible component (module text).
+
+    ``factor``: a factorisation of the component's ``K - sigma M`` (``sigma < 0``, its
+    ``sigma`` attribute) to solve the interior through (:class:`InteriorFactor`), e.g. a
+    sweep's; else the interior is factorised here."""
     t = {}
     t0 = time.perf_counter()
     itf = interface(comp)
     Kii, Mii = itf.interior_matrix(comp.K), itf.interior_matrix(comp.M)
+    interior = None
+    if factor is not None and Kii.shape[0] and getattr(factor, "sigma", None) is not None:
+        interior = InteriorFactor(factor, itf, factor.sigma)
     t["interface"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    md = fixed_interface_modes(comp, itf, Kii, Mii, spec) if Kii.shape[0] else None
+    md = fixed_interface_modes(comp, itf, Kii, Mii, spec, interior) if Kii.shape[0] else None
     t["eigensolve"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     KE = comp.K @ itf.E
@@ -216,7 +265,8 @@ def cb_vectors(comp: Component, spec) -> CBBasis:
             md.factor.free()
     else:
         Phi, omega2 = np.zeros((comp.n, 0)), np.zeros(0)
-    return CBBasis(itf, Psi, Phi, omega2, _rigid_span_error(comp, itf, Psi), t)
+    return CBBasis(itf, Psi, Phi, omega2, _rigid_span_error(comp, itf, Psi), t,
+                   "shared factorisation" if interior is not None else "own factorisation")
 
 
 def _rigid_span_error(comp: Component, itf: Interface, Psi: np.ndarray) -> float | None:
@@ -227,12 +277,15 @@ def _rigid_span_error(comp: Component, itf: Interface, Psi: np.ndarray) -> float
     return float(np.abs(R - Psi @ (itf.C @ R)).max() / max(np.abs(R).max(), 1e-300))
 
 
-def cb_bases(system, spec, rtol: float = 1e-8) -> tuple[dict[str, Basis], dict[str, CBBasis]]:
+def cb_bases(system, spec, rtol: float = 1e-8,
+             factors=None) -> tuple[dict[str, Basis], dict[str, CBBasis]]:
     """Craig-Bampton bases of every component: ``[Psi, N Phi_ik]`` M-orthonormalised.
 
     Rigid components (and components of at most six DOFs) keep their whole space, as in
-    :func:`reduction.projection.pa_bases`. Returns the bases and, for the flexible components,
-    the :class:`CBBasis` they came from (frequencies, rigid-span check, timings).
+    :func:`reduction.projection.pa_bases`. ``factors(name)``: a factorisation of that
+    component's ``K - sigma M`` with its ``sigma``, or ``None`` (:func:`cb_vectors`; e.g.
+    :meth:`reduction.sweep.Sweep.component_factor`). Returns the bases and, for the flexible
+    components, the :class:`CBBasis` they came from (frequencies, rigid-span check, timings).
     """
     bases, parts = {}, {}
     for name, comp in system.components.items():
@@ -240,7 +293,7 @@ def cb_bases(system, spec, rtol: float = 1e-8) -> tuple[dict[str, Basis], dict[s
             bases[name] = Basis(name, np.linalg.inv(np.linalg.cholesky(comp.M.toarray())).T,
                                 comp.n, 0, {"full": comp.n})
             continue
-        cb = cb_vectors(comp, spec)
+        cb = cb_vectors(comp, spec, factors(name) if factors is not None else None)
         V, dropped = orthonormalize(np.hstack([cb.Psi, cb.Phi]), comp.M, rtol, name)
         bases[name] = Basis(name, V, cb.Psi.shape[1] + cb.Phi.shape[1], dropped,
                             {"constraint": cb.Psi.shape[1], "fixed_interface": cb.Phi.shape[1]})

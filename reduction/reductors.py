@@ -121,8 +121,11 @@ class CraigBampton(Reductor):
     name = "cb"
 
     def bases(self, fulls=(), projection_fo=None):
+        # the sweep's component factorisations, where it still holds them: no factorisation
+        # of CB's own (craig_bampton.InteriorFactor)
+        factors = getattr(self.sweep, "component_factor", None)
         bases, self.cb_ = craig_bampton.cb_bases(self.system, self.settings.cb_spec,
-                                                 self.settings.svd_rtol)
+                                                 self.settings.svd_rtol, factors)
         return bases
 
     def reduce(self, fulls=(), projection_fo=None) -> ReducedModel:
@@ -131,6 +134,7 @@ class CraigBampton(Reductor):
             model.bases[n]["fixed_interface_hz"] = cb.frequencies_hz.tolist()
             model.bases[n]["rigid_span_error"] = cb.rigid_span_error
             model.bases[n]["timings_s"] = cb.timings_s
+            model.bases[n]["interior"] = cb.interior
         return model
 
 

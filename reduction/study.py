@@ -111,14 +111,19 @@ def run_studies(system: System, variants: list[dict | None], progress=None,
     settings = [settings_of(system, o) for o in variants]
     _check_shared(system, settings)
     t0 = time.perf_counter()
+    # Craig-Bampton solves its interiors through the sweep's component factorisations
+    cb = any("cb" in s.methods for s in settings)
     designs, evaluates, sweep = full_order_sweep(system, settings[0], progress,
-                                                 sweep_factory=sweep_factory)
-    first = {"component_factorisation": sweep.factorisation_s or sum(
-        fo.timings_s.get("factorisation", 0.0) for fo in designs + evaluates),
-        "full_order": time.perf_counter() - t0}
-    timings = [first] + [{"full_order": 0.0} for _ in settings[1:]]
-    return _reduce_and_compare(system, settings, (designs, evaluates, sweep), timings, t0,
-                               progress)
+                                                 sweep_factory=sweep_factory, keep_factors=cb)
+    try:
+        first = {"component_factorisation": sweep.factorisation_s or sum(
+            fo.timings_s.get("factorisation", 0.0) for fo in designs + evaluates),
+            "full_order": time.perf_counter() - t0}
+        timings = [first] + [{"full_order": 0.0} for _ in settings[1:]]
+        return _reduce_and_compare(system, settings, (designs, evaluates, sweep), timings, t0,
+                                   progress)
+    finally:
+        sweep.free()
 
 
 def _check_shared(system: System, settings: list[Settings]) -> None:
@@ -146,19 +151,25 @@ def configurations_of(system: System) -> tuple[list[dict], list[dict]]:
 
 
 def full_order_sweep(system: System, s: Settings, progress=None, shift=None,
-                     sweep_factory=None):
-    """``(design FullOrders, evaluate FullOrders, Sweep)``; the sweep's factorisations freed."""
+                     sweep_factory=None, keep_factors: bool = False):
+    """``(design FullOrders, evaluate FullOrders, Sweep)``; the sweep's factorisations freed
+    (``keep_factors``: kept, for the reductions; the caller frees them)."""
     designs, evals = configurations_of(system)
     make = sweep_factory or Sweep
     sweep = make(system, s, len(designs) + len(evals), shift=shift)
+    kept = False
     try:
         if hasattr(sweep, "run_all"):  # (a sweep of its own with run only: one batch each)
             d, e = sweep.run_all([(designs, True), (evals, False)], progress)
         else:
             d, e = sweep.run(designs, True, progress), sweep.run(evals, False, progress)
+        kept = keep_factors and hasattr(sweep, "free_start")
         return d, e, sweep
     finally:
-        sweep.free()
+        if kept:
+            sweep.free_start()
+        else:
+            sweep.free()
 
 
 # the reductions' usual cost, largest first (Craig-Bampton factorises and solves the interiors)

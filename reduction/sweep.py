@@ -235,6 +235,20 @@ class Sweep:
         s = self.settings
         return 1.5 * max(s.band_hz[1], s.selection_band[1])
 
+    def component_factor(self, name: str):
+        """The shared factorisation of component ``name``'s ``K_c - sigma M_c`` with its
+        ``sigma`` attribute, while the sweep holds them (:func:`reduction.study.run_studies`
+        keeps them for Craig-Bampton's interior solves), else ``None``."""
+        if self.parts is None or not self.parts.factors:
+            return None
+        f = self.parts.factors[list(self.system.components).index(name)]
+        f.sigma = self.parts.sigma
+        return f
+
+    def free_start(self) -> None:
+        """Drop the warm start (the reductions do not use it), keeping the factorisations."""
+        self.start = None
+
     def free(self) -> None:
         self.start = None
         if self.parts is not None:

@@ -31,6 +31,7 @@ import fe
 from fe.elements.frame import add_beams
 from reduction import craig_bampton, eigen, sweep
 from reduction.cli import main
+from reduction.factor import factorize
 from reduction.reductors import CraigBampton
 from reduction.settings import Settings, settings_of
 from reduction.study import run_study
@@ -116,15 +117,51 @@ def interpolated_connection() -> fe.Component:
         "base": comp.connections["base"], "avg": fe.Connection("avg", node, comp.nodes[node])})
 
 
-@pytest.mark.parametrize("case", ["stator", "dependent-node", "dependent-rows", "interpolated"])
-def test_constraint_modes_are_the_static_interface_response(case):
+def component_factor(comp: fe.Component):
+    """A factorisation of the whole component's ``K - sigma M`` with its ``sigma``, as a sweep
+    holds one (:meth:`reduction.sweep.Sweep.component_factor`)."""
+    sigma = eigen.default_shift(comp.K, comp.M)
+    f = factorize((comp.K - sigma * comp.M).tocsr(), spd=True)
+    f.sigma = sigma
+    return f
+
+
+def case_component(case: str) -> fe.Component:
     if case == "stator":
-        comp = spacecraft(6).components["stator"]  # two connections, independent nodes
-    elif case == "interpolated":
-        comp = interpolated_connection()
-    else:
-        comp = spider_beam(two_on_one_body=case == "dependent-rows")
-    cb = craig_bampton.cb_vectors(comp, 4)
+        return spacecraft(6).components["stator"]  # two connections, independent nodes
+    if case == "interpolated":
+        return interpolated_connection()
+    return spider_beam(two_on_one_body=case == "dependent-rows")
+
+
+CASES = ["stator", "dependent-node", "dependent-rows", "interpolated"]
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_interior_solves_through_the_whole_component_factor_are_exact(case):
+    """``InteriorFactor``: ``(N^T A N)^-1`` by the constrained solve through ``A``'s own
+    factorisation equals a dense solve of ``N^T A N`` (a coupled interface too)."""
+    comp = case_component(case)
+    f = component_factor(comp)
+    itf = craig_bampton.interface(comp)
+    op = craig_bampton.InteriorFactor(f, itf, f.sigma)
+    A = (itf.N.T @ (comp.K - f.sigma * comp.M) @ itf.N).toarray()
+    F = np.random.default_rng(3).standard_normal((A.shape[0], 4))
+    Y = op.solve(F)
+    # backward error: the free component's A is near-singular along its rigid motions
+    # (1/|sigma|), and the interface correction cancels that part: 1e-12 measured, 1e-17 dense
+    backward = np.abs(A @ Y - F).max() / (np.abs(A).max() * np.abs(Y).max())
+    assert backward < 1e-10, backward
+    np.testing.assert_allclose(Y, np.linalg.solve(A, F), rtol=0, atol=1e-9 * np.abs(Y).max())
+
+
+@pytest.mark.parametrize("shared", [False, True], ids=["own-factor", "component-factor"])
+@pytest.mark.parametrize("case", CASES)
+def test_constraint_modes_are_the_static_interface_response(case, shared):
+    """With the interior factorised here, and through the whole component's factorisation (a
+    sweep's: ``InteriorFactor``)."""
+    comp = case_component(case)
+    cb = craig_bampton.cb_vectors(comp, 4, component_factor(comp) if shared else None)
     itf = cb.interface
     assert itf.coupled == (case == "interpolated")
     rows = np.vstack([comp.dof_rows(c.node).toarray() for c in comp.connections.values()])
@@ -220,6 +257,23 @@ def test_cb_needs_no_full_order_and_equals_the_study_model():
                                    atol=1e-9)
     (c0, *_) = study.comparisons["cb"]
     assert c0.rigid_body_modes == 8 and len(c0.kept) == len(study.designs[0].selected)
+
+
+def test_study_cb_through_the_sweeps_factorisations_equals_cb_alone():
+    """A study's Craig-Bampton solves its interiors through the sweep's factorisations of the
+    whole components (``InteriorFactor``, no factorisation of its own): the same model as CB
+    alone, which factorises each interior, to the eigensolves' accuracy."""
+    system = spacecraft(40)
+    study = run_study(system, {"methods": ["cb"], "cb_modes": 5, "responses": False})
+    alone = CraigBampton(system, settings_of(system, {"cb_modes": 5})).reduce([])
+    for name in ("rotor", "stator"):
+        assert study.models["cb"].bases[name]["interior"] == "shared factorisation"
+        assert alone.bases[name]["interior"] == "own factorisation"
+        np.testing.assert_allclose(study.models["cb"].bases[name]["fixed_interface_hz"],
+                                   alone.bases[name]["fixed_interface_hz"], rtol=1e-9)
+    for c in ({"clock": 0.0}, {"clock": 137.0}):
+        np.testing.assert_allclose(alone.at(c).flexible_hz,
+                                   study.models["cb"].at(c).flexible_hz, rtol=1e-9)
 
 
 @pytest.mark.parametrize("value, message", [
