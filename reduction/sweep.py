@@ -35,8 +35,8 @@ group and on the per-stream thread count only, never on the timing: the same as 
 inside ``pinned_threads(1)`` (tested). Under pinned threads (``epa reduce --threads``, a Dask
 worker), with ``EPA_SWEEP_STREAMS=1``, or when the groups in flight would not fit in half the
 available memory (:data:`COLUMNS_IN_FLIGHT`), the groups run one at a time, as before.
-:meth:`Sweep.side_by_side` applies the same rule to the reductions
-(:func:`reduction.study._reduce_and_compare`).
+:meth:`Sweep.side_by_side` applies a rule of the same kind to the reductions
+(:func:`reduction.study.run_studies`), with what a reduction holds.
 
     >>> sweep = Sweep(system, settings_of(system))              # doctest: +SKIP
     >>> fulls = sweep.run(system.design_configurations())       # doctest: +SKIP
@@ -71,6 +71,12 @@ STREAMS = 2  # concurrent groups of a sweep (module text), at most one per core
 # products, the remainder's Krylov basis; measured peak at `medium`, with a margin): streams
 # start only when every group in flight fits in half the memory available
 COLUMNS_IN_FLIGHT = 600
+# dense n-columns a reduction holds at most beside a factorisation of its own (the composite
+# sets and the bases; 89 measured at `medium`, with a margin): reductions run side by side when
+# two of them, each with one factorisation of the largest component (an EP&A attachment
+# flexibility's), fit in REDUCTION_SHARE of the available memory
+REDUCTION_COLUMNS = 200
+REDUCTION_SHARE = 0.9
 GC_FROM_BYTES = 256 * 2**20  # a configuration's K and M from this size: collected at once
 
 
@@ -154,6 +160,7 @@ class Sweep:
         self.parts = None
         self.tried = False
         self.factorisation_s = 0.0
+        self.factor_bytes = None  # the largest component factor's entries x 8, once factorised
         self._attachment: dict = {}
         self._attachment_lock = threading.Lock()
         self._stacked_mass = None
@@ -189,6 +196,9 @@ class Sweep:
             sigma = self.shift if self.shift is not None else eigen.default_shift(asm.K, asm.M)
             self.parts = coupled.component_factors(self.system, sigma)
             self.factorisation_s = time.perf_counter() - t0
+            if self.parts is not None:
+                sizes = [f.nnz_factor for f in self.parts.factors]
+                self.factor_bytes = 8 * max(sizes) if None not in sizes else None
         return None if self.parts is None else self.parts.at(asm)
 
     @property
@@ -290,9 +300,24 @@ class Sweep:
 
     def side_by_side(self, tasks: int) -> int:
         """Concurrent streams for ``tasks`` independent pieces of work on this sweep's model
-        (the reductions of :func:`reduction.study._reduce_and_compare`): as :meth:`stream_count`, each
-        piece holding up to :data:`COLUMNS_IN_FLIGHT` dense columns of the stacked size."""
-        return self._streams(tasks, COLUMNS_IN_FLIGHT)
+        (the reductions of :func:`reduction.study.run_studies`).
+
+        As :meth:`stream_count`, but a reduction holds less than a configuration: up to
+        :data:`REDUCTION_COLUMNS` dense columns of the stacked size and one factorisation of
+        the largest component (its PARDISO working memory 30% above the factor), and the
+        streams need them to fit in :data:`REDUCTION_SHARE` of the available memory. (Under
+        the configurations' rule, 600 columns each in half of it, the 1e6-DOF model's
+        reductions ran one at a time.) Before any factorisation of this sweep's (unknown
+        factor size): the configurations' rule.
+        """
+        if self.factor_bytes is None:
+            return self._streams(tasks, COLUMNS_IN_FLIGHT)
+        k = min(_streams_setting(), cpu_count(), tasks)
+        if k < 2 or threads_pinned():
+            return 1
+        free = _available_bytes()
+        each = self.system.p * REDUCTION_COLUMNS * 8 + 1.3 * self.factor_bytes
+        return k if free is not None and k * each <= REDUCTION_SHARE * free else 1
 
     def stream_count(self, jobs: list) -> int:
         """Concurrent streams for ``jobs`` (groups): :data:`STREAMS` (``EPA_SWEEP_STREAMS`` if

@@ -19,6 +19,7 @@ from models import spacecraft
 
 from fe import ModelError
 from reduction import coupled, distributed
+from reduction import sweep as sweep_module
 from reduction.cli import main
 from reduction.factor import cpu_count, pinned_threads
 from reduction.settings import settings_of
@@ -131,6 +132,35 @@ def test_reductions_side_by_side_give_the_bits_of_one_at_a_time_at_one_thread(cr
             cb = b.components[name]
             assert np.array_equal(ca.K, cb.K) and np.array_equal(ca.M, cb.M), (m, name)
             assert np.array_equal(ca.V, cb.V), (m, name)
+
+
+def test_reductions_side_by_side_when_two_and_their_factorisations_fit(craft, monkeypatch):
+    """The reductions' memory rule: two of them, each with REDUCTION_COLUMNS dense columns and
+    one factorisation of the largest component (the sweep's factor size, 30% working memory),
+    side by side when that fits in REDUCTION_SHARE of the available memory; the
+    configurations' rule (600 columns each in half of it) before any factorisation."""
+    if cpu_count() < 2:
+        pytest.skip("side by side needs two cores")
+    monkeypatch.setenv("EPA_SWEEP_STREAMS", "2")
+    sw = Sweep(craft, settings_of(craft), 4)
+
+    def available(nbytes):
+        monkeypatch.setattr(sweep_module, "_available_bytes", lambda: int(nbytes))
+
+    half = 2 * 2 * craft.p * sweep_module.COLUMNS_IN_FLIGHT * 8  # no factor size known yet
+    for nbytes, k in ((half + 8, 2), (half - 8, 1)):
+        available(nbytes)
+        assert sw.side_by_side(4) == k
+    sw.factor_bytes = 1e9
+    need = 2 * (craft.p * sweep_module.REDUCTION_COLUMNS * 8 + 1.3 * 1e9)
+    for nbytes, k in ((need / sweep_module.REDUCTION_SHARE + 8, 2),
+                      (need / sweep_module.REDUCTION_SHARE - 8, 1)):
+        available(nbytes)
+        assert sw.side_by_side(4) == k
+    available(1e15)
+    with pinned_threads(1):
+        assert sw.side_by_side(4) == 1
+    assert sw.side_by_side(1) == 1
 
 
 @pytest.mark.parametrize("solver", ["lanczos", "warm"])
