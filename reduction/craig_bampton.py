@@ -56,10 +56,11 @@ import scipy.sparse as sp
 from fe import DOF_NAMES, Component, ModelError
 
 from . import eigen, statics
-from .factor import Factor, FactorizationError, factorize
+from .factor import Factor, FactorizationError, factorize, spmm, tall
 from .projection import Basis, orthonormalize
 
 RANK_RTOL = 1e-10  # of the interface rows' largest pivot: smaller ones are dependent rows
+START_TOL = 1e-9  # the started fixed-interface modes' tolerance (a sweep's warm start's)
 
 
 @dataclass
@@ -142,7 +143,9 @@ class CBBasis:
     component's rigid motions ``R`` relative to ``max |R|`` (``None`` for a supported component),
     ``timings_s``: ``interface``, ``eigensolve``, ``constraint_modes``; ``interior``: how the
     interior was solved ("shared factorisation": a factorisation of the whole component's, an
-    :class:`InteriorFactor`; "own factorisation").
+    :class:`InteriorFactor`; "own factorisation"); ``method``: the fixed-interface eigensolve's
+    (:attr:`reduction.eigen.Modes.method`: "subspace" from a sweep's synthesis, "lanczos",
+    "dense"; "none" without fixed-interface modes).
     """
 
     interface: Interface
@@ -152,6 +155,7 @@ class CBBasis:
     rigid_span_error: float | None
     timings_s: dict = field(default_factory=dict)
     interior: str = "own factorisation"
+    method: str = "none"
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -184,19 +188,113 @@ class InteriorFactor(Factor):
         """Nothing to release: the component's factorisation is its owner's (a sweep's)."""
 
 
+def interior_start(itf: Interface, basis, count: int, sigma: float):
+    """``(omega2, Y, M_ii Y)``: the lowest ``count`` Ritz pairs of ``(K, M)`` on the part of a
+    component basis ``V`` that holds the interface, ``{V a : C V a = 0}``, on the interior DOFs.
+
+    ``basis``: ``(V, M V, V^T K V, V^T M V)``, e.g. a sweep's component-mode synthesis
+    (:meth:`reduction.warmstart.ComponentModeStart.component`: free-interface modes and the
+    residual flexibility at the joints, the classical route to fixed-interface modes). With
+    ``Z`` a basis of the null space of ``C V``, ``x = V Z w`` has ``C x = 0``, so ``x = N y``
+    with ``y`` its interior rows and ``M_ii y = N^T M x``; the small pencil is solved
+    shift-inverted, as the sweep's own (:meth:`~reduction.warmstart.ComponentModeStart.ritz`).
+    """
+    V, MV, Kv, Mv = basis
+    Z = sla.null_space(np.asarray(itf.C @ V), rcond=1e-12)
+    Kz, Mz = Z.T @ Kv @ Z, Z.T @ Mv @ Z
+    Kz, Mz = 0.5 * (Kz + Kz.T), 0.5 * (Mz + Mz.T)
+    m = len(Kz)
+    count = min(count, m)
+    theta, W = sla.eigh(Mz, Kz - sigma * Mz, subset_by_index=[m - count, m - 1])
+    theta, W = theta[::-1], W[:, ::-1]
+    W = Z @ (W / np.sqrt(theta))
+    return sigma + 1.0 / theta, tall(V, W)[itf.interior], np.asarray(itf.N.T @ tall(MV, W))
+
+
+START_GUARDS = 16  # start columns beyond the wanted modes (as a sweep's warm start)
+
+
+def with_interface_flexibility(comp: Component, basis, op: InteriorFactor,
+                               levels: int = 3) -> tuple:
+    """``basis`` (:func:`interior_start`) grown by the interface's attachment flexibility
+    ``W = A^-1 C^T`` (``op``'s) and ``levels`` Krylov steps of it, ``(A^-1 M)^j W``, each
+    block ``M``-orthogonalised against what the basis holds before it is normalised (so that
+    its new part is not lost to round-off: the synthesis' own deflated levels,
+    :mod:`reduction.warmstart`); columns the basis holds already are dropped.
+
+    A sweep's synthesis has the flexibility at the DOFs its joints lock; the interface holds
+    all six DOFs of each connection node (a bearing's free spin among them). Without the rest
+    the rotor's fixed-interface Ritz frequencies at `medium` were up to 1e-3 off and the
+    iterations took 7 block solves; with them, 2.
+    """
+    V, MV, Kv, Mv = basis
+    M = comp.M
+    parts, mparts = [V], [MV]
+    Z = op.W
+    for level in range(levels + 1):
+        if level:
+            Z = op.factor.solve(spmm(M, Z))
+        size = np.sqrt(np.abs(np.einsum("ij,ij->j", Z, spmm(M, Z))))
+        for _ in range(2):  # twice is enough (Kahan)
+            for B, MB in zip(parts, mparts, strict=True):
+                Z = Z - tall(B, MB.T @ Z)
+        MZ = spmm(M, Z)
+        new = np.sqrt(np.abs(np.einsum("ij,ij->j", Z, MZ))) > NEW_PART * size
+        if not new.any():
+            break
+        Z, MZ = _m_orthonormal(Z[:, new], MZ[:, new])
+        parts.append(Z)
+        mparts.append(MZ)
+    if len(parts) == 1:
+        return basis
+    Vn, MVn = np.hstack(parts[1:]), np.hstack(mparts[1:])
+    KVn = spmm(comp.K, Vn)
+    Kx = V.T @ KVn
+    Kv2 = np.block([[Kv, Kx], [Kx.T, Vn.T @ KVn]])
+    Mx = MV.T @ Vn
+    Mv2 = np.block([[Mv, Mx], [Mx.T, Vn.T @ MVn]])
+    return np.hstack([V, Vn]), np.hstack([MV, MVn]), 0.5 * (Kv2 + Kv2.T), 0.5 * (Mv2 + Mv2.T)
+
+
+NEW_PART = 1e-6  # a column whose part new to the basis is below this fraction of it: dropped
+
+
+def _m_orthonormal(Z: np.ndarray, MZ: np.ndarray, rtol: float = 1e-10) -> tuple:
+    """``(Z S, M Z S)`` with ``(Z S)^T M (Z S) = I`` (dependent columns dropped)."""
+    G = Z.T @ MZ
+    d = np.sqrt(np.maximum(np.diag(G), 1e-300))
+    w, U = np.linalg.eigh(0.5 * (G + G.T) / np.outer(d, d))
+    keep = w > rtol * w.max()
+    S = (U[:, keep] / np.sqrt(w[keep])) / d[:, None]
+    return tall(Z, S), tall(MZ, S)
+
+
 def fixed_interface_modes(comp: Component, itf: Interface, Kii, Mii, spec,
-                          factor: Factor | None = None) -> eigen.Modes | None:
+                          factor: Factor | None = None, start=None) -> eigen.Modes | None:
     """The lowest modes of ``(K_ii, M_ii)``: ``spec`` of them (at most ``n_i``), or
     ``{"band_hz": [lo, hi]}``: computed (doubling the count) until one lies above ``hi``, every
     one in ``[lo, hi]`` kept. ``None`` when none is asked for (Guyan reduction). ``factor``:
     a factorisation of ``K_ii - sigma M_ii`` with its ``sigma`` (an :class:`InteriorFactor`)
-    to solve with instead of one of its own."""
+    to solve with instead of one of its own. ``start``: a component basis
+    (:func:`interior_start`) whose Ritz vectors start block shift-invert iterations through
+    ``factor`` (:func:`reduction.eigen.modes` ``method="subspace"``: one block solve when
+    they are converged, block Lanczos if they do not converge); with a band, its Ritz
+    frequencies (upper bounds) set the first count."""
     ni = Kii.shape[0]
     band = spec["band_hz"] if isinstance(spec, dict) else None
     count = min(ni, 20) if band is not None else min(int(spec), ni)
     if count == 0:
         return None
-    md = _modes(comp, itf, Kii, Mii, count, None, factor)
+    kw = {}
+    if start is not None and isinstance(factor, InteriorFactor):
+        start = with_interface_flexibility(comp, start, factor)
+        w, Y, MY = interior_start(itf, start, min(ni, 4 * count + START_GUARDS), factor.sigma)
+        if band is not None:  # the Ritz values in the band and one above it (upper bounds)
+            count = min(int(np.sum(w <= (2 * np.pi * band[1]) ** 2)) + 1, ni)
+        b = min(count + START_GUARDS, Y.shape[1])
+        if b > count:  # (the iterations need a guard column at least)
+            kw = {"start": Y[:, :b], "start_m": MY[:, :b], "tol": START_TOL}
+    md = _modes(comp, itf, Kii, Mii, count, None, factor, **kw)
     while band is not None and md.frequencies_hz[-1] <= band[1] and count < ni:
         count = min(2 * count, ni)
         md = _modes(comp, itf, Kii, Mii, count, md)
@@ -208,8 +306,8 @@ def fixed_interface_modes(comp: Component, itf: Interface, Kii, Mii, spec,
     return md
 
 
-def _modes(comp, itf, Kii, Mii, count, previous, factor=None) -> eigen.Modes:
-    kw = {"factor": factor, "sigma": factor.sigma} if factor is not None else {}
+def _modes(comp, itf, Kii, Mii, count, previous, factor=None, **start) -> eigen.Modes:
+    kw = {"factor": factor, "sigma": factor.sigma, **start} if factor is not None else {}
     if previous is not None and previous.factor is not None:
         kw = {"factor": previous.factor, "sigma": previous.sigma}
     try:
@@ -235,12 +333,13 @@ def interior_solve(Kii, Mii, md: eigen.Modes | None, F: np.ndarray, where: str) 
     return X + f.solve(F - Kii @ X)
 
 
-def cb_vectors(comp: Component, spec, factor: Factor | None = None) -> CBBasis:
+def cb_vectors(comp: Component, spec, factor: Factor | None = None, start=None) -> CBBasis:
     """Constraint modes and fixed-interface modes of a flexible component (module text).
 
     ``factor``: a factorisation of the component's ``K - sigma M`` (``sigma < 0``, its
     ``sigma`` attribute) to solve the interior through (:class:`InteriorFactor`), e.g. a
-    sweep's; else the interior is factorised here."""
+    sweep's; else the interior is factorised here. ``start``: with ``factor``, a component
+    basis to start the fixed-interface modes from (:func:`fixed_interface_modes`)."""
     t = {}
     t0 = time.perf_counter()
     itf = interface(comp)
@@ -250,7 +349,9 @@ def cb_vectors(comp: Component, spec, factor: Factor | None = None) -> CBBasis:
         interior = InteriorFactor(factor, itf, factor.sigma)
     t["interface"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    md = fixed_interface_modes(comp, itf, Kii, Mii, spec, interior) if Kii.shape[0] else None
+    md = fixed_interface_modes(comp, itf, Kii, Mii, spec, interior,
+                               start if interior is not None else None) \
+        if Kii.shape[0] else None
     t["eigensolve"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     KE = comp.K @ itf.E
@@ -266,7 +367,8 @@ def cb_vectors(comp: Component, spec, factor: Factor | None = None) -> CBBasis:
     else:
         Phi, omega2 = np.zeros((comp.n, 0)), np.zeros(0)
     return CBBasis(itf, Psi, Phi, omega2, _rigid_span_error(comp, itf, Psi), t,
-                   "shared factorisation" if interior is not None else "own factorisation")
+                   "shared factorisation" if interior is not None else "own factorisation",
+                   md.method if md is not None else "none")
 
 
 def _rigid_span_error(comp: Component, itf: Interface, Psi: np.ndarray) -> float | None:
@@ -277,14 +379,16 @@ def _rigid_span_error(comp: Component, itf: Interface, Psi: np.ndarray) -> float
     return float(np.abs(R - Psi @ (itf.C @ R)).max() / max(np.abs(R).max(), 1e-300))
 
 
-def cb_bases(system, spec, rtol: float = 1e-8,
-             factors=None) -> tuple[dict[str, Basis], dict[str, CBBasis]]:
+def cb_bases(system, spec, rtol: float = 1e-8, factors=None,
+             starts=None) -> tuple[dict[str, Basis], dict[str, CBBasis]]:
     """Craig-Bampton bases of every component: ``[Psi, N Phi_ik]`` M-orthonormalised.
 
     Rigid components (and components of at most six DOFs) keep their whole space, as in
     :func:`reduction.projection.pa_bases`. ``factors(name)``: a factorisation of that
     component's ``K - sigma M`` with its ``sigma``, or ``None`` (:func:`cb_vectors`; e.g.
-    :meth:`reduction.sweep.Sweep.component_factor`). Returns the bases and, for the flexible
+    :meth:`reduction.sweep.Sweep.component_factor`); ``starts(name)``: a basis of that
+    component to start its fixed-interface modes from, or ``None`` (e.g.
+    :meth:`reduction.sweep.Sweep.component_start`). Returns the bases and, for the flexible
     components, the :class:`CBBasis` they came from (frequencies, rigid-span check, timings).
     """
     bases, parts = {}, {}
@@ -293,7 +397,8 @@ def cb_bases(system, spec, rtol: float = 1e-8,
             bases[name] = Basis(name, np.linalg.inv(np.linalg.cholesky(comp.M.toarray())).T,
                                 comp.n, 0, {"full": comp.n})
             continue
-        cb = cb_vectors(comp, spec, factors(name) if factors is not None else None)
+        cb = cb_vectors(comp, spec, factors(name) if factors is not None else None,
+                        starts(name) if starts is not None else None)
         V, dropped = orthonormalize(np.hstack([cb.Psi, cb.Phi]), comp.M, rtol, name)
         bases[name] = Basis(name, V, cb.Psi.shape[1] + cb.Phi.shape[1], dropped,
                             {"constraint": cb.Psi.shape[1], "fixed_interface": cb.Phi.shape[1]})

@@ -122,10 +122,12 @@ class CraigBampton(Reductor):
 
     def bases(self, fulls=(), projection_fo=None):
         # the sweep's component factorisations, where it still holds them: no factorisation
-        # of CB's own (craig_bampton.InteriorFactor)
+        # of CB's own (craig_bampton.InteriorFactor); its warm start's component bases start
+        # the fixed-interface modes
         factors = getattr(self.sweep, "component_factor", None)
+        starts = getattr(self.sweep, "component_start", None)
         bases, self.cb_ = craig_bampton.cb_bases(self.system, self.settings.cb_spec,
-                                                 self.settings.svd_rtol, factors)
+                                                 self.settings.svd_rtol, factors, starts)
         return bases
 
     def reduce(self, fulls=(), projection_fo=None) -> ReducedModel:
@@ -135,6 +137,7 @@ class CraigBampton(Reductor):
             model.bases[n]["rigid_span_error"] = cb.rigid_span_error
             model.bases[n]["timings_s"] = cb.timings_s
             model.bases[n]["interior"] = cb.interior
+            model.bases[n]["fixed_interface_method"] = cb.method
         return model
 
 

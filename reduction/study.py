@@ -15,6 +15,7 @@ are :mod:`reduction.report`'s.
 from __future__ import annotations
 
 import hashlib
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -111,7 +112,8 @@ def run_studies(system: System, variants: list[dict | None], progress=None,
     settings = [settings_of(system, o) for o in variants]
     _check_shared(system, settings)
     t0 = time.perf_counter()
-    # Craig-Bampton solves its interiors through the sweep's component factorisations
+    # Craig-Bampton solves its interiors through the sweep's component factorisations, and
+    # starts its fixed-interface modes from the sweep's warm start
     cb = any("cb" in s.methods for s in settings)
     designs, evaluates, sweep = full_order_sweep(system, settings[0], progress,
                                                  sweep_factory=sweep_factory, keep_factors=cb)
@@ -152,8 +154,8 @@ def configurations_of(system: System) -> tuple[list[dict], list[dict]]:
 
 def full_order_sweep(system: System, s: Settings, progress=None, shift=None,
                      sweep_factory=None, keep_factors: bool = False):
-    """``(design FullOrders, evaluate FullOrders, Sweep)``; the sweep's factorisations freed
-    (``keep_factors``: kept, for the reductions; the caller frees them)."""
+    """``(design FullOrders, evaluate FullOrders, Sweep)``; the sweep's factorisations and warm
+    start freed (``keep_factors``: kept, for Craig-Bampton; the caller frees them)."""
     designs, evals = configurations_of(system)
     make = sweep_factory or Sweep
     sweep = make(system, s, len(designs) + len(evals), shift=shift)
@@ -166,9 +168,7 @@ def full_order_sweep(system: System, s: Settings, progress=None, shift=None,
         kept = keep_factors and hasattr(sweep, "free_start")
         return d, e, sweep
     finally:
-        if kept:
-            sweep.free_start()
-        else:
+        if not kept:
             sweep.free()
 
 
@@ -192,12 +192,20 @@ def _reduce_and_compare(system, settings: list[Settings], full, timings, t0,
     """
     designs, evaluates, sweep = full
     fulls = designs + evaluates
+    # the sweep's factorisations and warm start serve Craig-Bampton only: freed after the last
+    cb_left = [sum("cb" in s.methods for s in settings)]
+    lock = threading.Lock()
 
     def task(k, method):
         s = settings[k]
         t1 = time.perf_counter()
         model = REDUCTORS[method](system, s, sweep, provenance(system, s, designs)).reduce(
             designs, projection_configuration(system, s, designs))
+        if method == "cb":
+            with lock:
+                cb_left[0] -= 1
+                if not cb_left[0] and hasattr(sweep, "free"):
+                    sweep.free()
         t2 = time.perf_counter()
         if progress:
             progress(f"{method}: component sizes "

@@ -255,8 +255,17 @@ class Sweep:
         f.sigma = self.parts.sigma
         return f
 
+    def component_start(self, name: str):
+        """The warm start's basis of component ``name``
+        (:meth:`reduction.warmstart.ComponentModeStart.component`) while the sweep holds it
+        (:func:`reduction.study.run_studies` keeps it for Craig-Bampton's fixed-interface
+        modes), else ``None``."""
+        if self.start is None or self.parts is None or not self.parts.factors:
+            return None
+        return self.start.component(name)
+
     def free_start(self) -> None:
-        """Drop the warm start (the reductions do not use it), keeping the factorisations."""
+        """Drop the warm start, keeping the factorisations."""
         self.start = None
 
     def free(self) -> None:

@@ -94,8 +94,11 @@ class ComponentModeStart:
         self.bases = list(bases)
         self.mass_bases = list(mass_bases)  # M_c V_c: the start's M X at any angle (lift)
         self.info = {name: i for (name, _), i in zip(comps, info, strict=True)}
-        self.Kr = sla.block_diag(*[0.5 * (k + k.T) for k in Kr])
-        self.Mr = sla.block_diag(*[0.5 * (m + m.T) for m in Mr])
+        # each component's V_c^T K_c V_c, V_c^T M_c V_c (component); the pencil's blocks
+        self.Kc = [0.5 * (k + k.T) for k in Kr]
+        self.Mc = [0.5 * (m + m.T) for m in Mr]
+        self.Kr = sla.block_diag(*self.Kc)
+        self.Mr = sla.block_diag(*self.Mc)
         self.build_s = time.perf_counter() - t0
 
     def _modes(self, comp, factor, sigma: float, max_modes: int):
@@ -111,6 +114,12 @@ class ComponentModeStart:
             if top >= self.cutoff_hz or count >= min(max_modes, comp.n - 1):
                 return md.Phi, top
             count = min(2 * count, max_modes, comp.n - 1)
+
+    def component(self, name: str) -> tuple:
+        """``(V_c, M_c V_c, V_c^T K_c V_c, V_c^T M_c V_c)`` of component ``name``: its basis,
+        e.g. for a start of its fixed-interface modes (Craig-Bampton's)."""
+        c = list(self.system.components).index(name)
+        return self.bases[c], self.mass_bases[c], self.Kc[c], self.Mc[c]
 
     @property
     def size(self) -> int:

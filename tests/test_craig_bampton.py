@@ -259,16 +259,24 @@ def test_cb_needs_no_full_order_and_equals_the_study_model():
     assert c0.rigid_body_modes == 8 and len(c0.kept) == len(study.designs[0].selected)
 
 
-def test_study_cb_through_the_sweeps_factorisations_equals_cb_alone():
+@pytest.mark.parametrize("solver, cb_modes", [("lanczos", 5), ("warm", 5),
+                                               ("warm", {"band_hz": [0.0, 40.0]})])
+def test_study_cb_through_the_sweeps_factorisations_equals_cb_alone(solver, cb_modes):
     """A study's Craig-Bampton solves its interiors through the sweep's factorisations of the
-    whole components (``InteriorFactor``, no factorisation of its own): the same model as CB
-    alone, which factorises each interior, to the eigensolves' accuracy."""
+    whole components (``InteriorFactor``, no factorisation of its own) and, with a warm-started
+    sweep, starts its fixed-interface modes from the sweep's synthesis (grown by the
+    interface's flexibility): the same model as CB alone, which factorises each interior and
+    runs block Lanczos, to the eigensolves' accuracy."""
     system = spacecraft(40)
-    study = run_study(system, {"methods": ["cb"], "cb_modes": 5, "responses": False})
-    alone = CraigBampton(system, settings_of(system, {"cb_modes": 5})).reduce([])
+    study = run_study(system, {"methods": ["cb"], "cb_modes": cb_modes, "responses": False,
+                               "eigensolver": solver})
+    alone = CraigBampton(system, settings_of(system, {"cb_modes": cb_modes})).reduce([])
     for name in ("rotor", "stator"):
         assert study.models["cb"].bases[name]["interior"] == "shared factorisation"
         assert alone.bases[name]["interior"] == "own factorisation"
+        assert alone.bases[name]["fixed_interface_method"] == "lanczos"
+        assert study.models["cb"].bases[name]["fixed_interface_method"] == \
+            ("subspace" if solver == "warm" else "lanczos")
         np.testing.assert_allclose(study.models["cb"].bases[name]["fixed_interface_hz"],
                                    alone.bases[name]["fixed_interface_hz"], rtol=1e-9)
     for c in ({"clock": 0.0}, {"clock": 137.0}):
