@@ -243,6 +243,12 @@ def _sweeps(args, recipe):
 
     if args.threads is not None and args.threads < 1:
         raise ModelError(f"--threads must be >= 1, got {args.threads}")
+    if args.threads is not None and args.scheduler is None and args.threads > cpu_count():
+        # more threads than cores here only oversubscribe them (a remote scheduler's workers
+        # run on their own machines: not checked)
+        print(f"epa: warning: --threads {args.threads}: this machine has {cpu_count()} "
+              f"core(s); using {cpu_count()}", file=sys.stderr)
+        args.threads = cpu_count()
     if args.workers is None and args.scheduler is None:
         with pinned_threads(args.threads):
             yield None
@@ -617,7 +623,12 @@ def _system_modes(args) -> dict:
         raise ModelError(f"{system.source}: at {at}: the eigensolver did not reach its accuracy: "
                          f"{e}") from None
     listed = len(r["frequencies_hz"])
-    if listed < count:
+    if listed < count and r["dofs_with_mass"] < min(count, r["dofs"]):
+        notes.append(f"--count {count} is more than the {r['dofs_with_mass']} DOFs that carry "
+                     f"mass: the system has {r['dofs_with_mass']} finite-frequency modes (its "
+                     f"{r['dofs'] - r['dofs_with_mass']} massless DOFs are static), "
+                     f"{listed} listed")
+    elif listed < count:
         notes.append(f"--count {count}: the system has {r['dofs']} DOFs, {listed} modes are "
                      "listed")
     return {"model": str(args.model), "kind": "system", "name": system.name, **r,

@@ -33,6 +33,7 @@ import re
 import tempfile
 import zipfile
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -42,7 +43,6 @@ from .damping import parse as parse_damping
 from .jsonsafe import json_ready
 from .model import (
     ComponentInfo,
-    NamedStateSpace,
     ReducedModel,
     ReducedSystem,
     Topology,
@@ -50,6 +50,9 @@ from .model import (
 )
 from .reassembly import ReducedComponent, dof_label
 from .system import Joint, Signal, Term
+
+if TYPE_CHECKING:
+    from .statespace import NamedStateSpace
 
 FORMAT, FORMAT_VERSION = "epa-reduced-model", 1
 

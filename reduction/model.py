@@ -20,10 +20,10 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.signal as sig
 
 from fe import ModelError
 
@@ -32,6 +32,9 @@ from .damping import Damping
 from .reassembly import Reassembled, ReducedComponent, _ReducedRows, reassemble
 from .settings import complete_configuration
 from .system import Joint, Signal, configurations, constraint_matrix, joint_angles
+
+if TYPE_CHECKING:  # (imported where a state space is made: scipy.signal is slow to import)
+    from .statespace import NamedStateSpace
 
 OUTPUT_KINDS = ("displacement", "velocity", "acceleration")
 
@@ -319,6 +322,8 @@ class ReducedSystem:
                       "acceleration": np.r_[-h * w, -h * c]}[kind])
             D.append(h @ Bq if kind == "acceleration" else np.zeros(len(cols)))
             names.append(self.output_names[i] + ("" if kind == "displacement" else f"_{kind}"))
+        from .statespace import NamedStateSpace  # (scipy.signal: 0.9 s to import, here only)
+
         return NamedStateSpace(A, B, np.array(C).reshape(len(rows), 2 * k),
                                np.array(D).reshape(len(rows), len(cols)),
                                input_names=[self.input_names[j] for j in cols],
@@ -378,62 +383,6 @@ def _output_rows(outputs, names) -> list[tuple[int, str]]:
             for o in outputs]
 
 
-_Continuous = type(sig.StateSpace(np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)),
-                                  np.zeros((1, 1))))
-
-
-class NamedStateSpace(_Continuous):
-    """A ``scipy.signal.StateSpace`` (continuous) with signal names, configuration and damping.
-
-    :meth:`freqresp` and :meth:`bode` evaluate ``C (j w I - A)^-1 B + D`` directly, MIMO too
-    (scipy's own go through transfer-function polynomials, which lose accuracy on a model with
-    a hundred states and do not take several inputs).
-    """
-
-    def __init__(self, A, B, C, D, *, input_names, output_names, config=None, damping=None,
-                 omega=None, method=""):
-        super().__init__(A, B, C, D)
-        self.input_names, self.output_names = list(input_names), list(output_names)
-        self.config, self.damping, self.method = dict(config or {}), damping, method
-        self.omega = omega
-
-    def response(self, w) -> np.ndarray:
-        """``H(j w)`` (nw, m, a) at ``w`` rad/s, by one complex solve per frequency."""
-        w = np.atleast_1d(np.asarray(w, float))
-        n = self.A.shape[0]
-        Ajw = 1j * w[:, None, None] * np.eye(n)[None] - self.A[None]
-        X = np.linalg.solve(Ajw, np.broadcast_to(self.B, (len(w), *self.B.shape)))
-        return np.einsum("mn,fna->fma", self.C, X) + self.D[None]
-
-    def freqresp(self, w=None, n=10000):
-        """``(w, H)``: ``H`` (nw,) for one input and output, else (nw, m, a)."""
-        if w is None:
-            f = self.omega[self.omega > 0] if self.omega is not None else np.array([1.0])
-            lo, hi = (f.min() / 10, f.max() * 10) if len(f) else (0.1, 10.0)
-            w = np.geomspace(lo, hi, min(n, 1000))
-        H = self.response(w)
-        return np.asarray(w, float), H[:, 0, 0] if H.shape[1:] == (1, 1) else H
-
-    def bode(self, w=None, n=100):
-        """``(w, magnitude dB, phase deg)``, shapes as :meth:`freqresp`."""
-        w, H = self.freqresp(w, n)
-        return w, 20 * np.log10(np.abs(H)), np.degrees(np.unwrap(np.angle(H), axis=0))
-
-    def to_control(self):
-        """A python-control ``StateSpace`` with the input and output names (needs the
-        ``control`` extra: ``pip install 'epa-reduction[control]'``)."""
-        try:
-            import control
-        except ImportError:  # pragma: no cover - the extra is installed in the tests
-            raise ModelError("to_control() needs python-control: pip install "
-                             "'epa-reduction[control]'") from None
-        tag = ",".join(f"{k}={v:g}" for k, v in self.config.items())
-        return control.ss(self.A, self.B, self.C, self.D, inputs=self.input_names,
-                          outputs=self.output_names,
-                          name=f"{self.method}@{tag}" if tag else self.method or None)
-
-
-# -- rigid-body modes of a reduced system -----------------------------------------------------
 def exact_rigid_modes(topology, components: dict, mats: Reassembled) -> np.ndarray | None:
     """Exact rigid-body modes of a reduced system: the components' rigid motions it allows.
 
@@ -469,6 +418,7 @@ def file_hashes(paths) -> dict[str, str]:
     return out
 
 
+# -- rigid-body modes of a reduced system -----------------------------------------------------
 def rigid_threshold(w, rigid_ref: float | None) -> float:
     """Largest ``omega^2`` counted as a rigid-body mode of a reduced model, when its exact rigid
     modes are not at hand.
@@ -483,3 +433,12 @@ def rigid_threshold(w, rigid_ref: float | None) -> float:
     w = np.asarray(w, float)
     floor = 10 * len(w) * np.finfo(float).eps * float(np.abs(w).max()) if len(w) else 0.0
     return max(1e-6 * rigid_ref, floor) if rigid_ref else floor
+
+
+def __getattr__(name: str):
+    """``NamedStateSpace`` from :mod:`reduction.statespace`, imported when first asked for."""
+    if name == "NamedStateSpace":
+        from .statespace import NamedStateSpace
+
+        return NamedStateSpace
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -293,14 +293,17 @@ def system_modes(system: System, config: dict | None, count: int) -> dict:
     asm = assemble(system, config)
     exact = rigid_modes(system, asm)
     nr = asm.expected_rigid
+    # a pencil whose M has rank r has r finite frequencies: no more are asked for (the
+    # massless DOFs are static; more modes were garbage near 1e9 Hz)
+    massive = int(np.count_nonzero(abs(asm.M).sum(axis=1)))
     # the exact rigid-body (and mechanism) modes locked out of the solve, as a sweep does
-    md = eigen.modes(asm.K, asm.M, min(count, asm.n - 1), expected_rigid=nr,
+    md = eigen.modes(asm.K, asm.M, min(count, asm.n - 1, massive or asm.n), expected_rigid=nr,
                      deflate=lockable_rigid_modes(exact, nr))
     G = asm.G.toarray()
     Phi_r = exact if exact is not None and exact.shape[1] == md.n_rigid else md.Phi[:, : md.n_rigid]
     gain = statics.pseudo_static_gain(asm.K, asm.M, G, asm.H, Phi_r)
     return {"system": system.name, "at": config, "dofs": int(asm.n),
-            "rigid_body_modes": int(md.n_rigid),
+            "dofs_with_mass": massive, "rigid_body_modes": int(md.n_rigid),
             "expected_rigid_body_modes": asm.expected_rigid,
             "frequencies_hz": [float(f) for f in md.frequencies_hz],
             "pseudo_static_gain": gain_dict(system, gain),

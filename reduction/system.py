@@ -354,8 +354,28 @@ def _check_configurations(system: System) -> None:
             raise ModelError(f"{system.source}: {table}: no values for the articulation "
                              f"parameter(s) {missing}: every parameter ({', '.join(params)}) "
                              "needs its list (a missing one is never taken as 0)")
-    system.design_configurations()
-    system.evaluate_configurations()
+    for table, configs in (("[configurations]", system.design_configurations()),
+                           ("[configurations] evaluate", system.evaluate_configurations())):
+        _check_distinct(configs, f"{system.source}: {table}")
+
+
+def _check_distinct(configs: list[dict], where: str) -> None:
+    """No configuration twice (the joints turn by the angles modulo 360 degrees): a design one
+    listed twice was solved and projected twice, every result in the reports twice."""
+    seen = {}
+    for c in configs:
+        key = tuple((k, round(float(np.fmod(v, 360.0)) % 360.0, 9) % 360.0)
+                    for k, v in sorted(c.items()))
+        if key in seen and seen[key] == c:
+            raise ModelError(f"{where}: the configuration {_describe(c)} is listed twice")
+        if key in seen:
+            raise ModelError(f"{where}: {_describe(seen[key])} and {_describe(c)} are the same "
+                             "configuration (the joints turn by the angles modulo 360 degrees)")
+        seen[key] = c
+
+
+def _describe(config: dict) -> str:
+    return ", ".join(f"{k} = {v:g}" for k, v in config.items()) or "(none)"
 
 
 @dataclass

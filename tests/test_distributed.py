@@ -221,6 +221,29 @@ def test_epa_reduce_with_workers_writes_the_serial_results(paper_model, tmp_path
         assert a["full"] == b["full"]  # every full-order number, to the last bit
 
 
+def test_epa_reduce_threads_beyond_the_cores_are_the_cores_with_a_warning(paper_model,
+                                                                         tmp_path, capsys,
+                                                                         monkeypatch):
+    """More threads than cores only oversubscribe them: the cores' count, and a warning."""
+    from reduction import factor
+
+    seen, original = [], factor.pinned_threads
+
+    def recorded(n):
+        seen.append(n)
+        return original(n)
+
+    monkeypatch.setattr(factor, "pinned_threads", recorded)
+    out = tmp_path / "o"
+    assert main(["reduce", str(paper_model), "--out", str(out), "--no-plots", "--methods",
+                 "pa", "--threads", "100000"]) == 0
+    err = capsys.readouterr().err
+    assert f"--threads 100000: this machine has {cpu_count()} core(s); using {cpu_count()}" \
+        in err
+    assert seen and seen[0] == cpu_count()
+    assert (out / "summary.json").exists()
+
+
 def test_epa_reduce_workers_without_dask_is_an_input_error(paper_model, tmp_path, monkeypatch,
                                                           capsys):
     monkeypatch.setitem(sys.modules, "distributed", None)

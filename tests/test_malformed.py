@@ -586,3 +586,17 @@ def test_a_toml_file_with_a_byte_order_mark_reads_and_utf16_says_what_it_is(tmp_
     link1.write_text(link1.read_text(encoding="utf-8-sig"), encoding="utf-16")
     assert_bad_input(run(capsys, "modes", system), link1,
                      r"the file is UTF-16 text: TOML is UTF-8")
+
+
+@pytest.mark.parametrize("grid, shoulder, elbow, item", [
+    (True, (0.0, 90.0, 0.0), (0.0, 90.0), r"\[configurations\]: the configuration "
+     r"shoulder = 0, elbow = 0 is listed twice"),
+    (False, (0.0, 90.0, 360.0), (30.0, 0.0, 30.0), r"\[configurations\]: shoulder = 0, "
+     r"elbow = 30 and shoulder = 360, elbow = 30 are the same configuration"),
+], ids=["twice", "modulo-360"])
+def test_a_design_configuration_listed_twice_is_an_error(tmp_path, capsys, grid, shoulder,
+                                                         elbow, item):
+    """It was solved and projected twice, every result of it in the reports twice."""
+    system = write_arm(tmp_path / "model", grid=grid, shoulder=shoulder, elbow=elbow)
+    assert_bad_input(run(capsys, "reduce", system, "--out", tmp_path / "out"), system, item)
+    assert not (tmp_path / "out").exists()

@@ -285,6 +285,17 @@ def test_more_modes_than_dofs_with_mass_are_clamped_with_a_warning(tmp_path, cap
         K[np.ix_(o, o)], K[np.ix_(o, massive)])
     w = eigh(Kc, M[np.ix_(massive, massive)], eigvals_only=True)
     np.testing.assert_allclose(f, np.sqrt(np.clip(w, 0, None)) / (2 * np.pi), rtol=1e-8)
+    # the same through a system file of that one component
+    system = tmp_path / "system.toml"
+    system.write_text('name = "plate"\ncomponents = { plate = "p.bdf" }\n')
+    code = main(["modes", str(system), "--count", "8", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    r = json.loads(out)
+    assert r["dofs_with_mass"] == 6 and len(r["frequencies_hz"]) == 6
+    assert "--count 8 is more than the 6 DOFs that carry mass" in err
+    assert "residual" not in err
+    np.testing.assert_allclose(r["frequencies_hz"], f, rtol=1e-8)
 
 
 def test_a_deck_whose_every_dof_is_fixed_is_an_error_saying_so(tmp_path, capsys):
