@@ -15,11 +15,13 @@ import numpy as np
 import pytest
 import scipy.io
 import scipy.linalg as sla
+import scipy.signal
 from arm import write_arm
 
 import fe
 from reduction import open_reduced, read_system
 from reduction.cli import main
+from reduction.model import NamedStateSpace  # (resolved lazily: reduction.statespace)
 from reduction.system import assemble
 
 UNSEEN = {"shoulder": 30.0, "elbow": 60.0}
@@ -121,6 +123,7 @@ def test_state_space_outputs_displacement_velocity_acceleration(arm):
     H = rs.frf(f)
     for kind, factor in (("displacement", 1.0), ("velocity", jw), ("acceleration", jw**2)):
         ss = rs.state_space(outputs=kind)
+        assert isinstance(ss, scipy.signal.StateSpace) and isinstance(ss, NamedStateSpace)
         _, Hs = ss.freqresp(2 * np.pi * f)
         np.testing.assert_allclose(Hs, H * np.reshape(factor, (-1, 1, 1)), rtol=1e-8,
                                    atol=1e-12 * np.abs(H * np.reshape(factor, (-1, 1, 1))).max())
