@@ -225,7 +225,7 @@ def with_interface_flexibility(comp: Component, basis, op: InteriorFactor,
     A sweep's synthesis has the flexibility at the DOFs its joints lock; the interface holds
     all six DOFs of each connection node (a bearing's free spin among them). Without the rest
     the rotor's fixed-interface Ritz frequencies at `medium` were up to 1e-3 off and the
-    iterations took 7 block solves; with them, 2.
+    iterations took 7 block solves; with them within 1e-10, and 3 block solves (the stator 2).
     """
     V, MV, Kv, Mv = basis
     M = comp.M
