@@ -105,6 +105,11 @@ def check_component(component: Component, modes=None) -> dict:
                             f" expected: free-free it has {6 * parts} rigid-body modes, not "
                             f"{6 * component.bodies} (nodes not merged at an interface, or cells "
                             "given no properties?)")
+        elif parts < component.bodies:
+            warnings.append(f"bodies = {component.bodies}, but the model is {parts} part(s) "
+                            f"connected to each other: free-free it has {6 * parts} rigid-body "
+                            f"modes, not {6 * component.bodies} (bodies counts the parts that "
+                            "move apart)")
     out = {
         "dofs": int(component.n), "mass": float(mp["mass"]),
         "center_of_mass": [float(x) for x in mp["center"]],

@@ -307,6 +307,21 @@ def test_rigid_body_count_mismatch_in_a_system_names_both_counts(base, tmp_path,
                      r"joint DOFs = 6 x 4 - 10\)")
 
 
+@pytest.mark.parametrize("bodies", [2, 100])
+def test_more_bodies_than_parts_on_a_component_is_a_warning_with_both_counts(base, tmp_path,
+                                                                             capsys, bodies):
+    """``bodies = 100`` on a one-part stator said nothing for the component (the system is an
+    error, above): a warning with the rigid-body counts of both."""
+    d = edited(base, tmp_path, "stator.toml", 'name = "stator"',
+               f'name = "stator"\nbodies = {bodies}')
+    code, out, err = run(capsys, "modes", d / "stator.toml", "--count", 8, "--json")
+    assert code == 0, err
+    r = json.loads(out)
+    assert r["parts"] == 1 and r["bodies"] == bodies and r["rigid_body_modes"] == 6
+    assert f"bodies = {bodies}, but the model is 1 part(s) connected to each other: free-free " \
+           f"it has 6 rigid-body modes, not {6 * bodies}" in err
+
+
 @pytest.mark.parametrize("count", [1, 6, 20])
 def test_rigid_component_gives_its_six_rigid_body_modes(base, capsys, count):
     code, out, err = run(capsys, "modes", base / "platform.toml", "--count", count, "--json")
