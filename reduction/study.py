@@ -100,9 +100,9 @@ def run_studies(system: System, variants: list[dict | None], progress=None,
 
     The variants may differ in :data:`REDUCTION_ONLY` settings (the methods, the projection,
     ...) only; every other setting shapes the full-order results they share. Every
-    (variant, method) reduction is one task and every comparison another, run on the sweep's
-    streams side by side (:func:`_side_by_side`), so that a short study's reductions fill the
-    core a long one's (Craig-Bampton's) leaves idle. Each model and comparison has the bits
+    (variant, method) is one task, its reduction and then its comparisons, run on the sweep's
+    streams side by side (:func:`_reduce_and_compare`), so that a short study's reductions fill
+    the core a long one's (Craig-Bampton's) leaves idle. Each model and comparison has the bits
     it has from :func:`run_study` alone (one thread per task, whatever the timing).
 
     ``timings_s``: the first study's ``full_order`` is the sweep's wall time (the others
