@@ -203,19 +203,9 @@ FREQUENCY_LIMITS_HZ = (1e-3, 1e12)
 this range is implausible for a structure in consistent units: a warning."""
 
 
-def check_scale(K, M) -> list[str]:
-    """Cheap plausibility of the pencil's magnitudes, before any factorisation.
-
-    Raises :class:`ScaleError` when ``K`` or ``M`` has a NaN or an infinite entry, or when the
-    largest entry of either lies outside :data:`SCALE_LIMITS` (``E = 1e-300`` gives a stiffness of
-    1e-300: every norm and Rayleigh quotient then underflows and each mode would come out
-    "rigid", without a word). Returns warnings (also issued as :class:`ScaleWarning`) when the
-    highest-frequency estimate ``f_max = sqrt(2 max_i K_ii / M_ii) / 2 pi`` lies outside
-    :data:`FREQUENCY_LIMITS_HZ`: no element of a real structure in consistent units vibrates
-    slower than 1 mHz or faster than 1 THz (wrong units, E, thickness, areas or densities).
-    ``K = 0`` (a rigid component) passes.
-    """
-    out = []
+def check_entries(K, M) -> None:
+    """:func:`check_scale`'s hard part: :class:`ScaleError` when ``K`` or ``M`` has a NaN or an
+    infinite entry, or its largest entry outside :data:`SCALE_LIMITS` (``K = 0`` passes)."""
     for name, A in (("stiffness K", K), ("mass M", M)):
         data = np.asarray(A.data if sp.issparse(A) else A, dtype=float)
         if data.size and not np.all(np.isfinite(data)):
@@ -230,6 +220,22 @@ def check_scale(K, M) -> list[str]:
                 f"the {name}'s largest entry is {top:.3g}, outside [{lo:g}, {hi:g}]: its squares "
                 "under- or overflow in floating point and the eigenproblem is meaningless (an "
                 "absurd Young's modulus, thickness, area or density, or wrong units?)")
+
+
+def check_scale(K, M) -> list[str]:
+    """Cheap plausibility of the pencil's magnitudes, before any factorisation.
+
+    Raises :class:`ScaleError` when ``K`` or ``M`` has a NaN or an infinite entry, or when the
+    largest entry of either lies outside :data:`SCALE_LIMITS` (``E = 1e-300`` gives a stiffness of
+    1e-300: every norm and Rayleigh quotient then underflows and each mode would come out
+    "rigid", without a word). Returns warnings (also issued as :class:`ScaleWarning`) when the
+    highest-frequency estimate ``f_max = sqrt(2 max_i K_ii / M_ii) / 2 pi`` lies outside
+    :data:`FREQUENCY_LIMITS_HZ`: no element of a real structure in consistent units vibrates
+    slower than 1 mHz or faster than 1 THz (wrong units, E, thickness, areas or densities).
+    ``K = 0`` (a rigid component) passes.
+    """
+    out = []
+    check_entries(K, M)
     if not (sp.issparse(K) and sp.issparse(M)):
         return out
     out += _check_dof_scale(K, M)

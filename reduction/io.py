@@ -71,6 +71,8 @@ def read_system(path) -> System:
     """Read a system TOML file and the component files it names."""
     from fe.io import read_component, read_toml
 
+    from .eigen import ScaleError, check_entries
+
     path = Path(path)
     src = str(path)
     spec = read_toml(path, "system file")
@@ -86,6 +88,10 @@ def read_system(path) -> System:
             raise ModelError(f"{src}: components.{name}: component file {file!r} not found "
                              f"(looked for {(path.parent / file).resolve()})")
         c = read_component(path.parent / file)
+        try:  # (an absurd magnitude named at its component, not at the assembled system)
+            check_entries(c.K, c.M)
+        except ScaleError as e:
+            raise ModelError(f"{c.source}: {e}") from None
         c.name = name
         built[name] = c
     system = build_system(spec, built, src)

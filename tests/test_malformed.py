@@ -346,8 +346,12 @@ def test_an_angle_of_many_turns_is_the_angle_it_ends_at(arm_out):
      r"\[materials.steel\] must be a table, got 7.8"),
     ("link1.toml", "[materials.al]", "[materials.steel]\nE = 2e11\nrho = 7800\nnuu = 0.3\n"
      "[materials.al]", r"\[materials.steel\]: unknown key 'nuu' \(did you mean 'nu'\?\)"),
+    # named at the system only ("the mass of the system's 8 rigid-body motions is singular")
+    ("link2.toml", "mass = 5.0", "mass = 1e300",
+     r"the mass M's largest entry is 1e\+300, outside \[1e-150, 1e\+150\]"),
 ], ids=["residual-at-string", "residual-at-list", "band-1e300", "component-name-too-long",
-        "mesh-name-too-long", "material-not-a-table", "unused-material-misspelt"])
+        "mesh-name-too-long", "material-not-a-table", "unused-material-misspelt",
+        "point-mass-1e300"])
 def test_bad_system_or_component_value_is_an_error_before_any_solve(tmp_path, capsys, file, old,
                                                                       new, item):
     system, path = arm_with_edit(tmp_path, file, old, new)
