@@ -63,6 +63,7 @@ class ComponentFactors:
                 self.free()
                 raise FactorizationError(f"component {name!r}: K - sigma M is not positive "
                                          f"definite at sigma = {sigma:.6g} ({e})") from e
+            f.sigma = self.sigma  # (a factor handed on, e.g. to Craig-Bampton, carries it)
             self.blocks.append(slice(off[name], off[name] + c.n))
             self.factors.append(f)
         self.p = system.p

@@ -165,13 +165,13 @@ class CBBasis:
 class InteriorFactor(Factor):
     """``(N^T A N)^-1`` through a factorisation ``factor`` of a whole component's
     ``A = K - sigma M`` (module text): the interior solves of Craig-Bampton with no
-    factorisation of their own. ``sigma``: the factor's shift."""
+    factorisation of their own. ``sigma``: the factor's shift (its ``sigma`` attribute)."""
 
     backend = "interior"
 
-    def __init__(self, factor: Factor, itf: Interface, sigma: float):
+    def __init__(self, factor: Factor, itf: Interface):
         super().__init__(len(itf.interior), spd=True)
-        self.factor, self.itf, self.sigma = factor, itf, float(sigma)
+        self.factor, self.itf, self.sigma = factor, itf, float(factor.sigma)
         self.nnz_factor = factor.nnz_factor
         self.W = factor.solve(itf.C.T.toarray())
         S = np.asarray(itf.C @ self.W)
@@ -227,6 +227,8 @@ def with_interface_flexibility(comp: Component, basis, op: InteriorFactor,
     the rotor's fixed-interface Ritz frequencies at `medium` were up to 1e-3 off and the
     iterations took 7 block solves; with them within 1e-10, and 3 block solves (the stator 2).
     """
+    from .warmstart import _m_basis
+
     V, MV, Kv, Mv = basis
     M = comp.M
     parts, mparts = [V], [MV]
@@ -242,7 +244,7 @@ def with_interface_flexibility(comp: Component, basis, op: InteriorFactor,
         new = np.sqrt(np.abs(np.einsum("ij,ij->j", Z, MZ))) > NEW_PART * size
         if not new.any():
             break
-        Z, MZ = _m_orthonormal(Z[:, new], MZ[:, new])
+        Z, MZ = _m_basis(Z[:, new], M, with_mv=True, MV=MZ[:, new])
         parts.append(Z)
         mparts.append(MZ)
     if len(parts) == 1:
@@ -257,16 +259,6 @@ def with_interface_flexibility(comp: Component, basis, op: InteriorFactor,
 
 
 NEW_PART = 1e-6  # a column whose part new to the basis is below this fraction of it: dropped
-
-
-def _m_orthonormal(Z: np.ndarray, MZ: np.ndarray, rtol: float = 1e-10) -> tuple:
-    """``(Z S, M Z S)`` with ``(Z S)^T M (Z S) = I`` (dependent columns dropped)."""
-    G = Z.T @ MZ
-    d = np.sqrt(np.maximum(np.diag(G), 1e-300))
-    w, U = np.linalg.eigh(0.5 * (G + G.T) / np.outer(d, d))
-    keep = w > rtol * w.max()
-    S = (U[:, keep] / np.sqrt(w[keep])) / d[:, None]
-    return tall(Z, S), tall(MZ, S)
 
 
 def fixed_interface_modes(comp: Component, itf: Interface, Kii, Mii, spec,
@@ -346,7 +338,7 @@ def cb_vectors(comp: Component, spec, factor: Factor | None = None, start=None) 
     Kii, Mii = itf.interior_matrix(comp.K), itf.interior_matrix(comp.M)
     interior = None
     if factor is not None and Kii.shape[0] and getattr(factor, "sigma", None) is not None:
-        interior = InteriorFactor(factor, itf, factor.sigma)
+        interior = InteriorFactor(factor, itf)
     t["interface"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     md = fixed_interface_modes(comp, itf, Kii, Mii, spec, interior,

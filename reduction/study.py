@@ -165,10 +165,10 @@ def full_order_sweep(system: System, s: Settings, progress=None, shift=None,
             d, e = sweep.run_all([(designs, True), (evals, False)], progress)
         else:
             d, e = sweep.run(designs, True, progress), sweep.run(evals, False, progress)
-        kept = keep_factors and hasattr(sweep, "free_start")
+        kept = keep_factors
         return d, e, sweep
     finally:
-        if not kept:
+        if not kept:  # (an error frees them in any case)
             sweep.free()
 
 
@@ -204,7 +204,7 @@ def _reduce_and_compare(system, settings: list[Settings], full, timings, t0,
         if method == "cb":
             with lock:
                 cb_left[0] -= 1
-                if not cb_left[0] and hasattr(sweep, "free"):
+                if not cb_left[0]:
                     sweep.free()
         t2 = time.perf_counter()
         if progress:

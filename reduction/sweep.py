@@ -251,9 +251,7 @@ class Sweep:
         keeps them for Craig-Bampton's interior solves), else ``None``."""
         if self.parts is None or not self.parts.factors:
             return None
-        f = self.parts.factors[list(self.system.components).index(name)]
-        f.sigma = self.parts.sigma
-        return f
+        return self.parts.factors[list(self.system.components).index(name)]
 
     def component_start(self, name: str):
         """The warm start's basis of component ``name``
@@ -263,10 +261,6 @@ class Sweep:
         if self.start is None or self.parts is None or not self.parts.factors:
             return None
         return self.start.component(name)
-
-    def free_start(self) -> None:
-        """Drop the warm start, keeping the factorisations."""
-        self.start = None
 
     def free(self) -> None:
         self.start = None

@@ -188,10 +188,10 @@ def _deflated_krylov(factor, M, Phi: np.ndarray, Z: np.ndarray, levels: int) -> 
     return out
 
 
-def _m_basis(V: np.ndarray, M, rtol: float = 1e-10, with_mv: bool = False):
+def _m_basis(V: np.ndarray, M, rtol: float = 1e-10, with_mv: bool = False, MV=None):
     """An ``M``-orthonormal basis of ``span V`` (dependent columns dropped); with ``with_mv``
-    also its product with ``M`` (the same rotation of ``M V``)."""
-    MV = spmm(M, V)
+    also its product with ``M`` (the same rotation of ``M V``). ``MV``: ``M V``, if known."""
+    MV = spmm(M, V) if MV is None else MV
     G = V.T @ MV
     d = np.sqrt(np.maximum(np.diag(G), 1e-300))
     w, U = np.linalg.eigh(0.5 * (G + G.T) / np.outer(d, d))

@@ -144,7 +144,7 @@ def test_interior_solves_through_the_whole_component_factor_are_exact(case):
     comp = case_component(case)
     f = component_factor(comp)
     itf = craig_bampton.interface(comp)
-    op = craig_bampton.InteriorFactor(f, itf, f.sigma)
+    op = craig_bampton.InteriorFactor(f, itf)
     A = (itf.N.T @ (comp.K - f.sigma * comp.M) @ itf.N).toarray()
     F = np.random.default_rng(3).standard_normal((A.shape[0], 4))
     Y = op.solve(F)
