@@ -13,6 +13,7 @@ import sys
 import tempfile
 from contextlib import closing
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -36,15 +37,76 @@ def save(fig, path: Path) -> str:
     return str(path)
 
 
+class BodeJob(NamedTuple):
+    """One figure of a :class:`BodeSeries`: :meth:`BodeCanvas.draw`'s arguments.
+
+    ``frame``: the axes' limits ``((f_lo, f_hi), (dB_lo, dB_hi), (deg_lo, deg_hi))`` the figure
+    shares with others (:func:`bode_frame`), or ``None``: its own, from its curves.
+    """
+
+    freqs: np.ndarray
+    band: tuple
+    Hf: np.ndarray
+    curves: list
+    title: str
+    path: Path
+    frame: tuple | None = None
+
+
+MARGIN = 0.05  # matplotlib's default axes margins (axes.xmargin, axes.ymargin)
+
+
+def bode_traces(H) -> tuple[np.ndarray, np.ndarray]:
+    """``(magnitude [dB], phase [deg])`` of a frequency response, as the figures draw it (the
+    phase unwrapped from the first frequency on)."""
+    H = np.asarray(H)
+    with np.errstate(divide="ignore"):
+        return 20 * np.log10(np.abs(H)), np.degrees(np.unwrap(np.angle(H)))
+
+
+def bode_frame(freqs, band, responses) -> tuple | None:
+    """The limits that fit every one of ``responses`` (frequency responses over ``freqs``) and
+    the shaded ``band``, with matplotlib's margins: figures of one pair at several
+    configurations share them (the same scale from one to the next, and one background to draw
+    them on, :meth:`BodeCanvas.draw`); ``None`` when no response has a finite value."""
+    mag, ph = zip(*(bode_traces(H) for H in responses), strict=True)
+    mag, ph = np.concatenate(mag), np.concatenate(ph)
+    mag, ph = mag[np.isfinite(mag)], ph[np.isfinite(ph)]
+    f = np.asarray(freqs, dtype=float)
+    lo, hi = f[0], max(f[-1], band[1])  # (the band is shaded from max(band[0], f[0]) on)
+    if not (len(mag) and len(ph) and 0 < lo < hi and np.isfinite(hi)):
+        return None
+    return (tuple(10.0 ** np.asarray(_padded(np.log10(lo), np.log10(hi)))),
+            _padded(mag.min(), mag.max()), _padded(ph.min(), ph.max()))
+
+
+def _padded(lo: float, hi: float) -> tuple[float, float]:
+    """``[lo, hi]`` widened by :data:`MARGIN` of its span each side, as matplotlib's autoscale
+    does; a span of round-off (one flat response) by 1 each side."""
+    lo, hi = float(lo), float(hi)
+    if hi - lo <= 1e-12 * max(1.0, abs(lo), abs(hi)):
+        return lo - 1.0, hi + 1.0
+    d = MARGIN * (hi - lo)
+    return lo - d, hi + d
+
+
 class BodeCanvas:
     """One two-axes Bode figure drawn again for every plot of a series: building the axes,
     ticks and grid is half of a figure's cost, and a report draws dozens of them (one per
-    configuration and pair). :meth:`draw` replaces the curves, title and legend and saves."""
+    configuration and pair). :meth:`draw` replaces the curves, title and legend and saves.
+
+    Figures that share a frame (:func:`bode_frame`) are drawn on one background: the axes,
+    ticks, labels, grid and band are drawn once and copied, and each figure restores the copy
+    and draws its curves, then the spines (above the curves, as in a whole draw), title and
+    legend: the same bytes as :meth:`draw` without the frame would save on those limits, at
+    0.07 s a figure instead of 0.16 s.
+    """
 
     def __init__(self):
         plt = _plt()
-        # fixed margins: tight_layout measured every tick label and cost half of each figure
-        self.fig, self.axes = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True,
+        # fixed margins: tight_layout measured every tick label and cost half of each figure;
+        # drawn at the saved resolution, so that a background's pixels are the saved ones
+        self.fig, self.axes = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True, dpi=DPI,
                                            gridspec_kw={"left": 0.11, "right": 0.97,
                                                         "top": 0.94, "bottom": 0.09,
                                                         "hspace": 0.08})
@@ -69,32 +131,99 @@ class BodeCanvas:
         a2.set_ylabel("phase [deg]")
         a2.set_xlabel("frequency [Hz]")
         self._drawn = []
+        self._spans = []  # the background's band (a frame's)
+        self._background = self._frame = None
 
-    def draw(self, freqs, band, Hf, curves, title: str, path: Path) -> str:
+    def draw(self, freqs, band, Hf, curves, title: str, path: Path, frame=None) -> str:
         """The full-order ``Hf`` in black, ``curves = [(label, H, colour, style)]``, the band of
-        interest shaded, saved as ``path``."""
+        interest shaded, saved as ``path``; on ``frame``'s limits (:func:`bode_frame`), else on
+        its own."""
         for artist in self._drawn:
             artist.remove()
         self._drawn = []
+        if frame is None:
+            self._own_frame()
+            return self._draw_whole(freqs, band, Hf, curves, title, path)
+        self._restore(freqs, band, tuple(map(tuple, frame)))
+        a1, a2 = self.axes
+        self._plot(freqs, Hf, curves)
+        for ax in (a1, a2):
+            for artist in [*self._drawn_on(ax), *ax.spines.values()]:
+                ax.draw_artist(artist)
+        a1.set_title(title, y=1.0)
+        a1.draw_artist(a1.title)
+        self._drawn.append(a1.legend(fontsize=8, loc="best"))
+        a1.draw_artist(self._drawn[-1])
+        import matplotlib.image
+
+        # what savefig writes (its PNG path: imsave of the canvas' buffer), without its draw
+        matplotlib.image.imsave(path, np.asarray(self.fig.canvas.buffer_rgba()), format="png",
+                                origin="upper", dpi=DPI)
+        return str(path)
+
+    def _plot(self, freqs, Hf, curves) -> None:
         a1, a2 = self.axes
         for lab, H, c, ls, lw in [("full order", Hf, "k", "-", 1.6)] + \
                 [(lab, H, c, ls, 1.2) for lab, H, c, ls in curves]:
-            self._drawn += a1.plot(freqs, 20 * np.log10(np.abs(H)), color=c, ls=ls, lw=lw,
-                                   label=lab)
-            self._drawn += a2.plot(freqs, np.degrees(np.unwrap(np.angle(H))), color=c, ls=ls,
-                                   lw=lw)
+            mag, phase = bode_traces(H)
+            self._drawn += a1.plot(freqs, mag, color=c, ls=ls, lw=lw, label=lab)
+            self._drawn += a2.plot(freqs, phase, color=c, ls=ls, lw=lw)
+
+    def _drawn_on(self, ax) -> list:
+        return [a for a in self._drawn if a.axes is ax]
+
+    def _draw_whole(self, freqs, band, Hf, curves, title: str, path: Path) -> str:
+        a1, a2 = self.axes
+        self._plot(freqs, Hf, curves)
         for ax in (a1, a2):
             self._drawn.append(ax.axvspan(max(band[0], freqs[0]), band[1], color="0.92",
                                           zorder=0))
             ax.relim()
             ax.autoscale_view()
-        lo, hi = a2.get_xlim()
-        for lines in self._minor:
-            lines.set_segments([[(x, 0.0), (x, 1.0)] for x in _log_minor(lo, hi)])
+        self._minor_grid()
         a1.set_title(title, y=1.0)  # where it goes anyway: saves measuring the axis (15%)
         self._drawn.append(a1.legend(fontsize=8, loc="best"))
         self.fig.savefig(path, dpi=DPI)
         return str(path)
+
+    def _minor_grid(self) -> None:
+        lo, hi = self.axes[1].get_xlim()
+        for lines in self._minor:
+            lines.set_segments([[(x, 0.0), (x, 1.0)] for x in _log_minor(lo, hi)])
+
+    def _own_frame(self) -> None:
+        """Back to limits of each figure's own curves (after a shared frame)."""
+        if self._frame is None:
+            return
+        for artist in self._spans:
+            artist.remove()
+        self._spans, self._background, self._frame = [], None, None
+        for ax in self.axes:
+            ax.set_autoscale_on(True)
+
+    def _restore(self, freqs, band, frame: tuple) -> None:
+        """The background of ``frame`` and ``band`` in the canvas (drawn when it is new)."""
+        key = (frame, float(max(band[0], freqs[0])), float(band[1]))
+        if self._frame != key:
+            self._own_frame()
+            a1, a2 = self.axes
+            self._spans = [ax.axvspan(key[1], key[2], color="0.92", zorder=0)
+                           for ax in (a1, a2)]
+            a2.set_xlim(*frame[0])
+            a1.set_ylim(*frame[1])
+            a2.set_ylim(*frame[2])
+            self._minor_grid()
+            a1.set_title("", y=1.0)
+            # the spines (above the curves) are each figure's, as in a whole draw
+            spines = [sp for ax in self.axes for sp in ax.spines.values()]
+            for sp in spines:
+                sp.set_visible(False)
+            self.fig.canvas.draw()
+            self._background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
+            for sp in spines:
+                sp.set_visible(True)
+            self._frame = key
+        self.fig.canvas.restore_region(self._background)
 
     def close(self) -> None:
         _plt().close(self.fig)

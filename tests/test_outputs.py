@@ -242,8 +242,9 @@ def test_thread_count_changes_nothing_beyond_round_off_in_the_band(tmp_path):
 
 
 # -- Bode figures shared with a helper process ------------------------------------------------------
-def _bode_jobs(folder, count=8):
-    """``count`` figures of a three-mode transfer function, each a little different."""
+def _bode_jobs(folder, count=8, framed=False):
+    """``count`` figures of a three-mode transfer function, each a little different (``framed``:
+    the second half on a shared frame)."""
     f = np.logspace(-1, 2, 300)
     w = 2 * np.pi * f
 
@@ -252,9 +253,15 @@ def _bode_jobs(folder, count=8):
                    for k, wn in enumerate((3.0, 15.0, 40.0)))
 
     folder.mkdir()
-    return [(f, (0.1, 50.0), H(0.001 * i), [("reduced (9 DOFs)", H(0.01 + 0.001 * i), "tab:blue",
+    jobs = [(f, (0.1, 50.0), H(0.001 * i), [("reduced (9 DOFs)", H(0.01 + 0.001 * i), "tab:blue",
                                               ":")], f"figure {i}", folder / f"b{i}.png")
             for i in range(count)]
+    if not framed:
+        return jobs
+    # the second half on one shared frame (BodeCanvas's background), the first on their own
+    frame = canvas.bode_frame(f, (0.1, 50.0), [H(0.01 + 0.001 * i) for i in range(count)])
+    return [job if i < count // 2 else canvas.BodeJob(*job, frame=frame)
+            for i, job in enumerate(jobs)]
 
 
 def _png_bytes(paths):
@@ -268,8 +275,8 @@ def test_a_bode_series_shared_with_a_helper_is_the_same_files_in_order(tmp_path)
     from reduction.canvas import HELPER_FROM, BodeCanvas, BodeSeries
 
     with closing(BodeCanvas()) as one:
-        alone = [one.draw(*job) for job in _bode_jobs(tmp_path / "alone")]
-    jobs = _bode_jobs(tmp_path / "shared")
+        alone = [one.draw(*job) for job in _bode_jobs(tmp_path / "alone", framed=True)]
+    jobs = _bode_jobs(tmp_path / "shared", framed=True)
     assert len(jobs) >= HELPER_FROM
     with BodeSeries(jobs) as series:
         assert series._helper is not None
@@ -277,11 +284,54 @@ def test_a_bode_series_shared_with_a_helper_is_the_same_files_in_order(tmp_path)
         series._collect = lambda: theirs.update(collect()) or theirs
         time.sleep(1.5)  # other work here: the helper draws from the end meanwhile
         shared = series.finish()
-    assert shared == [str(job[-1]) for job in jobs]
+    assert shared == [str(job[5]) for job in jobs]
     # the helper drew a tail of the series, this process the rest
     assert theirs and sorted(theirs) == list(range(len(jobs) - len(theirs), len(jobs)))
     assert _png_bytes(shared) == _png_bytes(alone)
     assert not any(tmp_path.glob("**/*.claim"))
+
+
+def test_a_bode_figure_on_a_shared_frame_is_the_whole_draw_on_those_limits(tmp_path):
+    """The background path (axes drawn once, curves, spines, title and legend over a copy)
+    saves the very bytes a whole draw saves on the same limits, and :func:`bode_frame` gives
+    the limits matplotlib's autoscale gives a figure of its own curves."""
+    from contextlib import closing
+
+    from reduction.canvas import BodeCanvas, bode_frame
+
+    jobs = _bode_jobs(tmp_path / "figs", count=3)
+    with closing(BodeCanvas()) as c:
+        whole = c.draw(*jobs[0])
+        a1, a2 = c.axes
+        limits = (a2.get_xlim(), a1.get_ylim(), a2.get_ylim())
+        freqs, band, Hf, curves = jobs[0][:4]
+        frame = bode_frame(freqs, band, [Hf, *(cv[1] for cv in curves)])
+        np.testing.assert_allclose(np.array(frame), np.array(limits), rtol=1e-13)
+        # another frame first, then this one: the background is redrawn, not left over
+        other = bode_frame(freqs, band, [2.0 * Hf])
+        c.draw(*jobs[1][:5], tmp_path / "other.png", frame=other)
+        framed = c.draw(*jobs[0][:5], tmp_path / "framed.png", frame=frame)
+        again = c.draw(*jobs[0][:5], tmp_path / "whole_again.png")  # (and back)
+    assert _png_bytes([framed]) == _png_bytes([whole]) == _png_bytes([again])
+    assert _png_bytes([tmp_path / "other.png"]) != _png_bytes([whole])
+
+
+def test_a_pairs_bode_figures_share_their_limits_over_the_configurations(tmp_path):
+    """bode_jobs: one frame per pair, the figures of every configuration inside it."""
+    from reduction.canvas import bode_traces
+    from reduction.report.plots import bode_jobs
+
+    study = run_study(spacecraft(3, clock=(0.0, 90.0), evaluate=(45.0,), count=2))
+    jobs = bode_jobs(study, tmp_path)
+    frames = {job.frame for job in jobs}
+    assert len(jobs) == len(study.fulls) and len(frames) == 1
+    (fx, fm, fp), = frames
+    for job in jobs:
+        for H in [job.Hf, *(cv[1] for cv in job.curves)]:
+            mag, phase = bode_traces(H)
+            assert fm[0] < mag.min() and mag.max() < fm[1]
+            assert fp[0] < phase.min() and phase.max() < fp[1]
+        assert fx[0] < job.freqs[0] and job.freqs[-1] < fx[1]
 
 
 @pytest.mark.skipif(canvas._cores() < 2, reason="the helper needs two cores")

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from reduction.canvas import BodeSeries, draw_bodes
+from reduction.canvas import BodeJob, BodeSeries, draw_bodes
 from reduction.damping import parse as parse_damping
 from reduction.export import atomic_text
 from reduction.jsonsafe import dumps
@@ -109,7 +109,7 @@ def paper_figures(system, own, paper, out: Path) -> list[str]:
     return draw_bodes(paper_figure_jobs(system, own, paper, out))
 
 
-def paper_figure_jobs(system, own, paper, out: Path) -> list[tuple]:
+def paper_figure_jobs(system, own, paper, out: Path) -> list[BodeJob]:
     """:func:`paper_figures`' figures as :class:`reduction.canvas.BodeSeries` jobs."""
     freqs = own.frf_hz
     band = own.settings.band_hz
@@ -129,9 +129,10 @@ def paper_figure_jobs(system, own, paper, out: Path) -> list[tuple]:
             continue
         curves = [(f"{NAMES[m]} ({row[m].dofs} DOFs)", row[m].frf[:, 0, 0], STYLES[m][0],
                    "--") for m in methods]
-        figures.append((freqs, band, fo.frf[:, 0, 0], curves,
-                        f"{what}: {system.outputs[0].name} / {system.inputs[0].name}, "
-                        f"clock = {clock:g} deg", out / f"{name}.png"))
+        figures.append(BodeJob(freqs, band, fo.frf[:, 0, 0], curves,
+                               f"{what}: {system.outputs[0].name} / "
+                               f"{system.inputs[0].name}, clock = {clock:g} deg",
+                               out / f"{name}.png"))
     return figures
 
 

@@ -116,7 +116,7 @@ def write_study(study, directory: Path, plots: bool = True, title: str | None = 
         files["reduced"][method] = [str(Path(f).relative_to(d)) for f in written]
     figures = []
     if plots and not bodes:
-        figures = [str(job[-1]) for job in study_bode_jobs(study, d)] + \
+        figures = [str(job.path) for job in study_bode_jobs(study, d)] + \
             configuration_maps(study, d)
         files["plots"] = [Path(f).name for f in figures]
     elif plots:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..canvas import _plt, save
+from ..canvas import BodeJob, _plt, bode_frame, save
 
 STYLES = {"pa": ("tab:red", "--"), "epa-system": ("tab:green", "-."),
           "epa-component": ("tab:blue", ":"), "cb": ("tab:purple", (0, (3, 1, 1, 1)))}
@@ -27,9 +27,11 @@ def _angle(v: float) -> str:
     return short if float(short) == v else repr(v)
 
 
-def bode_jobs(study, out: Path, safe=lambda s: s) -> list[tuple]:
+def bode_jobs(study, out: Path, safe=lambda s: s) -> list[BodeJob]:
     """One figure per configuration and pair, full order against every method, band shaded:
-    :meth:`reduction.canvas.BodeCanvas.draw`'s arguments (:class:`reduction.canvas.BodeSeries`)."""
+    :class:`reduction.canvas.BodeJob` s (:class:`reduction.canvas.BodeSeries`). A pair's
+    figures share their axes' limits over the study's configurations (:func:`bode_frame`):
+    the same scale from one configuration to the next."""
     system, freqs, band = study.system, study.frf_hz, study.settings.band_hz
     several = len(system.outputs) * len(system.inputs) > 1
     jobs = []
@@ -43,11 +45,15 @@ def bode_jobs(study, out: Path, safe=lambda s: s) -> list[tuple]:
                            *STYLES.get(m, ("gray", "-"))) for m, c in row.items()]
                 name = f"bode_{config_label(fo.config)}" + \
                     (f"_{safe(o.name)}_{safe(u.name)}" if several else "")
-                jobs.append((freqs, band, fo.frf[:, i, j], curves,
-                             f"{system.name}: {o.name} / {u.name} at {at}"
-                             + ("" if fo.design else " (not a design angle)"),
-                             out / f"{name}.png"))
-    return jobs
+                jobs.append(((i, j), BodeJob(
+                    freqs, band, fo.frf[:, i, j], curves,
+                    f"{system.name}: {o.name} / {u.name} at {at}"
+                    + ("" if fo.design else " (not a design angle)"), out / f"{name}.png")))
+    frames = {}
+    for pair, job in jobs:
+        frames.setdefault(pair, []).extend([job.Hf, *(c[1] for c in job.curves)])
+    frames = {pair: bode_frame(freqs, band, H) for pair, H in frames.items()}
+    return [job._replace(frame=frames[pair]) for pair, job in jobs]
 
 
 def configuration_maps(study, out: Path, points: int = 37) -> list[str]:
