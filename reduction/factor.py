@@ -229,6 +229,20 @@ _BESIDE = threading.local()  # .on: this thread's solves run beside other thread
 
 
 @contextlib.contextmanager
+def mkl_local_threads(n: int):
+    """MKL's thread count for this thread only inside the block (``mkl_set_num_threads_local``:
+    it takes precedence over the process's count, which other threads may change meanwhile)."""
+    if _MKL is None:
+        yield
+        return
+    prev = _MKL.MKL_Set_Num_Threads_Local(ctypes.c_int(max(1, int(n))))
+    try:
+        yield
+    finally:
+        _MKL.MKL_Set_Num_Threads_Local(ctypes.c_int(prev))
+
+
+@contextlib.contextmanager
 def solves_beside_others():
     """Inside the block this thread's solves run beside other threads' (the components' solves
     of :meth:`reduction.coupled.ComponentFactors.map`): a :class:`PardisoFactor` without a set
@@ -557,7 +571,10 @@ class PardisoFactor(Factor):
                  solve_threads: int | None = None):
         A = _check_square(A)
         super().__init__(A.shape[0], spd)
-        set_mkl_threads(threads)
+        if threads is not None or not getattr(_BESIDE, "on", False):
+            # (beside other threads' work the process's count is theirs: this thread's own,
+            # mkl_local_threads, is used)
+            set_mkl_threads(threads)
         self.solve_threads = solve_threads or os.environ.get("EPA_SOLVE_THREADS", 0)
         n = self.n
         U = upper_triangle(A)

@@ -132,8 +132,9 @@ def run_studies(system: System, variants: list[dict | None], progress=None,
     # Craig-Bampton solves its interiors through the sweep's component factorisations, and
     # starts its fixed-interface modes from the sweep's warm start
     cb = any("cb" in s.methods for s in settings)
-    designs, evaluates, sweep = full_order_sweep(system, settings[0], progress,
-                                                 sweep_factory=sweep_factory, keep_factors=cb)
+    designs, evaluates, sweep = full_order_sweep(
+        system, settings[0], progress, sweep_factory=sweep_factory, keep_factors=cb,
+        ahead=any("epa-component" in s.methods for s in settings))
     try:
         first = {"component_factorisation": sweep.factorisation_s or sum(
             fo.timings_s.get("factorisation", 0.0) for fo in designs + evaluates),
@@ -183,12 +184,16 @@ def configurations_of(system: System) -> tuple[list[dict], list[dict]]:
 
 
 def full_order_sweep(system: System, s: Settings, progress=None, shift=None,
-                     sweep_factory=None, keep_factors: bool = False):
+                     sweep_factory=None, keep_factors: bool = False, ahead: bool = False):
     """``(design FullOrders, evaluate FullOrders, Sweep)``; the sweep's factorisations and warm
-    start freed (``keep_factors``: kept, for Craig-Bampton; the caller frees them)."""
+    start freed (``keep_factors``: kept, for Craig-Bampton; the caller frees them).
+    ``ahead``: the flexible components' attachment flexibilities (component-level EP&A's) are
+    computed beside the sweep (:attr:`reduction.sweep.Sweep.ahead`)."""
     designs, evals = configurations_of(system)
     make = sweep_factory or Sweep
     sweep = make(system, s, len(designs) + len(evals), shift=shift)
+    if ahead and hasattr(sweep, "ahead"):
+        sweep.ahead = [n for n, c in system.components.items() if not c.rigid and c.n > 6]
     kept = False
     try:
         if hasattr(sweep, "run_all"):  # (a sweep of its own with run only: one batch each)

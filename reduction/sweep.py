@@ -44,12 +44,13 @@ available memory (:data:`COLUMNS_IN_FLIGHT`), the groups run one at a time, as b
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import os
 import threading
 import time
 import warnings
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -62,7 +63,9 @@ from .factor import (
     FactorizationError,
     blas_threads,
     cpu_count,
+    mkl_local_threads,
     pinned_threads,
+    solves_beside_others,
     spmm,
     threads_pinned,
 )
@@ -194,8 +197,12 @@ class Sweep:
         self.tried = False
         self.factorisation_s = 0.0
         self.factor_bytes = None  # the largest component factor's entries x 8, once factorised
-        self._attachment: dict = {}
+        self._attachment: dict = {}  # name -> Future of its attachment flexibility
         self._attachment_lock = threading.Lock()
+        # components whose attachment flexibilities the reductions will ask for (component-level
+        # EP&A): computed beside the warm start and the streams (_compute_ahead)
+        self.ahead: list[str] = []
+        self._ahead_thread = None
         self._stacked_mass = None
         self.start = None  # reduction.warmstart.ComponentModeStart, with the factorisations
         self._scale_checked = False
@@ -246,12 +253,45 @@ class Sweep:
     def attachment_flexibility(self, name: str, F_a) -> np.ndarray:
         """``P^T S P F_a`` of component ``name``, once per sweep: it depends on the component and
         its interface and input loads only, so every method and study of the sweep shares it
-        (:func:`reduction.projection.attachment_flexibility`)."""
+        (:func:`reduction.projection.attachment_flexibility`); one computed :attr:`ahead` is
+        waited for."""
         with self._attachment_lock:  # (reductions running side by side: computed once)
-            if name not in self._attachment:
-                self._attachment[name] = projection.attachment_flexibility(self.system, name,
-                                                                           F_a)
-            return self._attachment[name]
+            done = self._attachment.get(name)
+            mine = done is None
+            if mine:
+                done = self._attachment[name] = Future()
+        if mine:
+            try:
+                done.set_result(projection.attachment_flexibility(self.system, name, F_a))
+            except BaseException as e:  # (its error is every caller's, the first's raised here)
+                done.set_exception(e)
+        return done.result()
+
+    def _compute_ahead(self) -> None:
+        """:attr:`ahead`'s attachment flexibilities on a thread of its own, at the lowest
+        priority: it takes the core the warm start leaves idle while the largest component's
+        basis is built last (40 s of one core at 1e6 DOFs), and then what the streams leave,
+        instead of a share of the reductions' cores. One MKL thread and the streams' OpenBLAS
+        count (:meth:`run_all`), its solves as beside other threads': the bits of the same
+        computation in a reduction pinned to one thread. Started only where its
+        factorisation (about the largest component factor's size) fits in a quarter of the
+        memory available beside what the streams may take."""
+        names = [n for n in self.ahead if n not in self._attachment]
+        free = _available_bytes()
+        need = 1.3 * (self.factor_bytes or 0) + self.system.p * REDUCTION_COLUMNS * 8
+        if not names or self._ahead_thread is not None or free is None or need > 0.25 * free:
+            return
+
+        def body():
+            _lowest_priority()
+            with mkl_local_threads(1), solves_beside_others():
+                for name in names:
+                    with contextlib.suppress(Exception):  # (raised again to its reduction)
+                        self.attachment_flexibility(
+                            name, projection.attachment_loads(self.system, name))
+
+        self._ahead_thread = threading.Thread(target=body, name="sweep-ahead", daemon=True)
+        self._ahead_thread.start()
 
     def warm_start(self, asm: Assembled):
         """The sweep's :class:`reduction.warmstart.ComponentModeStart` (built with the shared
@@ -319,16 +359,22 @@ class Sweep:
         jobs = [(g, design) for configs, design in batches for g in self.groups(configs)]
         k = self.stream_count(jobs)
         threads = max(1, cpu_count() // k)
-        first = self._prepare(jobs[0][0][0], threads) if k > 1 else {}
-        if k < 2 or self.parts is None:  # (no shared factors after all: one at a time)
+        if k < 2:
             return [self.run(configs, design, progress) for configs, design in batches]
-        with pinned_threads(threads):
-            pool = ThreadPoolExecutor(k, thread_name_prefix="sweep-stream")
-            try:
-                done = list(pool.map(lambda job: self.full_orders(job[0], job[1], progress),
-                                     jobs))
-            finally:  # an error (or Ctrl-C) stops the groups not yet started
-                pool.shutdown(wait=True, cancel_futures=True)
+        # (OpenBLAS at the streams' count from the warm start on, for the work ahead too)
+        with blas_threads(threads):
+            first = self._prepare(jobs[0][0][0], threads)
+            if self.parts is None:  # (no shared factors after all: one at a time)
+                return [self.run(configs, design, progress) for configs, design in batches]
+            with pinned_threads(threads):
+                pool = ThreadPoolExecutor(k, thread_name_prefix="sweep-stream")
+                try:
+                    done = list(pool.map(lambda job: self.full_orders(job[0], job[1],
+                                                                      progress), jobs))
+                finally:  # an error (or Ctrl-C) stops the groups not yet started
+                    pool.shutdown(wait=True, cancel_futures=True)
+            if self._ahead_thread is not None:  # (before OpenBLAS is another count)
+                self._ahead_thread.join()
         done[0][0].timings_s.update(first)
         out, it = [], iter(done)
         for configs, _ in batches:
@@ -395,6 +441,7 @@ class Sweep:
             self.factor(asm)
             if self.parts is None:
                 return {}
+            self._compute_ahead()
             t = {"factorisation": self.factorisation_s} if fresh else {}
             if self.start is None and self.warm_start(asm) is not None:
                 t["warm_start"] = self.start_s
@@ -680,6 +727,13 @@ def _without_response(flex) -> np.ndarray:
     fh, fg = (np.asarray(f, dtype=float) for f in flex)
     top = max(float(fh.max(initial=0.0)), float(fg.max(initial=0.0)))
     return np.logical_or.outer(fh <= NO_RESPONSE * top, fg <= NO_RESPONSE * top)
+
+
+def _lowest_priority() -> None:
+    """This thread at the lowest scheduling priority (Linux: a thread is a task of its own;
+    elsewhere nothing)."""
+    with contextlib.suppress(AttributeError, OSError):
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 19)
 
 
 def _streams_setting() -> int:

@@ -125,6 +125,10 @@ def test_reductions_side_by_side_give_the_bits_of_one_at_a_time_at_one_thread(cr
     two = st.run_study(craft, over)
     assert names[0][0] == threading.current_thread().name
     assert names[1][0].startswith("reduce") and names[1][1] == 1  # beside the others
+    # the component-level attachment flexibilities were computed ahead, beside the warm start
+    # (one MKL thread of its own): the bits of one reduction at one thread all the same
+    assert one.sweep._ahead_thread is None and two.sweep._ahead_thread is not None
+    assert sorted(two.sweep.ahead) == ["rotor", "stator"]
     for m in over["methods"]:
         a, b = one.models[m], two.models[m]
         assert a.components.keys() == b.components.keys()
