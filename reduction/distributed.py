@@ -216,7 +216,7 @@ class DaskSweep(Sweep):
         self.task_s += time.perf_counter() - t0
         return [fo for g in out for fo in g]
 
-    def stream_count(self, jobs: list) -> int:
+    def stream_count(self, jobs: list, group: int | None = None, columns: int | None = None) -> int:
         """1: the groups are the cluster's tasks, and the driver holds no factorisation."""
         return 1
 

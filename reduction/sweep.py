@@ -33,8 +33,10 @@ start built, before the streams start: the solves on every core, the dense produ
 stream's thread count (:meth:`Sweep._prepare`). A configuration's bits then depend on its
 group and on the per-stream thread count only, never on the timing: the same as a serial run
 inside ``pinned_threads(1)`` (tested). Under pinned threads (``epa reduce --threads``, a Dask
-worker), with ``EPA_SWEEP_STREAMS=1``, or when the groups in flight would not fit in half the
-available memory (:data:`COLUMNS_IN_FLIGHT`), the groups run one at a time, as before.
+worker) or with ``EPA_SWEEP_STREAMS=1`` the groups run one at a time, as before; where two
+groups in flight would not fit in the available memory (:data:`COLUMNS_IN_FLIGHT`), two
+streams of smaller groups that fit (:meth:`Sweep.stream_plan`: at 1e6 DOFs on 24 GiB, two of 2
+for one of 4), else one at a time.
 :meth:`Sweep.side_by_side` applies a rule of the same kind to the reductions
 (:func:`reduction.study.run_studies`), with what a reduction holds.
 
@@ -93,9 +95,12 @@ NO_RESPONSE = 1e-10
 WARM_TOL = 1e-9  # the warm start's convergence (reduction.eigen._subspace; and the Lanczos it falls back to)
 STREAMS = 2  # concurrent groups of a sweep (module text), at most one per core
 # dense n x COLUMNS_IN_FLIGHT doubles a configuration holds at most while it runs (modes, their
-# products, the remainder's Krylov basis; measured peak at `medium`, with a margin): streams
-# start only when every group in flight fits in half the memory available
-COLUMNS_IN_FLIGHT = 600
+# products, the remainder's Krylov basis; measured: about 170 at `medium`, 290 at `large`, where
+# four in flight took the peak to 17.3 GiB over the 8 GiB of the model, its factors and the
+# warm start): streams start only when every group in flight fits in STREAM_SHARE of the
+# memory available before the factorisations (the rest for them and the results)
+COLUMNS_IN_FLIGHT = 350
+STREAM_SHARE = 0.6
 # dense n-columns a reduction holds at most beside a factorisation of its own (the composite
 # sets and the bases; 89 measured at `medium`, with a margin): reductions run side by side when
 # two of them, each with one factorisation of the largest component (an EP&A attachment
@@ -343,11 +348,12 @@ class Sweep:
             self.parts = None
 
     # -- the configurations --------------------------------------------------------------------
-    def groups(self, configs: list[dict]) -> list[list[dict]]:
-        """``configs`` in consecutive groups of :attr:`group`: what :meth:`run` takes together
-        (and a :class:`reduction.distributed.DaskSweep` sends as one task: the same groups,
-        the same bits)."""
-        return [configs[i:i + self.group] for i in range(0, len(configs), self.group)]
+    def groups(self, configs: list[dict], group: int | None = None) -> list[list[dict]]:
+        """``configs`` in consecutive groups of ``group`` (default :attr:`group`): what
+        :meth:`run` takes together (and a :class:`reduction.distributed.DaskSweep` sends as one
+        task: the same groups, the same bits)."""
+        g = self.group if group is None else max(1, int(group))
+        return [configs[i:i + g] for i in range(0, len(configs), g)]
 
     def run(self, configs: list[dict], design: bool = True, progress=None) -> list[FullOrder]:
         """:meth:`full_orders` of every one of :meth:`groups`, in order."""
@@ -356,8 +362,9 @@ class Sweep:
     def run_all(self, batches: list[tuple[list[dict], bool]], progress=None) -> list:
         """``[run(configs, design) for configs, design in batches]``, every batch's groups on
         :meth:`stream_count` concurrent streams (module text); the results in order."""
-        jobs = [(g, design) for configs, design in batches for g in self.groups(configs)]
-        k = self.stream_count(jobs)
+        k, group = self.stream_plan(sum(len(configs) for configs, _ in batches))
+        jobs = [(g, design) for configs, design in batches
+                for g in self.groups(configs, group)]
         threads = max(1, cpu_count() // k)
         if k < 2:
             return [self.run(configs, design, progress) for configs, design in batches]
@@ -378,7 +385,7 @@ class Sweep:
         done[0][0].timings_s.update(first)
         out, it = [], iter(done)
         for configs, _ in batches:
-            out.append([fo for _ in self.groups(configs) for fo in next(it)])
+            out.append([fo for _ in self.groups(configs, group) for fo in next(it)])
         return out
 
     def side_by_side(self, tasks: int) -> int:
@@ -389,9 +396,8 @@ class Sweep:
         :data:`REDUCTION_COLUMNS` dense columns of the stacked size and one factorisation of
         the largest component (its PARDISO working memory 30% above the factor), and the
         streams need them to fit in :data:`REDUCTION_SHARE` of the available memory. (Under
-        the configurations' rule, 600 columns each in half of it, the 1e6-DOF model's
-        reductions ran one at a time.) Before any factorisation of this sweep's (unknown
-        factor size): the configurations' rule.
+        the configurations' rule, the 1e6-DOF model's reductions ran one at a time.) Before
+        any factorisation of this sweep's (unknown factor size): the configurations' rule.
         """
         if self.factor_bytes is None:
             return self._streams(tasks, COLUMNS_IN_FLIGHT)
@@ -402,29 +408,54 @@ class Sweep:
         each = self.system.p * REDUCTION_COLUMNS * 8 + 1.3 * self.factor_bytes
         return k if free is not None and k * each <= REDUCTION_SHARE * free else 1
 
-    def stream_count(self, jobs: list) -> int:
-        """Concurrent streams for ``jobs`` (groups): :data:`STREAMS` (``EPA_SWEEP_STREAMS`` if
-        set), at most one per core and per group; 1 under
-        :func:`reduction.factor.pinned_threads`, for a sweep that does not share its factors, or
-        when the groups in flight would not fit in half the memory available
-        (:data:`COLUMNS_IN_FLIGHT`)."""
-        k = self._streams(len(jobs), self.group * COLUMNS_IN_FLIGHT)
+    def stream_count(self, jobs: list, group: int | None = None,
+                     columns: int = COLUMNS_IN_FLIGHT) -> int:
+        """Concurrent streams for ``jobs`` (groups of ``group`` configurations, default
+        :attr:`group`): :data:`STREAMS` (``EPA_SWEEP_STREAMS`` if set), at most one per core
+        and per group; 1 under :func:`reduction.factor.pinned_threads`, for a sweep that does
+        not share its factors, or when the groups in flight would not fit in
+        :data:`STREAM_SHARE` of the memory available (``columns`` a configuration)."""
+        g = self.group if group is None else group
+        k = self._streams(len(jobs), g * columns)
         # (the assembled n is p less a few slaves: p tells whether the factors are shared)
         if self.configurations < 2 or self.system.p <= self.dense_below or \
                 self.parts is None and self.tried:
             return 1
         return k
 
+    def stream_plan(self, configs: int) -> tuple[int, int]:
+        """``(streams, group)`` for :meth:`run_all`'s ``configs`` configurations: the
+        :meth:`stream_count` of groups of :attr:`group`; where only the memory keeps two of them
+        from running at once, two streams of the largest smaller group that fit (at 1e6 DOFs
+        on 24 GiB, groups of 2 for the setting's 4: as many configurations in flight as one
+        stream of 4, and the second core busy, 1.33x faster over 8 configurations; a
+        configuration's bits are then those of a serial run with ``lockstep`` that group),
+        else one stream of :attr:`group`."""
+        def count(g: int, columns: int = COLUMNS_IN_FLIGHT) -> int:
+            return self.stream_count([None] * -(-configs // g), g, columns)
+
+        k = count(self.group)
+        if k > 1 or count(self.group, 0) < 2:  # (streams, or none whatever the memory)
+            return k, self.group
+        group = self.group
+        while group > 1:
+            group = (group + 1) // 2 if group > 2 else 1
+            k = count(group)
+            if k > 1:
+                return k, group
+        return 1, self.group
+
     def _streams(self, tasks: int, columns: int) -> int:
         """:data:`STREAMS` (``EPA_SWEEP_STREAMS`` if set), at most one per core and per task;
         1 under pinned threads, or when that many tasks of ``columns`` dense columns of the
-        stacked size each would not fit in half the memory available (unknown, without
-        ``/proc/meminfo``: 1)."""
+        stacked size each would not fit in :data:`STREAM_SHARE` of the memory available
+        (unknown, without ``/proc/meminfo``: 1)."""
         k = min(_streams_setting(), cpu_count(), tasks)
         if k < 2 or threads_pinned():
             return 1
         free = _available_bytes()
-        return k if free is not None and k * self.system.p * columns * 8 <= 0.5 * free else 1
+        return k if free is not None and \
+            k * self.system.p * columns * 8 <= STREAM_SHARE * free else 1
 
     def _prepare(self, config: dict, threads: int) -> dict:
         """Factorise the components and build the warm start at ``config`` before the streams

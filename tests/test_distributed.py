@@ -103,6 +103,37 @@ def test_a_sweep_on_two_streams_gives_the_bits_of_one_stream_at_one_thread(craft
     assert sweep.stream_count(jobs) == 1
 
 
+def test_where_two_streams_of_its_groups_do_not_fit_two_of_smaller_groups_run(craft,
+                                                                             monkeypatch):
+    """Sweep.stream_plan: two streams of the lockstep groups where they fit, else of the
+    largest smaller groups that do (the 1e6-DOF model on 24 GiB: two of 2), else one stream
+    of the setting's groups; the halved groups give the bits of a serial run with them."""
+    if cpu_count() < 2:
+        pytest.skip("streams need two cores")
+    monkeypatch.setenv("EPA_SWEEP_STREAMS", "2")
+    s = settings_of(craft)
+    sw = Sweep(craft, s, 6)
+    assert sw.group == s.lockstep == 4
+    per = craft.p * sweep_module.COLUMNS_IN_FLIGHT * 8 / sweep_module.STREAM_SHARE
+
+    def available(nbytes):
+        monkeypatch.setattr(sweep_module, "_available_bytes", lambda: int(nbytes))
+
+    for nbytes, plan in ((2 * 4 * per + 8, (2, 4)), (2 * 4 * per - 8, (2, 2)),
+                         (2 * 2 * per - 8, (2, 1)), (2 * per - 8, (1, 4))):
+        available(nbytes)
+        assert sw.stream_plan(6) == plan, nbytes / per
+    with pinned_threads(1):
+        assert sw.stream_plan(6) == (1, 4)
+    available(2 * 4 * per - 8)
+    two = full_order_sweep(craft, s)
+    with pinned_threads(1):
+        one = full_order_sweep(craft, s, sweep_factory=functools.partial(Sweep, group=2))
+    for a, b in zip(one[0] + one[1], two[0] + two[1], strict=True):
+        _same_bits(a, b)
+    assert two[0][0].modes.info["lockstep"]["group"] == 2
+
+
 def test_reductions_side_by_side_give_the_bits_of_one_at_a_time_at_one_thread(craft,
                                                                               monkeypatch):
     if cpu_count() < 2:
@@ -142,7 +173,8 @@ def test_reductions_side_by_side_when_two_and_their_factorisations_fit(craft, mo
     """The reductions' memory rule: two of them, each with REDUCTION_COLUMNS dense columns and
     one factorisation of the largest component (the sweep's factor size, 30% working memory),
     side by side when that fits in REDUCTION_SHARE of the available memory; the
-    configurations' rule (600 columns each in half of it) before any factorisation."""
+    configurations' rule (COLUMNS_IN_FLIGHT columns each in STREAM_SHARE of it) before any
+    factorisation."""
     if cpu_count() < 2:
         pytest.skip("side by side needs two cores")
     monkeypatch.setenv("EPA_SWEEP_STREAMS", "2")
@@ -151,7 +183,8 @@ def test_reductions_side_by_side_when_two_and_their_factorisations_fit(craft, mo
     def available(nbytes):
         monkeypatch.setattr(sweep_module, "_available_bytes", lambda: int(nbytes))
 
-    half = 2 * 2 * craft.p * sweep_module.COLUMNS_IN_FLIGHT * 8  # no factor size known yet
+    # no factor size known yet: two of COLUMNS_IN_FLIGHT columns in STREAM_SHARE of it
+    half = 2 * craft.p * sweep_module.COLUMNS_IN_FLIGHT * 8 / sweep_module.STREAM_SHARE
     for nbytes, k in ((half + 8, 2), (half - 8, 1)):
         available(nbytes)
         assert sw.side_by_side(4) == k
