@@ -107,6 +107,11 @@ STREAM_SHARE = 0.6
 # flexibility's), fit in REDUCTION_SHARE of the available memory
 REDUCTION_COLUMNS = 200
 REDUCTION_SHARE = 0.9
+# the attachment flexibilities computed ahead (Sweep._compute_ahead) start where one
+# factorisation of the largest component (its working memory 30% above the factor) and
+# REDUCTION_COLUMNS dense columns fit in this share of the memory available after the sweep's
+# factorisations
+AHEAD_SHARE = 0.3
 GC_FROM_BYTES = 256 * 2**20  # a configuration's K and M from this size: collected at once
 
 
@@ -279,12 +284,14 @@ class Sweep:
         instead of a share of the reductions' cores. One MKL thread and the streams' OpenBLAS
         count (:meth:`run_all`), its solves as beside other threads': the bits of the same
         computation in a reduction pinned to one thread. Started only where its
-        factorisation (about the largest component factor's size) fits in a quarter of the
-        memory available beside what the streams may take."""
+        factorisation and dense columns fit in :data:`AHEAD_SHARE` of the memory available
+        after the sweep's factorisations (at 1e6 DOFs: 4.0 GB estimated, 3.8 GB measured, of
+        15.9 GB; it is done before the streams have their groups in flight)."""
         names = [n for n in self.ahead if n not in self._attachment]
         free = _available_bytes()
         need = 1.3 * (self.factor_bytes or 0) + self.system.p * REDUCTION_COLUMNS * 8
-        if not names or self._ahead_thread is not None or free is None or need > 0.25 * free:
+        if not names or self._ahead_thread is not None or free is None or \
+                need > AHEAD_SHARE * free:
             return
 
         def body():
