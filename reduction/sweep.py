@@ -260,22 +260,32 @@ class Sweep:
                                                format="csr")
         return self._stacked_mass
 
-    def attachment_flexibility(self, name: str, F_a) -> np.ndarray:
+    def attachment_flexibility(self, name: str, F_a, ahead: bool = False) -> np.ndarray:
         """``P^T S P F_a`` of component ``name``, once per sweep: it depends on the component and
         its interface and input loads only, so every method and study of the sweep shares it
         (:func:`reduction.projection.attachment_flexibility`); one computed :attr:`ahead` is
-        waited for."""
-        with self._attachment_lock:  # (reductions running side by side: computed once)
-            done = self._attachment.get(name)
-            mine = done is None
+        waited for. ``ahead``: computed ahead (:meth:`_compute_ahead`), where a failure (no
+        memory beside the streams, say) is not the reductions': they compute it again."""
+        while True:
+            with self._attachment_lock:  # (reductions running side by side: computed once)
+                done = self._attachment.get(name)
+                mine = done is None
+                if mine:
+                    done = self._attachment[name] = Future()
             if mine:
-                done = self._attachment[name] = Future()
-        if mine:
+                try:
+                    done.set_result(projection.attachment_flexibility(self.system, name, F_a))
+                except BaseException as e:  # (every caller's error, the first's raised here)
+                    if ahead:
+                        with self._attachment_lock:
+                            del self._attachment[name]
+                    done.set_exception(_AgainError() if ahead else e)
             try:
-                done.set_result(projection.attachment_flexibility(self.system, name, F_a))
-            except BaseException as e:  # (its error is every caller's, the first's raised here)
-                done.set_exception(e)
-        return done.result()
+                return done.result()
+            except _AgainError:
+                if ahead:
+                    raise
+                continue  # (the next one computes it)
 
     def _compute_ahead(self) -> None:
         """:attr:`ahead`'s attachment flexibilities on a thread of its own, at the lowest
@@ -298,9 +308,9 @@ class Sweep:
             _lowest_priority()
             with mkl_local_threads(1), solves_beside_others():
                 for name in names:
-                    with contextlib.suppress(Exception):  # (raised again to its reduction)
+                    with contextlib.suppress(Exception):  # (the reductions compute it again)
                         self.attachment_flexibility(
-                            name, projection.attachment_loads(self.system, name))
+                            name, projection.attachment_loads(self.system, name), ahead=True)
 
         self._ahead_thread = threading.Thread(target=body, name="sweep-ahead", daemon=True)
         self._ahead_thread.start()
@@ -765,6 +775,10 @@ def _without_response(flex) -> np.ndarray:
     fh, fg = (np.asarray(f, dtype=float) for f in flex)
     top = max(float(fh.max(initial=0.0)), float(fg.max(initial=0.0)))
     return np.logical_or.outer(fh <= NO_RESPONSE * top, fg <= NO_RESPONSE * top)
+
+
+class _AgainError(Exception):
+    """An attachment flexibility computed ahead failed: the caller computes it again."""
 
 
 def _lowest_priority() -> None:

@@ -103,6 +103,36 @@ def test_a_sweep_on_two_streams_gives_the_bits_of_one_stream_at_one_thread(craft
     assert sweep.stream_count(jobs) == 1
 
 
+def test_an_attachment_flexibility_that_fails_ahead_is_computed_again_by_its_reduction(
+        craft, monkeypatch):
+    """A failure of the work ahead (no memory beside the streams, say) is not the study's:
+    the reduction computes the attachment flexibility itself, with the same result."""
+    if cpu_count() < 2:
+        pytest.skip("streams need two cores")
+    from reduction import projection
+    from reduction import study as st
+
+    real, calls = projection.attachment_flexibility, []
+
+    def flaky(system, name, F_a):
+        calls.append((threading.current_thread().name, name))
+        if threading.current_thread().name == "sweep-ahead":
+            raise MemoryError("no room beside the streams")
+        return real(system, name, F_a)
+
+    over = {"methods": ["pa", "epa-component"]}  # (two: side by side, at one thread each)
+    with pinned_threads(1):
+        one = st.run_study(craft, over)
+    monkeypatch.setattr(projection, "attachment_flexibility", flaky)
+    monkeypatch.setenv("EPA_SWEEP_STREAMS", "2")
+    two = st.run_study(craft, over)
+    assert two.sweep._ahead_thread is not None
+    assert {n for t, n in calls if t == "sweep-ahead"} == {"rotor", "stator"}
+    assert {n for t, n in calls if t != "sweep-ahead"} == {"rotor", "stator"}
+    for name, ca in one.models["epa-component"].components.items():
+        assert np.array_equal(ca.V, two.models["epa-component"].components[name].V), name
+
+
 def test_where_two_streams_of_its_groups_do_not_fit_two_of_smaller_groups_run(craft,
                                                                              monkeypatch):
     """Sweep.stream_plan: two streams of the lockstep groups where they fit, else of the
