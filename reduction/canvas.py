@@ -6,6 +6,7 @@ the helper, a fresh interpreter, starts with numpy and matplotlib only.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pickle
 import subprocess
@@ -254,18 +255,29 @@ class BodeSeries:
     the first on until the two meet, each figure claimed by creating its file in ``DIR``
     (``O_EXCL``: one of the two wins), so the share follows the speed of each. The helper only
     saves time: any figure it did not report drawn is drawn here, so a real error (a full disk)
-    is raised here. The figures are the same bytes whoever draws them.
+    is raised here. The figures are the same bytes whoever draws them. ``helper``: a
+    :class:`Helper` started ahead, used instead of a new one (when it is still there).
     """
 
-    def __init__(self, jobs):
+    def __init__(self, jobs, helper: Helper | None = None):
         self.jobs = list(jobs)
         self._dir = self._helper = None
-        if len(self.jobs) >= HELPER_FROM and _cores() >= 2:
-            self._dir = tempfile.TemporaryDirectory(prefix="epa-plots-")
-            try:
-                self._helper = _start_helper(self.jobs, Path(self._dir.name))
-            except (OSError, ValueError, TypeError):  # no interpreter to start (embedded)
-                self._helper = None
+        if len(self.jobs) < HELPER_FROM or _cores() < 2:
+            return
+        # a helper started ahead (its interpreter and matplotlib loaded meanwhile), else one now
+        self._dir, self._helper = helper.take() if helper is not None else (None, None)
+        if self._helper is not None:
+            _write_jobs(self.jobs, Path(self._dir.name))
+            with contextlib.suppress(OSError):  # (one that died: its figures are drawn here)
+                self._helper.stdin.close()  # its signal to start
+            self._helper.stdin = None
+            return
+        self._dir = tempfile.TemporaryDirectory(prefix="epa-plots-")
+        _write_jobs(self.jobs, Path(self._dir.name))
+        try:
+            self._helper = _start_helper(Path(self._dir.name))
+        except (OSError, ValueError, TypeError):  # no interpreter to start (embedded)
+            self._helper = None
 
     def __enter__(self) -> BodeSeries:
         return self
@@ -298,13 +310,54 @@ class BodeSeries:
         return drawn if isinstance(drawn, dict) else {}
 
     def close(self) -> None:
-        if self._helper is not None and self._helper.poll() is None:
-            self._helper.kill()
-            self._helper.communicate()
-        self._helper = None
-        if self._dir is not None:
-            self._dir.cleanup()
-            self._dir = None
+        _stop(self._helper, self._dir)
+        self._helper = self._dir = None
+
+
+class Helper:
+    """A :class:`BodeSeries` helper process started ahead of its series (``BodeSeries(jobs,
+    helper=...)``): its interpreter, numpy and matplotlib load (about 0.5 s of a core) while
+    this process does other work (a job's model build, on one core), and it waits for the
+    series. Unused, it is stopped on :meth:`close`; on one core there is none."""
+
+    def __init__(self):
+        self._dir = self._process = None
+        if _cores() < 2:
+            return
+        self._dir = tempfile.TemporaryDirectory(prefix="epa-plots-")
+        try:
+            self._process = _start_helper(Path(self._dir.name), wait=True)
+        except (OSError, ValueError, TypeError):  # no interpreter to start (embedded)
+            self._process = None
+
+    def take(self) -> tuple:
+        """``(folder, process)`` for a series, or ``(None, None)`` when the helper is gone;
+        the series owns them after."""
+        if self._process is None or self._process.poll() is not None:
+            self.close()
+            return None, None
+        out, self._dir, self._process = (self._dir, self._process), None, None
+        return out
+
+    def close(self) -> None:
+        _stop(self._process, self._dir)
+        self._process = self._dir = None
+
+    def __enter__(self) -> Helper:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _stop(process, folder) -> None:
+    """Kill a helper ``process`` still running and remove its ``folder`` (either may be
+    ``None``)."""
+    if process is not None and process.poll() is None:
+        process.kill()
+        process.communicate()
+    if folder is not None:
+        folder.cleanup()
 
 
 def draw_bodes(jobs) -> list[str]:
@@ -330,16 +383,19 @@ def _claim(folder: Path, i: int) -> bool:
     return True
 
 
-def _start_helper(jobs: list[tuple], folder: Path) -> subprocess.Popen:
-    """The helper process drawing ``jobs`` (pickled into ``folder``); it finds this package
-    where this process did."""
+def _write_jobs(jobs: list[tuple], folder: Path) -> None:
     (folder / "jobs.pickle").write_bytes(pickle.dumps(jobs, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def _start_helper(folder: Path, wait: bool = False) -> subprocess.Popen:
+    """The helper process drawing the jobs pickled into ``folder`` (``wait``: once its stdin
+    is closed, :class:`Helper`); it finds this package where this process did."""
     root = str(Path(__file__).resolve().parents[1])
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(
         [root, *filter(None, [os.environ.get("PYTHONPATH")])])}
     return subprocess.Popen([sys.executable, "-m", "reduction.canvas", str(folder)], env=env,
-                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.DEVNULL)
+                            stdin=subprocess.PIPE if wait else subprocess.DEVNULL,
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
 
 
 def _draw_claimed(canvas: BodeCanvas, jobs: list[tuple], order, folder: Path) -> dict:
@@ -352,12 +408,18 @@ def _draw_claimed(canvas: BodeCanvas, jobs: list[tuple], order, folder: Path) ->
     return drawn
 
 
-def _help(folder: Path) -> dict:
-    """The helper's part: from the last figure back, each one it can claim; ``{index: path}``."""
-    jobs = pickle.loads((folder / "jobs.pickle").read_bytes())
-    with closing(BodeCanvas()) as canvas:
-        return _draw_claimed(canvas, jobs, range(len(jobs) - 1, -1, -1), folder)
+def _help(folder: Path, canvas: BodeCanvas) -> dict:
+    """The helper's part: from the last figure back, each one it can claim; ``{index: path}``
+    (none when no series came: a :class:`Helper` stopped unused)."""
+    path = folder / "jobs.pickle"
+    if not path.exists():
+        return {}
+    jobs = pickle.loads(path.read_bytes())
+    return _draw_claimed(canvas, jobs, range(len(jobs) - 1, -1, -1), folder)
 
 
 if __name__ == "__main__":  # the helper of BodeSeries
-    sys.stdout.buffer.write(pickle.dumps(_help(Path(sys.argv[1]))))
+    with closing(BodeCanvas()) as _canvas:  # (matplotlib loaded before its series comes)
+        sys.stdin.read()  # a helper started ahead (Helper) waits here for its series
+        _drawn = _help(Path(sys.argv[1]), _canvas)
+    sys.stdout.buffer.write(pickle.dumps(_drawn))

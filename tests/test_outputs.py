@@ -291,6 +291,41 @@ def test_a_bode_series_shared_with_a_helper_is_the_same_files_in_order(tmp_path)
     assert not any(tmp_path.glob("**/*.claim"))
 
 
+@pytest.mark.skipif(canvas._cores() < 2, reason="the helper needs two cores")
+def test_a_helper_started_ahead_draws_its_share_of_the_series_later(tmp_path):
+    """canvas.Helper: started before its series exists (matplotlib loads meanwhile), it waits,
+    then draws from the end as a helper started with the series does: the same files; one
+    that died before its series is replaced, one never used is stopped."""
+    from contextlib import closing
+
+    from reduction.canvas import BodeCanvas, BodeSeries, Helper
+
+    with closing(BodeCanvas()) as one:
+        alone = [one.draw(*job) for job in _bode_jobs(tmp_path / "alone", framed=True)]
+    with Helper() as helper:
+        time.sleep(1.0)  # (loaded and waiting)
+        assert helper._process.poll() is None
+        jobs = _bode_jobs(tmp_path / "ahead", framed=True)
+        with BodeSeries(jobs, helper=helper) as series:
+            assert helper._process is None and series._helper is not None  # taken
+            collect, theirs = series._collect, {}
+            series._collect = lambda: theirs.update(collect()) or theirs
+            time.sleep(1.0)
+            shared = series.finish()
+    assert theirs and _png_bytes(shared) == _png_bytes(alone)
+    with Helper() as dead:
+        dead._process.kill()
+        dead._process.wait()
+        with BodeSeries(_bode_jobs(tmp_path / "dead"), helper=dead) as series:
+            assert series._helper is not None and series._helper.poll() is None  # a new one
+            paths = series.finish()
+        assert all(os.path.getsize(p) > 1000 for p in paths)
+    unused = Helper()
+    process = unused._process
+    unused.close()
+    assert process.poll() is not None and unused._process is None
+
+
 def test_a_bode_figure_on_a_shared_frame_is_the_whole_draw_on_those_limits(tmp_path):
     """The background path (axes drawn once, curves, spines, title and legend over a copy)
     saves the very bytes a whole draw saves on the same limits, and :func:`bode_frame` gives

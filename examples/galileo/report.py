@@ -15,12 +15,13 @@ study leaves it out and its tables show the first study's CB rows.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from pathlib import Path
 
 import numpy as np
 
-from reduction.canvas import BodeJob, BodeSeries, draw_bodes
+from reduction.canvas import BodeJob, BodeSeries, Helper, draw_bodes
 from reduction.damping import parse as parse_damping
 from reduction.export import atomic_text
 from reduction.jsonsafe import dumps
@@ -50,6 +51,15 @@ def galileo_job(size: str = "small", out="galileo-out", progress=None, paper_var
     :class:`reduction.distributed.DaskSweep` whose workers rebuild the model from its size).
     """
     out = check_output(out, force)
+    # the figures' helper process loads matplotlib while the model is built (on one core)
+    with (Helper() if plots else contextlib.nullcontext()) as helper:
+        return _job(size, out, progress, paper_variant, plots, zeros_at, evaluate_step,
+                    overrides, sweep_factory, helper)
+
+
+def _job(size, out, progress, paper_variant, plots, zeros_at, evaluate_step, overrides,
+         sweep_factory, helper) -> dict:
+    """:func:`galileo_job` after its output folder's check, with its figures' helper."""
     t0 = time.perf_counter()
     timings = {}
     system = galileo_system(size, timings=timings)
@@ -79,7 +89,7 @@ def galileo_job(size: str = "small", out="galileo-out", progress=None, paper_var
         jobs = [] if not plots else [
             *study_bode_jobs(own, tmp / "own"),
             *(study_bode_jobs(paper, tmp / "paper-variant") if paper else []), *figs]
-        with BodeSeries(jobs) as series:
+        with BodeSeries(jobs, helper=helper) as series:
             S_own = write_study(own, tmp / "own", plots,
                                 f"Galileo-class model ({size}), own-configuration projection",
                                 bodes=False)
