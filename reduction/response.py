@@ -27,7 +27,6 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.optimize import linear_sum_assignment
 
 from .factor import FactorizationError, factorize, spmm
 from .remainder import RemainderBasis
@@ -604,6 +603,8 @@ def _same_zeros(a, b, hi: float, rtol: float, zero_tol: float) -> bool:
     if len(a) == 0:
         return True
     D = np.abs(a[:, None] - b[None, :])
+    from scipy.optimize import linear_sum_assignment  # (0.2 s of import: only where it is used)
+
     r, c = linear_sum_assignment(D)
     at_zero = (np.abs(a[r]) <= zero_tol * hi) & (np.abs(b[c]) <= zero_tol * hi)
     return bool(np.all(at_zero | (D[r, c] <= rtol * np.maximum(np.abs(a[r]), 1e-2 * hi))))
