@@ -388,17 +388,18 @@ class Sweep:
         # (OpenBLAS at the streams' count from the warm start on, for the work ahead too)
         with blas_threads(threads):
             first = self._prepare(jobs[0][0][0], threads)
-            if self.parts is None:  # (no shared factors after all: one at a time)
-                return [self.run(configs, design, progress) for configs, design in batches]
-            with pinned_threads(threads):
-                pool = ThreadPoolExecutor(k, thread_name_prefix="sweep-stream")
-                try:
-                    done = list(pool.map(lambda job: self.full_orders(job[0], job[1],
-                                                                      progress), jobs))
-                finally:  # an error (or Ctrl-C) stops the groups not yet started
-                    pool.shutdown(wait=True, cancel_futures=True)
-            if self._ahead_thread is not None:  # (before OpenBLAS is another count)
-                self._ahead_thread.join()
+            if self.parts is not None:
+                with pinned_threads(threads):
+                    pool = ThreadPoolExecutor(k, thread_name_prefix="sweep-stream")
+                    try:
+                        done = list(pool.map(lambda job: self.full_orders(job[0], job[1],
+                                                                          progress), jobs))
+                    finally:  # an error (or Ctrl-C) stops the groups not yet started
+                        pool.shutdown(wait=True, cancel_futures=True)
+                if self._ahead_thread is not None:  # (before OpenBLAS is another count)
+                    self._ahead_thread.join()
+        if self.parts is None:  # (no shared factors after all: one at a time, as before)
+            return [self.run(configs, design, progress) for configs, design in batches]
         done[0][0].timings_s.update(first)
         out, it = [], iter(done)
         for configs, _ in batches:
