@@ -57,7 +57,7 @@ from fe import DOF_NAMES, Component, ModelError
 
 from . import eigen, statics
 from .factor import Factor, FactorizationError, factorize, spmm, tall
-from .projection import Basis, orthonormalize
+from .projection import Basis, keeps_whole, orthonormalize
 
 RANK_RTOL = 1e-10  # of the interface rows' largest pivot: smaller ones are dependent rows
 START_TOL = 1e-9  # the started fixed-interface modes' tolerance (a sweep's warm start's)
@@ -385,7 +385,7 @@ def cb_bases(system, spec, rtol: float = 1e-8, factors=None,
     """
     bases, parts = {}, {}
     for name, comp in system.components.items():
-        if comp.rigid or comp.n <= 6:
+        if keeps_whole(comp):
             bases[name] = Basis(name, np.linalg.inv(np.linalg.cholesky(comp.M.toarray())).T,
                                 comp.n, 0, {"full": comp.n})
             continue

@@ -645,12 +645,9 @@ class PardisoFactor(Factor):
     def _solve(self, b):
         b = np.array(b, dtype=np.float64, order="F")  # a copy: PARDISO may write to b
         x = np.zeros_like(b, order="F")
-        prev = _MKL.MKL_Set_Num_Threads_Local(ctypes.c_int(self.solve_threads))
-        try:
+        with mkl_local_threads(self.solve_threads):
             err = _pardiso_call(self._pt, self._mtype, 33, self.n, self._a, self._ia, self._ja,
                                 self._iparm, nrhs=b.shape[1], b=b, x=x, perm=self._perm)
-        finally:
-            _MKL.MKL_Set_Num_Threads_Local(ctypes.c_int(prev))
         if err:
             raise FactorizationError(f"PARDISO solve failed: error {err}, "
                                      f"{_PARDISO_ERRORS.get(err, 'unknown error')}")

@@ -138,6 +138,12 @@ def rigid_modes(comp: Component) -> np.ndarray:
     return V
 
 
+def keeps_whole(comp: Component) -> bool:
+    """A rigid component, or one of at most six DOFs, keeps its whole space in every method's
+    basis (nothing to reduce)."""
+    return comp.rigid or comp.n <= 6
+
+
 def pa_bases(system, Psi: dict, rtol: float = 1e-8, add_rigid: bool = False) -> dict[str, Basis]:
     """Orthonormalised component bases from projected vectors (P&A, or EP&A system level).
 
@@ -146,7 +152,7 @@ def pa_bases(system, Psi: dict, rtol: float = 1e-8, add_rigid: bool = False) -> 
     """
     bases = {}
     for name, comp in system.components.items():
-        if comp.rigid or comp.n <= 6:
+        if keeps_whole(comp):
             bases[name] = Basis(name, np.linalg.inv(np.linalg.cholesky(comp.M.toarray())).T,
                                 Psi[name].shape[1], 0, {"full": comp.n})
             continue
@@ -222,7 +228,7 @@ def epa_component_bases(system, pa: dict[str, Basis], rtol: float = 1e-8,
     out = {}
     for name, comp in system.components.items():
         b = pa[name]
-        if comp.rigid or comp.n <= 6:
+        if keeps_whole(comp):
             out[name] = b
             continue
         V = b.V

@@ -29,6 +29,7 @@ from . import eigen, statics
 from .compare import Comparison
 from .factor import cpu_count, pinned_threads
 from .model import ReducedModel, file_hashes
+from .projection import keeps_whole
 from .reductors import REDUCTORS
 from .settings import (
     METHODS,
@@ -193,7 +194,7 @@ def full_order_sweep(system: System, s: Settings, progress=None, shift=None,
     make = sweep_factory or Sweep
     sweep = make(system, s, len(designs) + len(evals), shift=shift)
     if ahead and hasattr(sweep, "ahead"):
-        sweep.ahead = [n for n, c in system.components.items() if not c.rigid and c.n > 6]
+        sweep.ahead = [n for n, c in system.components.items() if not keeps_whole(c)]
     kept = False
     try:
         if hasattr(sweep, "run_all"):  # (a sweep of its own with run only: one batch each)
