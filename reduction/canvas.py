@@ -74,7 +74,7 @@ def bode_frame(freqs, band, responses) -> tuple | None:
     mag, ph = np.concatenate(mag), np.concatenate(ph)
     mag, ph = mag[np.isfinite(mag)], ph[np.isfinite(ph)]
     f = np.asarray(freqs, dtype=float)
-    lo, hi = f[0], max(f[-1], band[1])  # (the band is shaded from max(band[0], f[0]) on)
+    lo, hi = f[0], max(f[-1], _span(f, band)[1])
     if not (len(mag) and len(ph) and 0 < lo < hi and np.isfinite(hi)):
         return None
     return (tuple(10.0 ** np.asarray(_padded(np.log10(lo), np.log10(hi)))),
@@ -177,8 +177,7 @@ class BodeCanvas:
         a1, a2 = self.axes
         self._plot(freqs, Hf, curves)
         for ax in (a1, a2):
-            self._drawn.append(ax.axvspan(max(band[0], freqs[0]), band[1], color="0.92",
-                                          zorder=0))
+            self._drawn.append(ax.axvspan(*_span(freqs, band), color="0.92", zorder=0))
             ax.relim()
             ax.autoscale_view()
         self._minor_grid()
@@ -204,7 +203,7 @@ class BodeCanvas:
 
     def _restore(self, freqs, band, frame: tuple) -> None:
         """The background of ``frame`` and ``band`` in the canvas (drawn when it is new)."""
-        key = (frame, float(max(band[0], freqs[0])), float(band[1]))
+        key = (frame, *_span(freqs, band))
         if self._frame != key:
             self._own_frame()
             a1, a2 = self.axes
@@ -228,6 +227,11 @@ class BodeCanvas:
 
     def close(self) -> None:
         _plt().close(self.fig)
+
+
+def _span(freqs, band) -> tuple[float, float]:
+    """The shaded band of a figure: ``band`` from the first frequency on."""
+    return float(max(band[0], freqs[0])), float(band[1])
 
 
 def _log_minor(lo: float, hi: float) -> list[float]:
@@ -316,7 +320,7 @@ class BodeSeries:
 
 class Helper:
     """A :class:`BodeSeries` helper process started ahead of its series (``BodeSeries(jobs,
-    helper=...)``): its interpreter, numpy and matplotlib load (about 0.5 s of a core) while
+    helper=...)``): its interpreter, numpy and matplotlib load (about 0.8 s of a core) while
     this process does other work (a job's model build, on one core), and it waits for the
     series. Unused, it is stopped on :meth:`close`; on one core there is none."""
 
