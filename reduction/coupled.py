@@ -68,6 +68,7 @@ class ComponentFactors:
             self.factors.append(f)
         self.p = system.p
         self._columns: dict[int, np.ndarray] = {}  # stacked DOF j -> A^-1 e_j
+        self._joint: dict[tuple, np.ndarray] = {}  # (c, its joint DOFs) -> A_c^-1 E, c's rows
 
     def map(self, fn, b: np.ndarray) -> list:
         """``[fn(c, b) for c in components]``, the large ones on concurrent threads.
@@ -112,6 +113,16 @@ class ComponentFactors:
         return np.column_stack([self._columns[int(j)] for j in J]) if len(J) else \
             np.zeros((self.p, 0))
 
+    def joint_columns(self, c: int, local: np.ndarray) -> np.ndarray:
+        """``A_c^-1 E`` (component ``c``'s rows, contiguous) on its DOFs ``local`` that the
+        joints touch: :meth:`columns` cut to the component, kept (the same at every angle)."""
+        key = (c, tuple(int(j) for j in local))
+        Z = self._joint.get(key)
+        if Z is None:
+            s = self.blocks[c]
+            Z = self._joint[key] = np.ascontiguousarray(self.columns(s.start + local)[s])
+        return Z
+
     def at(self, asm: Assembled) -> CoupledFactor:
         """The factorisation of ``P^T A P`` at ``asm``'s configuration."""
         return CoupledFactor(self, asm)
@@ -122,6 +133,7 @@ class ComponentFactors:
                 f.free()
         self.factors = []
         self._columns = {}
+        self._joint = {}
         if self._pool is not None:
             self._pool.shutdown()
             self._pool = None
@@ -162,6 +174,10 @@ class CoupledFactor(Factor):
         comp = np.searchsorted([s.stop for s in parts.blocks], J, side="right")
         self._J = [(c, J[comp == c] - parts.blocks[c].start, np.flatnonzero(comp == c))
                    for c in np.unique(comp)]
+        # where each joint DOF's entry of f~ comes from: its row of x (a master), or none
+        at = np.minimum(np.searchsorted(masters, J), len(masters) - 1)
+        self._from = np.where(masters[at] == J, at, -1)
+        self._Jglobal = J
         self.nnz_factor = sum(f.nnz_factor or 0 for f in parts.factors) or None
 
     def _rhs(self, c: int, b: np.ndarray) -> np.ndarray:
@@ -196,6 +212,33 @@ class CoupledFactor(Factor):
                 x[x0:x0 + hi - lo] = W[c][lo:hi]
         x -= self._Zm @ lam
         return x
+
+    def solve_given(self, b: np.ndarray, G: list, W: list) -> np.ndarray:
+        """``A(alpha)^-1 b`` from known component solves: no solve of its own.
+
+        ``b = P^T g`` for a load ``g`` of the stacked DOFs (``g = M_s u`` for a ``u = P x``,
+        say), ``G[c]`` its rows of component ``c``'s joint DOFs (:meth:`joint_rows`) and
+        ``W[c] = A_c^-1 g_c``. ``f~`` (module text) differs from ``g`` on the joints' DOFs
+        only (``P^T`` folds a slave's entry onto the masters its constraint names, and ``f~``
+        is zero at the slaves), so ``A^-1 f~ = W + A^-1 E_J (f~ - g)[J]``, from the joint
+        columns every solve uses; then :meth:`_couple`. Exact as the solves ``W`` are: a
+        synthesis whose components' ``A_c^-1 M_c V_c`` were solved once has its shift-inverted
+        block at every configuration without a pass over the factors
+        (:meth:`reduction.warmstart.ComponentModeStart.inverted`).
+        """
+        b = np.asarray(b, dtype=float)
+        W = list(W)
+        for (c, local, cols), g in zip(self._J, G, strict=True):
+            src = self._from[cols]
+            f = np.zeros((len(cols), b.shape[1]))
+            f[src >= 0] = b[src[src >= 0]]
+            W[c] = W[c] + self.parts.joint_columns(c, local) @ (f - g)
+        return self._couple(W, b.shape[1])
+
+    def joint_rows(self) -> list[tuple[int, np.ndarray]]:
+        """``[(c, local rows)]``: the components the joints touch at this configuration and
+        their own DOFs that they touch (:meth:`solve_given`'s ``G``, in this order)."""
+        return [(c, local) for c, local, _ in self._J]
 
     def free(self) -> None:
         """Nothing to release here: the component factors serve the other configurations."""

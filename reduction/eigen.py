@@ -529,7 +529,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
 
 def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float, tol: float,
               max_iter: int, deflate: np.ndarray | None = None, start_m: np.ndarray | None = None,
-              verbose: bool = False):
+              start_op: np.ndarray | None = None, verbose: bool = False):
     """Block shift-invert iterations from a close start: the largest ``count`` of ``OP = A^-1 M``.
 
     With ``X`` ``M``-orthonormal Ritz vectors and their ``theta`` (start: ``start``), a step is
@@ -551,7 +551,12 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
     are returned.
 
     ``start_m`` (``M start``, if known: a synthesis has it from the components' ``M_c V_c``)
-    saves the product with ``M`` a start otherwise costs.
+    saves the product with ``M`` a start otherwise costs. ``start_op`` (``OP start``, if known:
+    a synthesis has it from the components' ``A_c^-1 M_c V_c``,
+    :meth:`reduction.warmstart.ComponentModeStart.inverted`) is the first block solve's
+    result: it is carried through the start's orthonormalisation (``X = start R^-1``, so
+    ``OP X = start_op R^-1``) and the first step solves nothing; the pairs it returns are checked
+    by their true residuals all the same (:func:`_finish`).
 
     Returns ``theta``, ``X``, ``M X`` (the block's own product with ``M``, rotated: a true
     product, not a recurrence) and the counters (``solves``, ``block_solves``, ``iterations``,
@@ -562,12 +567,18 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
     X = np.array(start, dtype=float, order="F")
     MX = None if start_m is None else np.array(start_m, dtype=float)
     if r:
+        # (OP D = D / |sigma| for exact rigid-body modes: start_op's part along them goes with
+        # the deflation of every block solve below)
         c = MD.T @ X
         X -= deflate @ c
         if MX is not None:
             MX -= MD @ c
     # one pass: the start is a close (and, from a synthesis, M-orthonormal) block already
-    X, _, MX = _m_orthonormalize(X, M, with_mx=True, basis=deflate, passes=1, MX=MX)
+    X, R, MX = _m_orthonormalize(X, M, with_mx=True, basis=deflate, passes=1, MX=MX)
+    known, solved_start = None, False
+    if start_op is not None and np.all(np.any(R != 0.0, axis=1)):
+        # (a dependent column replaced by a random one has a zero row of R: solved instead)
+        known = tall(np.asarray(start_op, dtype=float), np.linalg.inv(R))
     b = X.shape[1]
     want = count - r
     theta, res = None, np.full(want, np.inf)
@@ -575,9 +586,12 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
     it = 0
     for it in range(1, max_iter + 1):
         t = time.perf_counter()
-        Y = factor.solve(MX)
+        if known is not None:
+            Y, known, solved_start = known, None, True
+        else:
+            Y = factor.solve(MX)
+            solves += Y.shape[1]
         t_solve += time.perf_counter() - t
-        solves += Y.shape[1]
         if r:
             Y -= tall(deflate, MD.T @ Y)
         MY = spmm(M, Y)
@@ -608,7 +622,8 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
         if np.all(res <= tol) or X.shape[1] < want:
             break
     info = dict(solves=int(solves), block_solves=it, iterations=it, solve_s=t_solve,
-                converged=bool(np.all(res <= tol)) and X.shape[1] >= want)
+                converged=bool(np.all(res <= tol)) and X.shape[1] >= want,
+                start_solved=solved_start)
     if r:
         return (np.concatenate([np.full(r, 1.0 / abs(sigma)), theta[:want]]),
                 np.hstack([deflate, X[:, :want]]), np.hstack([MD, MX[:, :want]]), info)
@@ -836,7 +851,7 @@ def _reshift(r: dict, method: str, tol: float, rigid_tol: float) -> float | None
 
 def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, residual_tol, block,
               max_basis, max_restarts, refine_steps, near_null, maxiter, seed, verbose,
-              user_shift, start=None, deflate=None, start_m=None) -> dict:
+              user_shift, start=None, deflate=None, start_m=None, start_op=None) -> dict:
     """One eigensolve at shift ``sigma`` and its :func:`_finish` (see :func:`modes`)."""
     n = K.shape[0]
     timings: dict[str, float] = {}
@@ -852,7 +867,7 @@ def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, re
         t = time.perf_counter()
         theta, X, MX, info = _subspace(factor, M, start, count, sigma=sigma, tol=tol,
                                        max_iter=max_restarts, deflate=deflate,
-                                       start_m=start_m, verbose=verbose)
+                                       start_m=start_m, start_op=start_op, verbose=verbose)
         timings["eigensolve"] = time.perf_counter() - t
         if not info["converged"]:
             _log(verbose, f"subspace iteration did not converge in {info['iterations']} "
@@ -917,7 +932,8 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
           max_restarts: int = 20, refine_steps: int = 1, dense_below: int = 600,
           near_null: np.ndarray | None = None, maxiter: int = 200, seed: int = 0,
           start: np.ndarray | None = None, deflate: np.ndarray | None = None,
-          start_m: np.ndarray | None = None, scale_check: bool = True,
+          start_m: np.ndarray | None = None, start_op: np.ndarray | None = None,
+          scale_check: bool = True,
           split_check: bool = True, verbose: bool = False) -> Modes:
     """The ``count`` lowest modes of ``(K, M)``, rigid-body modes included.
 
@@ -980,6 +996,9 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
         modes, kept out of the iteration and returned first (:func:`reduction.system.rigid_modes`).
     start_m : ndarray (n, b), optional
         ``"subspace"``: ``M @ start``, when the caller has it (saves a product with ``M``).
+    start_op : ndarray (n, b), optional
+        ``"subspace"``: ``(K - sigma M)^-1 M start``, when the caller has it without a solve of
+        ``factor``'s (a synthesis from its components' own solves): the first block solve.
     scale_check : bool
         :func:`check_scale` first (a sweep checks its first configuration only: the joints
         change no entry's magnitude).
@@ -1040,7 +1059,8 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
                residual_tol=residual_tol, block=block, max_basis=max_basis,
                max_restarts=max_restarts, refine_steps=refine_steps, near_null=near_null,
                maxiter=maxiter, seed=seed, verbose=verbose, user_shift=user_shift)
-    r = _solve_at(K, M, sigma, factor, **run, start=start, deflate=deflate, start_m=start_m)
+    r = _solve_at(K, M, sigma, factor, **run, start=start, deflate=deflate, start_m=start_m,
+                  start_op=start_op)
     method = r["method"]
     retry = None if user_shift or given_factor is not None else _reshift(r, method, residual_tol,
                                                                         rigid_residual_tol)

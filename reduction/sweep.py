@@ -640,11 +640,17 @@ class Sweep:
             if q.shape[1] < nmodes + 16:
                 w, q = start.ritz(asm, min(asm.n - 1, nmodes + max(16, nmodes // 4)))
             guard = max(16, (nmodes - (nr or 0)) // 4)
-            X, MX = start.lift(asm, q[:, :min(nmodes + guard, q.shape[1])], mass=True)
+            q = q[:, :min(nmodes + guard, q.shape[1])]
+            X, MX = start.lift(asm, q, mass=True)
             # the first block solve finds the synthesis converged when its shift-inverted
             # residual is within WARM_TOL (block Lanczos: 1e-10 and then a refinement): the
-            # returned pairs are one inverse iteration beyond it
+            # returned pairs are one inverse iteration beyond it. That block, A^-1 M X, comes
+            # from the components' solves of their bases (ComponentModeStart.inverted): no
+            # pass over the factors at a configuration whose synthesis has converged
             kw.update(start=X[:, r:], start_m=MX[:, r:], tol=WARM_TOL)
+            Y = start.inverted(factor, q, MX)
+            if Y is not None:
+                kw["start_op"] = Y[:, r:]
         sigma = self.parts.sigma if self.parts is not None else None
         scale_check = not self._scale_checked
         while True:
@@ -658,8 +664,8 @@ class Sweep:
                                      f"{describe_configuration(asm.config)}: {e}") from None
                 # (a start the synthesis got wrong, a component's rigid motions not exact: a
                 # spring between grids apart; the block Lanczos solve from scratch instead)
-                for k in ("start", "start_m", "tol"):
-                    kw.pop(k)
+                for k in ("start", "start_m", "start_op", "tol"):
+                    kw.pop(k, None)
                 scale_check = False
         self._scale_checked = True  # the joints change no entry's magnitude: once a sweep
         while s.modes is None and md.frequencies_hz[-1] < top and nmodes < asm.n - 1:

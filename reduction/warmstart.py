@@ -21,7 +21,14 @@ rounding of the small pencil, about 1e-8 relative: the attachment columns are st
 synthesis is good enough that :func:`reduction.eigen.modes` ``method="subspace"`` finds the
 start converged at its first block solve and returns that block's Ritz pairs: one block solve
 of the wanted modes and their guards, where block Lanczos from a random start needs a dozen
-blocks and a refinement.
+blocks and a refinement. Nor does that block need the factors at each configuration: ``M X =
+P^T (M_c V_c q_c)_c``, so ``A(alpha)^-1 M X`` is the coupling of ``(A_c^-1 M_c V_c) q_c``
+(:meth:`ComponentModeStart.inverted`), whose ``A_c^-1 M_c V_c`` are solved once, with the
+basis (the size of ``V_c`` again in memory). At ``medium`` the eigensolves of 24
+configurations took 21.8-23.8 s summed instead of 29.3-33.1 s, the job 43.5-50.6 s instead of
+47.7-53.8 s (alternating runs); the modes are those of the solve to its rounding (the
+frequencies within 3e-10 of each other and of a block Lanczos to 1e-13), and their residuals
+are the true products' as before.
 
 Every configuration starts from the same basis, whatever came before it: a sweep's results do not
 depend on the order of its configurations, and a distributed sweep (each worker builds the same
@@ -86,13 +93,15 @@ class ComponentModeStart:
                         "attachment": Zc.shape[1], "levels": levels}
             # the pencil takes V^T M V as it is: one pass will do
             V, MV = _m_basis(V, comp.M, with_mv=True)
-            return V, MV, V.T @ spmm(comp.K, V), V.T @ MV, info
+            return V, MV, f.solve(MV), V.T @ spmm(comp.K, V), V.T @ MV, info
 
         # each component's basis is its own: the large ones are built side by side, as their
         # solves run (one thread a solve; the same bits as one after the other on one thread)
-        bases, mass_bases, Kr, Mr, info = zip(*parts.map(basis, None), strict=True)
+        bases, mass_bases, solved, Kr, Mr, info = zip(*parts.map(basis, None), strict=True)
         self.bases = list(bases)
         self.mass_bases = list(mass_bases)  # M_c V_c: the start's M X at any angle (lift)
+        self.solved_bases = list(solved)  # A_c^-1 M_c V_c: its A^-1 M X (inverted)
+        self.parts = parts
         self.info = {name: i for (name, _), i in zip(comps, info, strict=True)}
         # each component's V_c^T K_c V_c, V_c^T M_c V_c (component); the pencil's blocks
         self.Kc = [0.5 * (k + k.T) for k in Kr]
@@ -168,6 +177,24 @@ class ComponentModeStart:
         if not mass:
             return u[asm.masters]
         return u[asm.masters], spmm(asm.PT, mu)
+
+
+    def inverted(self, factor, q: np.ndarray, MX: np.ndarray) -> np.ndarray | None:
+        """``A(alpha)^-1 M X`` for ``X = lift(asm, q)`` and its ``MX = M X``, without a solve:
+        ``M X = P^T (M_c V_c q_c)_c``, and the components' ``A_c^-1 M_c V_c`` were solved when
+        the basis was built (one block solve of ``V_c``'s width each, once a sweep), so
+        :meth:`reduction.coupled.CoupledFactor.solve_given` couples ``(A_c^-1 M_c V_c) q_c``.
+        The eigensolve's first block solve at every configuration (:func:`reduction.eigen.
+        modes` ``start_op``); ``None`` where ``factor`` is not a coupled factor of this
+        basis's components.
+        """
+        if getattr(factor, "parts", None) is not self.parts:
+            return None
+        offs = np.cumsum([0] + [V.shape[1] for V in self.bases])
+        G = [tall(self.mass_bases[c][local], q[offs[c]:offs[c + 1]])
+             for c, local in factor.joint_rows()]
+        W = [tall(Y, q[offs[c]:offs[c + 1]]) for c, Y in enumerate(self.solved_bases)]
+        return factor.solve_given(MX, G, W)
 
 
 def _deflated_krylov(factor, M, Phi: np.ndarray, Z: np.ndarray, levels: int) -> list:

@@ -53,6 +53,29 @@ def test_solve_equals_the_assembled_factorisation_at_any_angle(make):
     parts.free()
 
 
+@pytest.mark.parametrize("make", [lambda: spacecraft(30), lambda: spacecraft(20, fixed_base=True),
+                                  lambda: random_system(3, nel=6, slide=True)],
+                         ids=["free", "stand", "slide"])
+def test_a_solve_from_the_components_own_solves_equals_the_coupled_one(make):
+    """``b = P^T g``: ``A(alpha)^-1 b`` from ``A_c^-1 g_c`` and the joint columns alone is the
+    coupled solve of ``b`` at every angle (``f~`` and ``g`` differ on the joints' DOFs only)."""
+    system = make()
+    parts = coupled.component_factors(system, _sigma(system))
+    rng = np.random.default_rng(1)
+    for clock in (0.0, 37.5, 211.0):
+        asm = assemble(system, {"clock": clock})
+        f = parts.at(asm)
+        g = rng.standard_normal((system.p, 3))
+        b = asm.P.T @ g
+        W = [parts.factors[c].solve(g[s]) for c, s in enumerate(parts.blocks)]
+        G = [g[parts.blocks[c]][local] for c, local in f.joint_rows()]
+        x, ref = f.solve_given(b, G, W), f.solve(b)
+        assert f.joint_rows() and np.abs(x - ref).max() <= 1e-10 * np.abs(ref).max()
+        # a load that is not P^T g for the g given is not solved: the check is the caller's
+        assert np.abs(f.solve_given(b + 1.0, G, W) - ref).max() > 1e-3 * np.abs(ref).max()
+    parts.free()
+
+
 def test_modes_from_component_factors_equal_the_assembled_ones(craft):
     sigma = _sigma(craft)
     parts = coupled.ComponentFactors(craft, sigma)

@@ -113,6 +113,43 @@ def test_the_synthesis_lifts_m_x_exactly_and_the_warm_solve_takes_it(craft):
     parts.free()
 
 
+def test_the_synthesis_is_shift_inverted_from_the_components_solves(craft):
+    """``A^-1 M X`` from the components' ``A_c^-1 M_c V_c`` (solved once, with the basis) is
+    the coupled solve of ``M X`` at any angle; the warm solve takes it for its first block and
+    solves nothing, with the modes of block Lanczos; a wrong one is caught by the residuals."""
+    asm = assemble(craft, {"clock": 73.0})
+    sigma = eigen.default_shift(asm.K, asm.M)
+    parts = coupled.component_factors(craft, sigma)
+    start = ComponentModeStart(craft, parts, coupled.joint_dofs(craft), cutoff_hz=300.0)
+    for clock in (73.0, 211.0):
+        asm = assemble(craft, {"clock": clock})
+        w, q = start.ritz(asm, 44)
+        X, MX = start.lift(asm, q, mass=True)
+        f = parts.at(asm)
+        Y, ref = start.inverted(f, q, MX), f.solve(MX)
+        assert np.abs(Y - ref).max() <= 1e-10 * np.abs(ref).max()
+        kw = dict(expected_rigid=8, factor=f, deflate=rigid_modes(craft, asm), tol=1e-9,
+                  start=X[:, 8:], start_m=MX[:, 8:])
+        warm = eigen.modes(asm.K, asm.M, 28, start_op=Y[:, 8:], **kw)
+        lanczos = eigen.modes(asm.K, asm.M, 28, expected_rigid=8, factor=f, method="lanczos")
+        assert warm.method == "subspace" and warm.info["start_solved"]
+        assert warm.info["solves"] == 0 and warm.info["block_solves"] == 1
+        assert np.abs(warm.omega2[8:] / lanczos.omega2[8:] - 1).max() < 1e-10
+        assert warm.residuals[8:].max() < 1e-7
+        # a first block that is not A^-1 M X fails the start's own residual test: the
+        # iterations solve on and reach the same modes
+        rng = np.random.default_rng(5)
+        noisy = Y[:, 8:] * (1 + 1e-4 * rng.standard_normal(Y[:, 8:].shape))
+        md = eigen.modes(asm.K, asm.M, 28, start_op=noisy, **kw)
+        assert md.info["solves"] > 0 and md.info["block_solves"] > 1
+        assert np.abs(md.omega2[8:] / lanczos.omega2[8:] - 1).max() < 1e-10
+    # another sweep's factors: not this basis's components, no first block
+    other = coupled.component_factors(craft, sigma)
+    assert start.inverted(other.at(asm), q, MX) is None
+    other.free()
+    parts.free()
+
+
 def test_sweep_with_each_eigensolver_gives_the_same_full_order(craft):
     results = {}
     for solver in ("warm", "lanczos", "arpack"):
