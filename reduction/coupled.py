@@ -213,7 +213,8 @@ class CoupledFactor(Factor):
         x -= self._Zm @ lam
         return x
 
-    def solve_given(self, b: np.ndarray, G: list, W: list) -> np.ndarray:
+    def solve_given(self, b: np.ndarray, G: list, W: list,
+                    T: np.ndarray | None = None) -> np.ndarray:
         """``A(alpha)^-1 b`` from known component solves: no solve of its own.
 
         ``b = P^T g`` for a load ``g`` of the stacked DOFs (``g = M_s u`` for a ``u = P x``,
@@ -221,19 +222,22 @@ class CoupledFactor(Factor):
         ``W[c] = A_c^-1 g_c``. ``f~`` (module text) differs from ``g`` on the joints' DOFs
         only (``P^T`` folds a slave's entry onto the masters its constraint names, and ``f~``
         is zero at the slaves), so ``A^-1 f~ = W + A^-1 E_J (f~ - g)[J]``, from the joint
-        columns every solve uses; then :meth:`_couple`. Exact as the solves ``W`` are: a
+        columns every solve uses; then :meth:`_couple`. With ``T``, of ``b T`` (``G`` and
+        ``W`` of ``g T`` then; ``b``'s joint rows only are multiplied). Exact as the solves
+        ``W`` are: a
         synthesis whose components' ``A_c^-1 M_c V_c`` were solved once has its shift-inverted
         block at every configuration without a pass over the factors
         (:meth:`reduction.warmstart.ComponentModeStart.inverted`).
         """
         b = np.asarray(b, dtype=float)
+        k = b.shape[1] if T is None else T.shape[1]
         W = list(W)
         for (c, local, cols), g in zip(self._J, G, strict=True):
             src = self._from[cols]
-            f = np.zeros((len(cols), b.shape[1]))
-            f[src >= 0] = b[src[src >= 0]]
+            f = np.zeros((len(cols), k))
+            f[src >= 0] = b[src[src >= 0]] if T is None else b[src[src >= 0]] @ T
             W[c] = W[c] + self.parts.joint_columns(c, local) @ (f - g)
-        return self._couple(W, b.shape[1])
+        return self._couple(W, k)
 
     def joint_rows(self) -> list[tuple[int, np.ndarray]]:
         """``[(c, local rows)]``: the components the joints touch at this configuration and

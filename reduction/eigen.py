@@ -529,7 +529,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
 
 def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float, tol: float,
               max_iter: int, deflate: np.ndarray | None = None, start_m: np.ndarray | None = None,
-              start_op: np.ndarray | None = None, verbose: bool = False):
+              start_op=None, verbose: bool = False):
     """Block shift-invert iterations from a close start: the largest ``count`` of ``OP = A^-1 M``.
 
     With ``X`` ``M``-orthonormal Ritz vectors and their ``theta`` (start: ``start``), a step is
@@ -551,12 +551,14 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
     are returned.
 
     ``start_m`` (``M start``, if known: a synthesis has it from the components' ``M_c V_c``)
-    saves the product with ``M`` a start otherwise costs. ``start_op`` (``OP start``, if known:
-    a synthesis has it from the components' ``A_c^-1 M_c V_c``,
-    :meth:`reduction.warmstart.ComponentModeStart.inverted`) is the first block solve's
-    result: it is carried through the start's orthonormalisation (``X = start R^-1``, so
-    ``OP X = start_op R^-1``) and the first step solves nothing; the pairs it returns are checked
-    by their true residuals all the same (:func:`_finish`).
+    saves the product with ``M`` a start otherwise costs. ``start_op`` (``T -> OP start T``,
+    where a synthesis has it from the components' ``A_c^-1 M_c V_c``,
+    :meth:`reduction.warmstart.ComponentModeStart.inverted`) gives the first block solve's
+    result: the start's orthonormalisation is ``X = start R^-1``, so ``OP X = start_op(R^-1)``
+    (its part along the deflated modes is removed as a solve's is), and the first step solves
+    nothing; the pairs it returns are checked by their true residuals all the same
+    (:func:`_finish`). (A function, not a block: the caller holds no ``n x b`` block more than a
+    solve would make.)
 
     Returns ``theta``, ``X``, ``M X`` (the block's own product with ``M``, rotated: a true
     product, not a recurrence) and the counters (``solves``, ``block_solves``, ``iterations``,
@@ -575,10 +577,9 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
             MX -= MD @ c
     # one pass: the start is a close (and, from a synthesis, M-orthonormal) block already
     X, R, MX = _m_orthonormalize(X, M, with_mx=True, basis=deflate, passes=1, MX=MX)
-    known, solved_start = None, False
-    if start_op is not None and np.all(np.any(R != 0.0, axis=1)):
-        # (a dependent column replaced by a random one has a zero row of R: solved instead)
-        known = tall(np.asarray(start_op, dtype=float), np.linalg.inv(R))
+    # (a dependent column replaced by a random one has a zero row of R: solved instead)
+    known = start_op if start_op is not None and np.all(np.any(R != 0.0, axis=1)) else None
+    solved_start = False
     b = X.shape[1]
     want = count - r
     theta, res = None, np.full(want, np.inf)
@@ -587,7 +588,8 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
     for it in range(1, max_iter + 1):
         t = time.perf_counter()
         if known is not None:
-            Y, known, solved_start = known, None, True
+            Y = np.asarray(known(np.linalg.inv(R)), dtype=float)
+            known, solved_start = None, True
         else:
             Y = factor.solve(MX)
             solves += Y.shape[1]
@@ -932,8 +934,7 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
           max_restarts: int = 20, refine_steps: int = 1, dense_below: int = 600,
           near_null: np.ndarray | None = None, maxiter: int = 200, seed: int = 0,
           start: np.ndarray | None = None, deflate: np.ndarray | None = None,
-          start_m: np.ndarray | None = None, start_op: np.ndarray | None = None,
-          scale_check: bool = True,
+          start_m: np.ndarray | None = None, start_op=None, scale_check: bool = True,
           split_check: bool = True, verbose: bool = False) -> Modes:
     """The ``count`` lowest modes of ``(K, M)``, rigid-body modes included.
 
@@ -996,9 +997,10 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
         modes, kept out of the iteration and returned first (:func:`reduction.system.rigid_modes`).
     start_m : ndarray (n, b), optional
         ``"subspace"``: ``M @ start``, when the caller has it (saves a product with ``M``).
-    start_op : ndarray (n, b), optional
-        ``"subspace"``: ``(K - sigma M)^-1 M start``, when the caller has it without a solve of
-        ``factor``'s (a synthesis from its components' own solves): the first block solve.
+    start_op : callable, optional
+        ``"subspace"``: ``T -> (K - sigma M)^-1 M start T`` (``T`` b x b), where the caller has
+        it without a solve of ``factor``'s (a synthesis from its components' own solves): the
+        first block solve.
     scale_check : bool
         :func:`check_scale` first (a sweep checks its first configuration only: the joints
         change no entry's magnitude).

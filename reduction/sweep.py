@@ -648,9 +648,9 @@ class Sweep:
             # from the components' solves of their bases (ComponentModeStart.inverted): no
             # pass over the factors at a configuration whose synthesis has converged
             kw.update(start=X[:, r:], start_m=MX[:, r:], tol=WARM_TOL)
-            Y = start.inverted(factor, q, MX)
-            if Y is not None:
-                kw["start_op"] = Y[:, r:]
+            if start.inverts(factor):
+                kw["start_op"] = lambda T, q=q[:, r:], MX=MX[:, r:]: start.inverted(
+                    factor, q, MX, T)
         sigma = self.parts.sigma if self.parts is not None else None
         scale_check = not self._scale_checked
         while True:

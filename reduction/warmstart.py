@@ -26,9 +26,10 @@ P^T (M_c V_c q_c)_c``, so ``A(alpha)^-1 M X`` is the coupling of ``(A_c^-1 M_c V
 (:meth:`ComponentModeStart.inverted`), whose ``A_c^-1 M_c V_c`` are solved once, with the
 basis (the size of ``V_c`` again in memory). At ``medium`` the eigensolves of 24
 configurations took 21.8-23.8 s summed instead of 29.3-33.1 s, the job 43.5-50.6 s instead of
-47.7-53.8 s (alternating runs); the modes are those of the solve to its rounding (the
-frequencies within 3e-10 of each other and of a block Lanczos to 1e-13), and their residuals
-are the true products' as before.
+47.7-53.8 s (alternating runs); at 1e6 DOFs 296.1 s summed instead of 367.2 s, the job 534.3 s
+(547.0-625.8 s before), its peak 21.1 GiB instead of 19.7. The modes are those of the solve to
+its rounding (the frequencies within 3e-10 of each other and of a block Lanczos to 1e-13), and
+their residuals are the true products' as before.
 
 Every configuration starts from the same basis, whatever came before it: a sweep's results do not
 depend on the order of its configurations, and a distributed sweep (each worker builds the same
@@ -67,10 +68,14 @@ class ComponentModeStart:
         Components of at most this many DOFs keep every DOF (``V_c = I``).
     levels : int
         Deflated Krylov steps of the attachment flexibility (module text).
+    solve_within : float, optional
+        Bytes: the components' ``A_c^-1 M_c V_c`` (:meth:`inverted`; as large as the bases)
+        are solved and kept only where the bases take at most this many (default: always).
     """
 
     def __init__(self, system: System, parts: ComponentFactors, joint_dofs: np.ndarray,
-                 cutoff_hz: float, small: int = 600, max_modes: int = 480, levels: int = 3):
+                 cutoff_hz: float, small: int = 600, max_modes: int = 480, levels: int = 3,
+                 solve_within: float | None = None):
         t0 = time.perf_counter()
         self.system = system
         self.cutoff_hz = float(cutoff_hz)
@@ -93,15 +98,19 @@ class ComponentModeStart:
                         "attachment": Zc.shape[1], "levels": levels}
             # the pencil takes V^T M V as it is: one pass will do
             V, MV = _m_basis(V, comp.M, with_mv=True)
-            return V, MV, f.solve(MV), V.T @ spmm(comp.K, V), V.T @ MV, info
+            return V, MV, V.T @ spmm(comp.K, V), V.T @ MV, info
 
         # each component's basis is its own: the large ones are built side by side, as their
         # solves run (one thread a solve; the same bits as one after the other on one thread)
-        bases, mass_bases, solved, Kr, Mr, info = zip(*parts.map(basis, None), strict=True)
+        bases, mass_bases, Kr, Mr, info = zip(*parts.map(basis, None), strict=True)
         self.bases = list(bases)
         self.mass_bases = list(mass_bases)  # M_c V_c: the start's M X at any angle (lift)
-        self.solved_bases = list(solved)  # A_c^-1 M_c V_c: its A^-1 M X (inverted)
         self.parts = parts
+        # A_c^-1 M_c V_c: the start's A^-1 M X at any angle (inverted), where it fits
+        self.solved_bases = None
+        if solve_within is None or sum(V.nbytes for V in bases) <= solve_within:
+            self.solved_bases = parts.map(
+                lambda c, _: parts.factors[c].solve(self.mass_bases[c]), None)
         self.info = {name: i for (name, _), i in zip(comps, info, strict=True)}
         # each component's V_c^T K_c V_c, V_c^T M_c V_c (component); the pencil's blocks
         self.Kc = [0.5 * (k + k.T) for k in Kr]
@@ -179,22 +188,30 @@ class ComponentModeStart:
         return u[asm.masters], spmm(asm.PT, mu)
 
 
-    def inverted(self, factor, q: np.ndarray, MX: np.ndarray) -> np.ndarray | None:
-        """``A(alpha)^-1 M X`` for ``X = lift(asm, q)`` and its ``MX = M X``, without a solve:
-        ``M X = P^T (M_c V_c q_c)_c``, and the components' ``A_c^-1 M_c V_c`` were solved when
-        the basis was built (one block solve of ``V_c``'s width each, once a sweep), so
-        :meth:`reduction.coupled.CoupledFactor.solve_given` couples ``(A_c^-1 M_c V_c) q_c``.
-        The eigensolve's first block solve at every configuration (:func:`reduction.eigen.
-        modes` ``start_op``); ``None`` where ``factor`` is not a coupled factor of this
-        basis's components.
+    def inverts(self, factor) -> bool:
+        """Whether :meth:`inverted` solves through ``factor`` (a coupled factor of this
+        basis's components, which were solved)."""
+        return self.solved_bases is not None and getattr(factor, "parts", None) is self.parts
+
+    def inverted(self, factor, q: np.ndarray, MX: np.ndarray, T: np.ndarray | None = None):
+        """``A(alpha)^-1 M X T`` for ``X = lift(asm, q)``, its ``MX = M X`` and a ``T`` (default
+        ``I``), without a solve: ``M X = P^T (M_c V_c q_c)_c``, and the components'
+        ``A_c^-1 M_c V_c`` were solved when the basis was built (one block solve of ``V_c``'s
+        width each, once a sweep), so :meth:`reduction.coupled.CoupledFactor.solve_given`
+        couples ``(A_c^-1 M_c V_c) q_c T``. The eigensolve's first block solve at every
+        configuration (:func:`reduction.eigen.modes` ``start_op``); ``None`` where ``factor``
+        is not a coupled factor of this basis's components, or where they were not solved
+        (``solve_within``).
         """
-        if getattr(factor, "parts", None) is not self.parts:
+        if not self.inverts(factor):
             return None
         offs = np.cumsum([0] + [V.shape[1] for V in self.bases])
-        G = [tall(self.mass_bases[c][local], q[offs[c]:offs[c + 1]])
-             for c, local in factor.joint_rows()]
-        W = [tall(Y, q[offs[c]:offs[c + 1]]) for c, Y in enumerate(self.solved_bases)]
-        return factor.solve_given(MX, G, W)
+        qT = [q[offs[c]:offs[c + 1]] for c in range(len(self.bases))]
+        if T is not None:
+            qT = [qc @ T for qc in qT]
+        G = [self.mass_bases[c][local] @ qT[c] for c, local in factor.joint_rows()]
+        W = [tall(Y, qc) for Y, qc in zip(self.solved_bases, qT, strict=True)]
+        return factor.solve_given(MX, G, W, T)
 
 
 def _deflated_krylov(factor, M, Phi: np.ndarray, Z: np.ndarray, levels: int) -> list:

@@ -130,7 +130,13 @@ def test_the_synthesis_is_shift_inverted_from_the_components_solves(craft):
         assert np.abs(Y - ref).max() <= 1e-10 * np.abs(ref).max()
         kw = dict(expected_rigid=8, factor=f, deflate=rigid_modes(craft, asm), tol=1e-9,
                   start=X[:, 8:], start_m=MX[:, 8:])
-        warm = eigen.modes(asm.K, asm.M, 28, start_op=Y[:, 8:], **kw)
+        assert start.inverts(f)
+        T = np.linalg.qr(np.random.default_rng(4).standard_normal((36, 36)))[0]
+        assert np.abs(start.inverted(f, q[:, 8:], MX[:, 8:], T) - Y[:, 8:] @ T).max() <= \
+            1e-12 * np.abs(Y).max()
+        warm = eigen.modes(asm.K, asm.M, 28, **kw,
+                           start_op=lambda T, f=f, q=q, MX=MX: start.inverted(
+                               f, q[:, 8:], MX[:, 8:], T))
         lanczos = eigen.modes(asm.K, asm.M, 28, expected_rigid=8, factor=f, method="lanczos")
         assert warm.method == "subspace" and warm.info["start_solved"]
         assert warm.info["solves"] == 0 and warm.info["block_solves"] == 1
@@ -140,12 +146,16 @@ def test_the_synthesis_is_shift_inverted_from_the_components_solves(craft):
         # iterations solve on and reach the same modes
         rng = np.random.default_rng(5)
         noisy = Y[:, 8:] * (1 + 1e-4 * rng.standard_normal(Y[:, 8:].shape))
-        md = eigen.modes(asm.K, asm.M, 28, start_op=noisy, **kw)
+        md = eigen.modes(asm.K, asm.M, 28, start_op=lambda T, Y=noisy: Y @ T, **kw)
         assert md.info["solves"] > 0 and md.info["block_solves"] > 1
         assert np.abs(md.omega2[8:] / lanczos.omega2[8:] - 1).max() < 1e-10
     # another sweep's factors: not this basis's components, no first block
     other = coupled.component_factors(craft, sigma)
-    assert start.inverted(other.at(asm), q, MX) is None
+    assert not start.inverts(other.at(asm)) and start.inverted(other.at(asm), q, MX) is None
+    # bases larger than the room given are not solved: the first block is a solve
+    few = ComponentModeStart(craft, parts, coupled.joint_dofs(craft), cutoff_hz=300.0,
+                             solve_within=1e3)
+    assert few.solved_bases is None and not few.inverts(f)
     other.free()
     parts.free()
 
