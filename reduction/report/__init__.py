@@ -22,6 +22,7 @@ from fe import ModelError
 
 from ..canvas import BodeSeries
 from ..export import atomic_text, safe_name, save_model
+from ..factor import blas_threads
 from ..jsonsafe import dumps
 from .markdown import markdown
 from .plots import bode_jobs, config_label, configuration_maps
@@ -106,7 +107,19 @@ def write_study(study, directory: Path, plots: bool = True, title: str | None = 
 
     ``bodes=False``: the caller draws the study's Bode figures (:func:`study_bode_jobs`, one
     :class:`reduction.canvas.BodeSeries` for several studies); they are listed all the same.
+
+    Its dense work (the maps' reduced models over the configurations, the summaries) is small
+    and runs on one OpenBLAS thread: the figures' helper draws on the other core meanwhile, and
+    a second thread waiting for that busy core made each small ``eigh`` about 15 times slower
+    (the 7 maps' models of a Galileo job 4.0 s instead of 0.3 s; the writing after the
+    reductions at ``medium`` 7.5-8.0 s to 5.4-5.5 s, alternating runs).
     """
+    with blas_threads(1):
+        return _write_study(study, directory, plots, title, bodes)
+
+
+def _write_study(study, directory, plots, title, bodes) -> dict:
+    """:func:`write_study` on one OpenBLAS thread."""
     d = Path(directory)
     files = {"reduced": {}, "plots": []}
     bases = study.settings.save_bases
