@@ -56,6 +56,10 @@ class RemainderBasis:
         Room for Krylov vectors.
     drop_tol : float
         A Krylov column whose ``M``-norm falls below this fraction of its own is dropped.
+    first : ndarray (n, c), optional
+        ``A^-1 B``, where the caller has it without a solve of ``factor``'s (a sweep's, from
+        its components' solves of the stacked loads, :meth:`reduction.sweep.Sweep.
+        signal_solves`): the first block.
 
     Attributes
     ----------
@@ -66,8 +70,10 @@ class RemainderBasis:
     the first block's does).
     """
 
-    def __init__(self, K, M, factor, omega2, Phi, B, max_vectors: int, drop_tol: float = 1e-8):
+    def __init__(self, K, M, factor, omega2, Phi, B, max_vectors: int, drop_tol: float = 1e-8,
+                 first: np.ndarray | None = None):
         self.K, self.M, self.factor, self.drop_tol = K, M, factor, drop_tol
+        self._first = first
         self.Phi = Phi
         self.omega2 = np.asarray(omega2, dtype=float)
         n, k = Phi.shape
@@ -103,9 +109,12 @@ class RemainderBasis:
         """One block ``A^-1 M W_j``, orthogonalised and appended; the reduced matrices grown."""
         if self.exhausted or self.full:
             return
-        X = np.asarray(self.factor.solve(self.next)).reshape(self.B.shape[0], -1)
+        if self._first is not None:  # (A^-1 B known: no solve)
+            X, self._first = np.array(self._first, dtype=float), None
+        else:
+            X = np.asarray(self.factor.solve(self.next)).reshape(self.B.shape[0], -1)
+            self.solves += X.shape[1]
         self.blocks += 1
-        self.solves += X.shape[1]
         Phi, W = self.Phi, self.W[:, :self.m]
         MX = spmm(self.M, X)
         d = np.sqrt(np.abs(np.einsum("ij,ij->j", X, MX)))

@@ -214,6 +214,8 @@ class Sweep:
         self.ahead: list[str] = []
         self._ahead_thread = None
         self._stacked_mass = None
+        self._signals = None  # (stacked [G, H^T], A_c^-1 of each component's part)
+        self._signals_lock = threading.Lock()
         self.start = None  # reduction.warmstart.ComponentModeStart, with the factorisations
         self._scale_checked = False
         self._short_warned = False  # ([reduction] modes short of the selection band: said)
@@ -259,6 +261,22 @@ class Sweep:
             self._stacked_mass = sp.block_diag([c.M for c in self.system.components.values()],
                                                format="csr")
         return self._stacked_mass
+
+    def signal_solves(self) -> tuple | None:
+        """``(B_s, [A_c^-1 B_s,c])``: the stacked loads of every input and output
+        ``B_s = [G, H^T]`` and each component's solve of its part, once a sweep (one block
+        solve): a configuration's ``A(alpha)^-1 P^T B_s``, the first Krylov block of its
+        statics and zeros (:mod:`reduction.remainder`), then needs no solve
+        (:meth:`reduction.coupled.CoupledFactor.solve_given`); ``None`` without shared
+        factors."""
+        if self.parts is None or not self.parts.factors:
+            return None
+        with self._signals_lock:
+            if self._signals is None:
+                B = sp.hstack([self.system.G(), self.system.H().T]).toarray()
+                X = self.parts.solve(B)
+                self._signals = (B, [np.ascontiguousarray(X[s]) for s in self.parts.blocks])
+        return self._signals
 
     def attachment_flexibility(self, name: str, F_a, ahead: bool = False) -> np.ndarray:
         """``P^T S P F_a`` of component ``name``, once per sweep: it depends on the component and
@@ -359,7 +377,7 @@ class Sweep:
         return self.start.component(name)
 
     def free(self) -> None:
-        self.start = None
+        self.start = self._signals = None
         if self.parts is not None:
             self.parts.free()
             self.parts = None
@@ -535,7 +553,7 @@ class Sweep:
                 md.factor = ls.factor(j, own)
                 try:
                     return self._tail(configs[k], design, asm, md, t, lambda: ls.clock(j),
-                                      progress)
+                                      progress, own)
                 finally:
                     md.factor = None if md.factor is None else own
 
@@ -560,13 +578,14 @@ class Sweep:
             t["warm_start"] = self.start_s
         return t, asm, md
 
-    def _tail(self, config, design, asm, md, t, clock, progress=None) -> FullOrder:
+    def _tail(self, config, design, asm, md, t, clock, progress=None, own=None) -> FullOrder:
         """Pseudo-static gain, MIC selection, FRF and zeros after the eigensolve (``clock``
-        times the stages)."""
+        times the stages; ``own``: the configuration's own factor where ``md.factor`` is a
+        group's turn at it)."""
         t0 = clock()
         G = asm.G.toarray()
         Ht = asm.H.T.toarray()
-        basis = self._remainder(asm, md, G, Ht)
+        basis = self._remainder(asm, md, G, Ht, md.factor if own is None else own)
         info = {"converged": False}
         if basis is not None:  # both loads' statics from one Krylov space (reduction.remainder)
             a = G.shape[1]
@@ -694,15 +713,23 @@ class Sweep:
             md.Phi[:, : md.n_rigid] = exact
         return md
 
-    @staticmethod
-    def _remainder(asm, md, G, Ht, max_blocks: int = 40):
+    def _remainder(self, asm, md, G, Ht, own=None, max_blocks: int = 40):
         """The modes and a Krylov basis of the rest started from every input and output
-        (:class:`reduction.remainder.RemainderBasis`), or ``None`` without a shifted factor."""
+        (:class:`reduction.remainder.RemainderBasis`), or ``None`` without a shifted factor.
+        Its first block ``A^-1 [G, H^T]`` from the sweep's :meth:`signal_solves` where
+        ``own`` is a coupled factor of the sweep's components."""
         if md.factor is None or md.sigma is None or not md.sigma < 0:
             return None
         B = np.hstack([G, Ht])
+        first = None
+        signals = self.signal_solves() if isinstance(own, coupled.CoupledFactor) and \
+            own.parts is self.parts else None
+        if signals is not None:
+            Bs, W = signals
+            rows = [Bs[self.parts.blocks[c]][local] for c, local in own.joint_rows()]
+            first = own.solve_given(B, rows, W)
         return RemainderBasis(asm.K, asm.M, md.factor, md.omega2, md.Phi, B,
-                              max_vectors=max_blocks * B.shape[1])
+                              max_vectors=max_blocks * B.shape[1], first=first)
 
     def _select(self, config, design, asm, md, G, F_e_G, scale, flex) -> FullOrder:
         """MIC selection; ``scale`` and ``flex`` are the pairs' Cauchy-Schwarz bounds and the

@@ -10,6 +10,7 @@ import pytest
 from models import spacecraft
 
 from reduction import coupled, eigen, statics
+from reduction.compare import typed_zeros
 from reduction.remainder import RemainderBasis
 from reduction.response import pair_zeros
 from reduction.settings import settings_of
@@ -158,6 +159,33 @@ def test_the_synthesis_is_shift_inverted_from_the_components_solves(craft):
     assert few.solved_bases is None and not few.inverts(f)
     other.free()
     parts.free()
+
+
+def test_the_first_krylov_block_from_the_components_solves_of_the_loads(craft, monkeypatch):
+    """The statics' and zeros' first block ``A^-1 [G, H^T]`` from the sweep's one solve of
+    the stacked loads (:meth:`Sweep.signal_solves`) is the coupled solve's at any angle: the
+    same gains and zeros as a sweep that solves it, one block solve fewer."""
+    s = settings_of(craft, {"eigensolver": "warm"})
+    given, solved = Sweep(craft, s, 24), Sweep(craft, s, 24)
+    monkeypatch.setattr(solved, "signal_solves", lambda: None)
+    for clock in (37.0, 211.0):
+        a, b = (sw.full_order({"clock": clock}) for sw in (given, solved))
+        assert a.modes.info["statics_blocks"] == b.modes.info["statics_blocks"] >= 2
+        assert np.allclose(a.gain, b.gain, rtol=1e-10, atol=0)
+        for p, z in b.zeros.items():  # the zeros in the band, those at w = 0 left out
+            za, zb = ([(x.kind, x.s) for x in typed_zeros(y, s.band_hz)]
+                      for y in (a.zeros[p], z))
+            assert za and [k for k, _ in za] == [k for k, _ in zb]
+            assert np.allclose([v for _, v in za], [v for _, v in zb], rtol=1e-9)
+    Bs, W = given.signal_solves()
+    asm = assemble(craft, {"clock": 37.0})
+    f = given.parts.at(asm)
+    B = np.hstack([asm.G.toarray(), asm.H.T.toarray()])
+    rows = [Bs[given.parts.blocks[c]][local] for c, local in f.joint_rows()]
+    ref = f.solve(B)
+    assert np.abs(f.solve_given(B, rows, W) - ref).max() <= 1e-10 * np.abs(ref).max()
+    given.free()
+    solved.free()
 
 
 def test_sweep_with_each_eigensolver_gives_the_same_full_order(craft):
