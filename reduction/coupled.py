@@ -177,7 +177,6 @@ class CoupledFactor(Factor):
         # where each joint DOF's entry of f~ comes from: its row of x (a master), or none
         at = np.minimum(np.searchsorted(masters, J), len(masters) - 1)
         self._from = np.where(masters[at] == J, at, -1)
-        self._Jglobal = J
         self.nnz_factor = sum(f.nnz_factor or 0 for f in parts.factors) or None
 
     def _rhs(self, c: int, b: np.ndarray) -> np.ndarray:
@@ -224,10 +223,10 @@ class CoupledFactor(Factor):
         is zero at the slaves), so ``A^-1 f~ = W + A^-1 E_J (f~ - g)[J]``, from the joint
         columns every solve uses; then :meth:`_couple`. With ``T``, of ``b T`` (``G`` and
         ``W`` of ``g T`` then; ``b``'s joint rows only are multiplied). Exact as the solves
-        ``W`` are: a
-        synthesis whose components' ``A_c^-1 M_c V_c`` were solved once has its shift-inverted
-        block at every configuration without a pass over the factors
-        (:meth:`reduction.warmstart.ComponentModeStart.inverted`).
+        ``W`` are: a synthesis whose components' ``A_c^-1 M_c V_c`` were solved once has its
+        shift-inverted block at every configuration without a pass over the factors
+        (:meth:`reduction.warmstart.ComponentModeStart.inverted`), and a sweep the first
+        Krylov block of its statics (:meth:`reduction.sweep.Sweep.signal_solves`).
         """
         b = np.asarray(b, dtype=float)
         k = b.shape[1] if T is None else T.shape[1]
