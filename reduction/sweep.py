@@ -92,6 +92,7 @@ VANISHING = 1e-6  # a gain below this fraction of its Cauchy-Schwarz bound vanis
 # 1e-20 of the others'), nor a pair every mode of whose MIC is below it of the pair's
 # Cauchy-Schwarz bound: their gains, scores and zeros are round-off
 NO_RESPONSE = 1e-10
+WARM_GUARDS = 8  # the warm eigensolve's columns beyond the wanted modes (at least)
 WARM_TOL = 1e-9  # the warm start's convergence (reduction.eigen._subspace; and the Lanczos it falls back to)
 STREAMS = 2  # concurrent groups of a sweep (module text), at most one per core
 # dense n x COLUMNS_IN_FLIGHT doubles a configuration holds at most while it runs (modes, their
@@ -658,7 +659,10 @@ class Sweep:
                 nmodes = min(2 * nmodes, asm.n - 1)
             if q.shape[1] < nmodes + 16:
                 w, q = start.ritz(asm, min(asm.n - 1, nmodes + max(16, nmodes // 4)))
-            guard = max(16, (nmodes - (nr or 0)) // 4)
+            # guard columns: the synthesis' own residual decides convergence, the guards only
+            # the one inverse iteration's margin; 8 gave the frequencies of 16 (within 1e-10 of
+            # a block Lanczos to 1e-13 at `medium`), the eigensolve 20% faster
+            guard = max(WARM_GUARDS, (nmodes - (nr or 0)) // 4)
             q = q[:, :min(nmodes + guard, q.shape[1])]
             X, MX = start.lift(asm, q, mass=True)
             # the first block solve finds the synthesis converged when its shift-inverted
