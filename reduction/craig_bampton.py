@@ -211,7 +211,8 @@ def interior_start(itf: Interface, basis, count: int, sigma: float):
     return sigma + 1.0 / theta, tall(V, W)[itf.interior], np.asarray(itf.N.T @ tall(MV, W))
 
 
-START_GUARDS = 16  # start columns beyond the wanted modes (as a sweep's warm start)
+START_GUARDS = 16  # start columns beyond the wanted modes (its start takes 2-3 block
+# solves to converge, where a sweep's synthesis takes one: reduction.sweep.WARM_GUARDS, 8)
 
 
 def with_interface_flexibility(comp: Component, basis, op: InteriorFactor,
