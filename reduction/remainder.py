@@ -110,7 +110,7 @@ class RemainderBasis:
         if self.exhausted or self.full:
             return
         if self._first is not None:  # (A^-1 B known: no solve)
-            X, self._first = np.array(self._first, dtype=float), None
+            X, self._first = np.asarray(self._first, dtype=float), None
         else:
             X = np.asarray(self.factor.solve(self.next)).reshape(self.B.shape[0], -1)
             self.solves += X.shape[1]

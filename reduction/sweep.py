@@ -657,12 +657,12 @@ class Sweep:
             below = int(np.sum(w < (2 * np.pi * top) ** 2))
             while s.modes is None and below + 1 > nmodes and nmodes < asm.n - 1:
                 nmodes = min(2 * nmodes, asm.n - 1)
-            if q.shape[1] < nmodes + 16:
-                w, q = start.ritz(asm, min(asm.n - 1, nmodes + max(16, nmodes // 4)))
             # guard columns: the synthesis' own residual decides convergence, the guards only
             # the one inverse iteration's margin; 8 gave the frequencies of 16 (within 1e-10 of
             # a block Lanczos to 1e-13 at `medium`), the eigensolve 20% faster
             guard = max(WARM_GUARDS, (nmodes - (nr or 0)) // 4)
+            if q.shape[1] < nmodes + guard:  # (a count doubled past the first Ritz pairs)
+                w, q = start.ritz(asm, min(asm.n - 1, nmodes + guard))
             q = q[:, :min(nmodes + guard, q.shape[1])]
             X, MX = start.lift(asm, q, mass=True)
             # the first block solve finds the synthesis converged when its shift-inverted

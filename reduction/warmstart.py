@@ -68,14 +68,10 @@ class ComponentModeStart:
         Components of at most this many DOFs keep every DOF (``V_c = I``).
     levels : int
         Deflated Krylov steps of the attachment flexibility (module text).
-    solve_within : float, optional
-        Bytes: the components' ``A_c^-1 M_c V_c`` (:meth:`inverted`; as large as the bases)
-        are solved and kept only where the bases take at most this many (default: always).
     """
 
     def __init__(self, system: System, parts: ComponentFactors, joint_dofs: np.ndarray,
-                 cutoff_hz: float, small: int = 600, max_modes: int = 480, levels: int = 3,
-                 solve_within: float | None = None):
+                 cutoff_hz: float, small: int = 600, max_modes: int = 480, levels: int = 3):
         t0 = time.perf_counter()
         self.system = system
         self.cutoff_hz = float(cutoff_hz)
@@ -106,11 +102,9 @@ class ComponentModeStart:
         self.bases = list(bases)
         self.mass_bases = list(mass_bases)  # M_c V_c: the start's M X at any angle (lift)
         self.parts = parts
-        # A_c^-1 M_c V_c: the start's A^-1 M X at any angle (inverted), where it fits
-        self.solved_bases = None
-        if solve_within is None or sum(V.nbytes for V in bases) <= solve_within:
-            self.solved_bases = parts.map(
-                lambda c, _: parts.factors[c].solve(self.mass_bases[c]), None)
+        # A_c^-1 M_c V_c: the start's A^-1 M X at any angle (inverted)
+        self.solved_bases = parts.map(
+            lambda c, _: parts.factors[c].solve(self.mass_bases[c]), None)
         self.info = {name: i for (name, _), i in zip(comps, info, strict=True)}
         # each component's V_c^T K_c V_c, V_c^T M_c V_c (component); the pencil's blocks
         self.Kc = [0.5 * (k + k.T) for k in Kr]
@@ -189,8 +183,8 @@ class ComponentModeStart:
 
     def inverts(self, factor) -> bool:
         """Whether :meth:`inverted` solves through ``factor`` (a coupled factor of this
-        basis's components, which were solved)."""
-        return self.solved_bases is not None and getattr(factor, "parts", None) is self.parts
+        basis's components)."""
+        return getattr(factor, "parts", None) is self.parts
 
     def inverted(self, factor, q: np.ndarray, MX: np.ndarray, T: np.ndarray | None = None):
         """``A(alpha)^-1 M X T`` for ``X = lift(asm, q)``, its ``MX = M X`` and a ``T`` (default
@@ -199,8 +193,7 @@ class ComponentModeStart:
         width each, once a sweep), so :meth:`reduction.coupled.CoupledFactor.solve_given`
         couples ``(A_c^-1 M_c V_c) q_c T``. The eigensolve's first block solve at every
         configuration (:func:`reduction.eigen.modes` ``start_op``); ``None`` where ``factor``
-        is not a coupled factor of this basis's components, or where they were not solved
-        (``solve_within``).
+        is not a coupled factor of this basis's components.
         """
         if not self.inverts(factor):
             return None

@@ -153,10 +153,6 @@ def test_the_synthesis_is_shift_inverted_from_the_components_solves(craft):
     # another sweep's factors: not this basis's components, no first block
     other = coupled.component_factors(craft, sigma)
     assert not start.inverts(other.at(asm)) and start.inverted(other.at(asm), q, MX) is None
-    # bases larger than the room given are not solved: the first block is a solve
-    few = ComponentModeStart(craft, parts, coupled.joint_dofs(craft), cutoff_hz=300.0,
-                             solve_within=1e3)
-    assert few.solved_bases is None and not few.inverts(f)
     other.free()
     parts.free()
 
