@@ -611,7 +611,7 @@ def _same_zeros(a, b, hi: float, rtol: float, zero_tol: float) -> bool:
 
 
 def _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi, zero_tol, *,
-                      max_blocks: int = 40, block_step: int = 2, conv_tol: float = 1e-10,
+                      max_blocks: int = 40, block_step: int = 1, conv_tol: float = 1e-10,
                       residual_tol: float = 1e-8, drop_tol: float = 1e-8, basis=None,
                       pair=None):
     """Zeros from the modes ``Phi`` and a block Krylov basis of the remainder, verified in full order.
@@ -631,8 +631,8 @@ def _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi, zero_tol
 
     matches ``2 q`` moments of the remainder about ``sigma`` and the modal part exactly. ``q`` grows
     by ``block_step`` until the zeros in the band keep their count and move by less than
-    ``conv_tol max(|lambda|, 1e-2 lambda_hi)``; then every zero is lifted, ``x = V y``, and checked
-    with the full-order ``K`` and ``M``:
+    ``conv_tol max(|lambda|, 1e-2 lambda_hi)``; then at once every zero is lifted, ``x = V y``,
+    and checked with the full-order ``K`` and ``M``:
 
         ||K x + g mu - lambda M x|| / (||K x|| + (|lambda| + lambda_hi) ||M x|| + |mu| ||g||),
         |h x| / (||h|| ||x||)
@@ -640,10 +640,13 @@ def _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi, zero_tol
     (the ``lambda_hi ||M x||`` term, the inertia forces at the band's top as in
     :func:`_decoupled`, scales the residual of a zero at ``w = 0``, a rigid-body shape with
     ``K x = 0``). The values settle before the vectors do (a Ritz value's error is about the
-    square of its vector's): once they have settled, half as many blocks again are added before
-    the first check, and while the largest residual exceeds ``residual_tol`` more blocks are
-    added, as many as its geometric decrease between two checks asks for, until ``max_blocks`` or
-    until it stops decreasing (the floor set by the modes' own residuals). Last, the Ritz values
+    square of its vector's), so a first check may find the vectors short: while the largest
+    residual exceeds ``residual_tol`` more blocks are added, as many as its geometric decrease
+    between two checks asks for, until ``max_blocks`` or until it stops decreasing (the floor set
+    by the modes' own residuals). (Checked at once, not after half as many blocks again: on the
+    Galileo model the zeros settle where the statics' blocks end, one block deeper, with
+    residuals of 1e-10 already, and the two blocks more that the wait added were a quarter of
+    the zeros' time; one block a step, not two, for the same reason.) Last, the Ritz values
     of ``(V^T K V, V^T M V)`` in the band must be the given modes' (by Courant-Fischer those on
     the complement of the lowest ``k`` modes lie above ``omega_k^2``): one more is a mode that
     ``Phi`` lacks. A mode that neither ``g`` nor ``h`` sees is a zero that no Krylov vector holds:
@@ -667,7 +670,7 @@ def _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi, zero_tol
         pair = (0, basis.Br.shape[1] - 1)
     blocks0, solves0 = basis.blocks, basis.solves
     # a shared basis already deep enough is looked at before it is extended
-    prev, last, checks, extended = None, None, 0, False
+    prev, last, checks = None, None, 0
     steps = 0 if blocks0 >= block_step else block_step
     while True:
         for _ in range(steps):
@@ -682,15 +685,6 @@ def _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi, zero_tol
                                       and _same_zeros(lam, prev, hi, conv_tol, zero_tol))
         prev, steps = lam, block_step
         worst = np.inf
-        room = not (basis.exhausted or basis.full or basis.blocks >= max_blocks)
-        if settled and not extended and room:
-            # a Ritz value's error is about the square of its vector's: when the values have
-            # settled the vectors need about half as many blocks again, and a full-order check
-            # (products with K of every zero's vector) costs several blocks
-            extended = True  # (of this pair's own blocks: a shared basis came deep already)
-            steps = min(max(block_step, int(np.ceil(0.5 * (basis.blocks - blocks0)))),
-                        max_blocks - basis.blocks)
-            continue
         if settled:  # the values have settled: are the vectors (in full order) as good?
             X = basis.lift(Y)
             KX, MX = spmm(K, X), spmm(M, X)
