@@ -31,9 +31,15 @@ def _plt():
 DPI = 110  # every figure of a report
 
 
+def png_options() -> dict:
+    """PIL's PNG options of every figure: zlib level 1, not its default 6 (a Bode figure's
+    encoding 27 ms to 17 ms, a third of its drawing, for files 8% larger)."""
+    return {"compress_level": 1}
+
+
 def save(fig, path: Path) -> str:
     """Save and close ``fig`` as ``path`` (inside the run's temporary folder)."""
-    fig.savefig(path, dpi=DPI)
+    fig.savefig(path, dpi=DPI, pil_kwargs=png_options())
     _plt().close(fig)
     return str(path)
 
@@ -159,7 +165,7 @@ class BodeCanvas:
 
         # what savefig writes (its PNG path: imsave of the canvas' buffer), without its draw
         matplotlib.image.imsave(path, np.asarray(self.fig.canvas.buffer_rgba()), format="png",
-                                origin="upper", dpi=DPI)
+                                origin="upper", dpi=DPI, pil_kwargs=png_options())
         return str(path)
 
     def _plot(self, freqs, Hf, curves) -> None:
@@ -183,7 +189,7 @@ class BodeCanvas:
         self._minor_grid()
         a1.set_title(title, y=1.0)  # where it goes anyway: saves measuring the axis (15%)
         self._drawn.append(a1.legend(fontsize=8, loc="best"))
-        self.fig.savefig(path, dpi=DPI)
+        self.fig.savefig(path, dpi=DPI, pil_kwargs=png_options())
         return str(path)
 
     def _minor_grid(self) -> None:
