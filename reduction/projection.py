@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.linalg.blas as blas
 import scipy.sparse as sp
 
 from fe import Component, ModelError
@@ -59,8 +60,9 @@ def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "") -> tu
     ok = norms > 0
     if not np.any(norms > 1e-300):
         raise ModelError(f"component {name!r}: every projected vector is zero")
-    Psi = Psi[:, ok] / norms[ok]
-    Q, R = _m_qr(Psi, M)
+    if not ok.all():
+        Psi, norms = Psi[:, ok], norms[ok]
+    Q, R = _m_qr(Psi, M, norms)  # (scaled block by block: no n x k copy)
     U, s, _ = sla.svd(R)
     keep = s > rtol * s[0]
     V = Q @ U[:, keep]
@@ -71,38 +73,68 @@ def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "") -> tu
     return V, int(Psi.shape[1] + (~ok).sum() - keep.sum())
 
 
-def _m_qr(Psi: np.ndarray, M, dependent: float = 1e-14) -> tuple[np.ndarray, np.ndarray]:
-    """``Psi = Q R`` with ``Q^T M Q = I``: Gram-Schmidt in the M inner product, column by column.
+def _m_qr(Psi: np.ndarray, M, scale=None, dependent: float = 1e-14, block: int = 16) -> tuple:
+    """``Psi / scale = Q R`` with ``Q^T M Q = I``: Gram-Schmidt in the M inner product, ``Q`` of
+    the independent columns only (``R`` has a row for each).
 
-    Columns of ``Psi`` must have unit M-norm. Each column is orthogonalised again while a pass
-    shrinks it by more than ``1/sqrt(2)`` (Daniel-Gragg-Kaufman-Stewart), so ``Q`` stays
-    orthonormal to round-off; a column with less than ``dependent`` left is numerically in the
-    span of the previous ones and gets ``Q[:, j] = 0``, ``R[j, j] = 0``.
+    The columns of ``Psi / scale`` must have unit M-norm. ``block`` columns at a time, each
+    block is first orthogonalised against the columns kept before it in level-3 passes (block
+    CGS), a second pass when the first shrank a column by more than ``1/sqrt(2)``
+    (Daniel-Gragg-Kaufman-Stewart); then column by column against the block's own kept columns,
+    and a column that shrinks there (or still did in the second block pass) is orthogonalised
+    against every kept column again while a pass shrinks it so, up to four passes: ``Q`` stays
+    orthonormal to round-off. A column with less than ``dependent`` left is numerically in the
+    span of the previous ones and is left out of ``Q`` (a zero row of ``R``, dropped by the
+    SVD). (A composite set holds the same component modes from every configuration: most of
+    its columns are dependent, and column by column against every column before, the dropped
+    ones' zeros included, took 0.30-0.47 s for the 78 columns of the medium rotor's set.)
     """
     n, k = Psi.shape
-    # column-major: Q[:, :j] is one contiguous block for BLAS (row-major, 2.2 s against 4.4 s
-    # for 280 columns of the medium rotor)
-    Q = np.zeros((n, k), order="F")
-    MQ = np.zeros((n, k), order="F")
+    scale = np.ones(k) if scale is None else np.asarray(scale, dtype=float)
+    Q = np.empty((n, k), order="F")  # column-major: Q[:, :q] one block for BLAS
+    MQ = np.empty((n, k), order="F")
     R = np.zeros((k, k))
-    for j in range(k):
-        v = Psi[:, j].copy()
-        nrm = 1.0
-        for _ in range(4):
-            h = MQ[:, :j].T @ v
-            v -= Q[:, :j] @ h
-            R[:j, j] += h
-            Mv = np.asarray(M @ v).ravel()
-            new = float(np.sqrt(max(v @ Mv, 0.0)))
-            shrunk = new < nrm / np.sqrt(2.0)
-            nrm = new
-            if not shrunk or nrm < dependent:
+    q = 0
+    # one block's room, reused: a fresh n x block array each time cost as much in page faults
+    # (first touches of new memory) as the arithmetic on it
+    room = np.empty((n, min(block, k)), order="F")
+    for c0 in range(0, k, block):
+        c1 = min(c0 + block, k)
+        X = room[:, :c1 - c0]
+        np.divide(Psi[:, c0:c1], scale[c0:c1], out=X)
+        nrm, passes, MX = np.ones(c1 - c0), 0, None
+        again = np.zeros(c1 - c0, dtype=bool)  # still shrinking after the block passes
+        while q and passes < 2:
+            H = MQ[:, :q].T @ X
+            blas.dgemm(-1.0, Q[:, :q], H, 1.0, X, overwrite_c=True)  # X -= Q H, in place
+            R[:q, c0:c1] += H
+            MX = spmm(M, X)
+            new = np.sqrt(np.maximum(np.einsum("ij,ij->j", X, MX), 0.0))
+            again = (new < nrm / np.sqrt(2.0)) & (new >= dependent)
+            nrm, passes = new, passes + 1
+            if not again.any():
                 break
-        if nrm >= dependent:
-            R[j, j] = nrm
-            Q[:, j] = v / nrm
-            MQ[:, j] = Mv / nrm
-    return Q, R
+        if MX is None:
+            MX = spmm(M, X)
+        q0 = q
+        for i in range(c1 - c0):
+            v, Mv, p, lo = X[:, i], MX[:, i], passes, 0 if again[i] else q0
+            while nrm[i] >= dependent and p < 4 and q > lo:
+                h = MQ[:, lo:q].T @ v
+                v = v - Q[:, lo:q] @ h
+                R[lo:q, c0 + i] += h
+                Mv = spmm(M, v)
+                new = float(np.sqrt(max(v @ Mv, 0.0)))
+                shrunk = new < nrm[i] / np.sqrt(2.0)
+                nrm[i], p, lo = new, p + 1, 0
+                if not shrunk:
+                    break
+            if nrm[i] >= dependent:
+                R[q, c0 + i] = nrm[i]
+                Q[:, q] = v / nrm[i]
+                MQ[:, q] = Mv / nrm[i]
+                q += 1
+    return Q[:, :q], R[:q]
 
 
 def project_sets(system, sets, projection_assembled=None) -> dict[str, np.ndarray]:

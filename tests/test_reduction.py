@@ -14,10 +14,13 @@ exactness is a property of the method, not of a basis that holds everything. The
 * the rigid-body count survives reduction; exported components reassemble to the same model.
 """
 
+import functools
+
 import numpy as np
 import pytest
 import scipy.linalg as sla
 import scipy.signal
+import scipy.sparse as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from models import RZ, UZ, random_system, spacecraft
@@ -413,3 +416,42 @@ def test_reduced_mac_equals_the_mac_of_the_lifted_modes(free):
         ref = mac_matrix(fo.X_targets, Xr, Mb)
         assert np.abs(reduced_mac(fo, model, rs, Q) - ref).max() < 1e-12
         assert ref.max() > 0.99999  # the targets are in the reduced model
+
+
+@pytest.mark.parametrize("block", [1, 5, 16, 64])
+def test_orthonormalize_is_the_svd_of_the_mass_weighted_set_below_sqrt_eps(block, monkeypatch):
+    """``orthonormalize`` of a composite-like set (the same vectors again, combinations of them,
+    and combinations perturbed by 1e-6 to 1e-13) against the SVD of ``L^T Psi`` with ``M = L L^T``
+    dense: the same singular values to ``eps`` of the largest (a Gram matrix would resolve them to
+    ``sqrt(eps)`` only), the same kept count and span, ``V^T M V = I``; for any block width of
+    its block Gram-Schmidt, one column at a time included."""
+    rng = np.random.default_rng(7)
+    n = 400
+    A = sp.random(n, n, density=0.02, random_state=3)
+    M = sp.csr_matrix(A @ A.T + sp.diags(rng.uniform(0.5, 2.0, n)))
+    B = rng.standard_normal((n, 12))
+    mix = [B @ rng.standard_normal((12, 6)) for _ in range(4)]
+    tiny = [B[:, :6] @ rng.standard_normal((6, 3)) + e * rng.standard_normal((n, 3))
+            for e in (1e-6, 1e-9, 1e-11, 1e-13)]
+    Psi = np.hstack([B, B[:, ::-1], *mix, *tiny, 1e3 * B[:, :2]])
+    monkeypatch.setattr(projection, "_m_qr", functools.partial(projection._m_qr, block=block))
+    rtol = 5e-13  # (between the 1e-11 and 1e-13 groups: 1e-12 and 1.7e-14 of the largest)
+    V, dropped = projection.orthonormalize(Psi, M, rtol)
+    L = np.linalg.cholesky(M.toarray())
+    Y = L.T @ (Psi / np.sqrt(np.einsum("ij,ij->j", Psi, M @ Psi)))
+    U, s, _ = np.linalg.svd(Y, full_matrices=False)
+    r = int(np.sum(s > rtol * s[0]))
+    assert r == 12 + 3 * 3  # the 1e-13 perturbations fall below rtol, the others are kept
+    assert V.shape[1] == r and dropped == Psi.shape[1] - r
+    assert np.abs(V.T @ (M @ V) - np.eye(r)).max() < 1e-13
+    # the kept span is the leading left singular space: its largest angle to it is round-off
+    # over the gap, eps s_1 / (s_r - s_r+1) (Wedin), 2.4e-4 for the weakest kept direction
+    cos = np.linalg.svd(U[:, :r].T @ (L.T @ V), compute_uv=False)
+    sin = np.sqrt(max(1.0 - cos.min() ** 2, 0.0))
+    assert sin < 10 * np.finfo(float).eps * s[0] / (s[r - 1] - s[r])
+    # the singular values themselves, from R, to eps of the largest
+    Q, R = projection._m_qr(Psi, M, np.sqrt(np.einsum("ij,ij->j", Psi, M @ Psi)))
+    sR, m = sla.svdvals(R), min(R.shape)
+    assert np.abs(sR[:m] - s[:m]).max() < 50 * np.finfo(float).eps * s[0]
+    assert np.all(s[m:] < 50 * np.finfo(float).eps * s[0])  # (the dropped: dependent)
+    assert np.abs(Q.T @ (M @ Q) - np.eye(Q.shape[1])).max() < 1e-13
