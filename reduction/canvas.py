@@ -12,6 +12,7 @@ import pickle
 import subprocess
 import sys
 import tempfile
+import threading
 from contextlib import closing
 from pathlib import Path
 from typing import NamedTuple
@@ -26,6 +27,15 @@ def _plt():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def preload() -> threading.Thread:
+    """Import matplotlib (Agg) on a thread of its own, started now: a job that draws its
+    figures at its end imports it while it builds its model, on the core the build leaves
+    (0.7 s of the main process' part of the figures' writing at the Galileo model's end)."""
+    thread = threading.Thread(target=_plt, name="epa-matplotlib", daemon=True)
+    thread.start()
+    return thread
 
 
 DPI = 110  # every figure of a report

@@ -301,6 +301,10 @@ def _reduce(args) -> int:
     check_output(args.out, args.force, system.files)
     from .distributed import SystemRecipe
 
+    if not args.no_plots:
+        from .canvas import preload
+
+        preload()  # (matplotlib imported beside the study, not after it)
     with _sweeps(args, lambda: SystemRecipe.of_file(args.system)) as factory:
         study = run_study(system, overrides, _progress, sweep_factory=factory)
     write_outputs(study, args.out, plots=not args.no_plots, force=args.force)

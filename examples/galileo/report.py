@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from reduction.canvas import BodeJob, BodeSeries, Helper, draw_bodes
+from reduction.canvas import BodeJob, BodeSeries, Helper, draw_bodes, preload
 from reduction.damping import parse as parse_damping
 from reduction.export import atomic_text
 from reduction.jsonsafe import dumps
@@ -51,7 +51,10 @@ def galileo_job(size: str = "small", out="galileo-out", progress=None, paper_var
     :class:`reduction.distributed.DaskSweep` whose workers rebuild the model from its size).
     """
     out = check_output(out, force)
-    # the figures' helper process loads matplotlib while the model is built (on one core)
+    # the figures' helper process loads matplotlib while the model is built (on one core),
+    # and this process does too (for its own part of the figures)
+    if plots:
+        preload()
     with (Helper() if plots else contextlib.nullcontext()) as helper:
         return _job(size, out, progress, paper_variant, plots, zeros_at, evaluate_step,
                     overrides, sweep_factory, helper)
