@@ -41,6 +41,18 @@ from .factor import spmm, tall
 _CLEAN, _KEPT = 1e-6, 1e-2
 
 
+def error_estimate(changes, fastest: float = 0.5) -> float:
+    """The error after the last of ``changes`` (``c_q``, a geometric decrease's successive
+    changes): ``c_q rho / (1 - rho)``, ``rho`` the larger of the last two ratios
+    ``c_q / c_(q-1)``; ``inf`` with fewer than three changes, or where a ratio is not below
+    ``fastest`` (no decrease fast enough to extrapolate)."""
+    if len(changes) < 3 or not all(np.isfinite(changes[-3:])) or changes[-2] <= 0 or \
+            changes[-3] <= 0:
+        return np.inf
+    rho = max(changes[-1] / changes[-2], changes[-2] / changes[-3])
+    return float(changes[-1] * rho / (1.0 - rho)) if rho < fastest else np.inf
+
+
 class RemainderBasis:
     """``V = [Phi, W]``: the modes and an ``M``-orthonormal block Krylov basis ``W`` of the rest.
 
@@ -182,17 +194,21 @@ class RemainderBasis:
                          min_blocks: int = 2, max_blocks: int = 40) -> tuple[np.ndarray, dict]:
         """``F_e F`` (n x len(columns)) for the loads ``F = B[:, columns]`` (module text).
 
-        Krylov blocks are added until the Galerkin solution ``Y`` changes between two depths by
-        less than ``tol`` of the whole response's energy norm (``||dY||_K <= tol ||F_e F||_K``,
-        ``||F_e F||_K^2 = F^T F_e F``, each column: the measure of the gains' accuracy; the
-        error is then below about ``rho / (1 - rho)`` of the change, ``rho`` the rate of the
-        module text), or the space is exhausted, full or ``max_blocks`` deep. Returns
-        ``(F_e F, info)`` with ``blocks``, ``change`` (the last relative change) and
-        ``converged``.
+        Krylov blocks are added until the error of the Galerkin solution ``Y`` is below ``tol``
+        of the whole response's energy norm (``||F_e F||_K^2 = F^T F_e F``, each column: the
+        measure of the gains' accuracy), or the space is exhausted, full or ``max_blocks``
+        deep. The error is measured by the change ``c_q = ||Y_q - Y_(q-1)||_K`` between two
+        depths: the error after depth ``q`` is about ``c_q rho / (1 - rho)`` for a geometric
+        decrease at the rate ``rho`` (module text), taken as the larger of the last two ratios
+        ``c_q / c_(q-1)`` (:func:`error_estimate`; a change below ``tol`` ends it as well).
+        (The change alone below ``tol`` took a block more: on the Galileo model the changes run
+        3e-6, 5e-8, 4e-10, 6e-12, rates of 1e-2, so the error after the third, 5e-12, was
+        already far below ``tol = 1e-10``.) Returns ``(F_e F, info)`` with ``blocks``,
+        ``change`` (the last relative change), ``error`` (its estimate) and ``converged``.
         """
         columns = np.asarray(columns, dtype=int)
         k = self.k
-        prev, change = None, np.inf
+        prev, change, changes, error = None, np.inf, [], np.inf
         fl = slice(n_rigid, k)
         modal = np.sum(self.Br[fl][:, columns] ** 2 / self.omega2[fl][:, None], axis=0)
         while self.blocks < min_blocks and not (self.exhausted or self.full):
@@ -206,7 +222,9 @@ class RemainderBasis:
                 num = np.sqrt(np.abs(np.einsum("ij,ik,kj->j", d, Kw, d)))
                 whole = modal + np.abs(np.einsum("ij,ik,kj->j", c, Kw, c))
                 change = float(np.max(num / np.maximum(np.sqrt(whole), 1e-300)))
-            if change <= tol or self.exhausted or self.full or self.blocks >= max_blocks:
+                changes.append(change)
+                error = min(change, error_estimate(changes))
+            if error <= tol or self.exhausted or self.full or self.blocks >= max_blocks:
                 break
             prev = c
             self.step()
@@ -214,8 +232,8 @@ class RemainderBasis:
         X = self.Phi[:, fl] @ g
         if self.m:
             X += self.W[:, :self.m] @ c
-        return X, {"blocks": self.blocks, "change": change,
-                   "converged": bool(change <= tol or self.exhausted)}
+        return X, {"blocks": self.blocks, "change": change, "error": error,
+                   "converged": bool(error <= tol or self.exhausted)}
 
     def _remainder_coefficients(self, columns) -> np.ndarray:
         """``(W^T K W)^-1 W^T F``: the Galerkin solution's coordinates in ``W``."""

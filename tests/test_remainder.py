@@ -11,7 +11,7 @@ from models import spacecraft
 
 from reduction import coupled, eigen, statics
 from reduction.compare import typed_zeros
-from reduction.remainder import RemainderBasis
+from reduction.remainder import RemainderBasis, error_estimate
 from reduction.response import pair_zeros
 from reduction.settings import settings_of
 from reduction.sweep import Sweep
@@ -43,6 +43,44 @@ def test_krylov_statics_equal_the_support_method(craft, at37):
     assert np.abs(F_e - ref).max() <= 1e-9 * np.abs(ref).max()
     gain = asm.H @ F_e[:, :1]
     assert np.allclose(gain, asm.H @ ref[:, :1], rtol=1e-9, atol=0)
+
+
+@pytest.mark.parametrize("tol", [1e-4, 1e-6, 1e-8])
+def test_krylov_statics_stop_when_their_error_is_below_tol(craft, at37, tol):
+    """The estimated error the statics stop on (the last change times ``rho / (1 - rho)``)
+    against the true one, in the energy norm of the whole response: below ``tol``, and at most
+    one block past the depth where the true error first fell below it (the change to the next
+    depth tells, if the estimate has not told before). (Against the support method the error levels off at 1.8e-10 from
+    four blocks on, the modes' own accuracy: ``tol`` above it.)"""
+    asm, md = at37
+    B = np.hstack([asm.G.toarray(), asm.H.T.toarray()])
+    ref = statics.elastic_flexibility_apply(asm.K, asm.M, rigid_modes(craft, asm), B)
+    whole = np.sqrt(np.einsum("ij,ij->j", B, ref))  # ||F_e F||_K, each column
+
+    def error(F_e):
+        d = F_e - ref
+        return np.max(np.sqrt(np.abs(np.einsum("ij,ij->j", d, asm.K @ d))) / whole)
+
+    basis = RemainderBasis(asm.K, asm.M, md.factor, md.omega2, md.Phi, B, max_vectors=80)
+    F_e, info = basis.elastic_response([0, 1], md.n_rigid, tol=tol)
+    assert info["converged"] and info["error"] <= tol
+    assert error(F_e) <= tol
+    errors = []  # the true error at every depth, from a basis grown one block at a time
+    step = RemainderBasis(asm.K, asm.M, md.factor, md.omega2, md.Phi, B, max_vectors=80)
+    for blocks in range(1, info["blocks"] + 1):
+        errors.append(error(step.elastic_response([0, 1], md.n_rigid, tol=0.0,
+                                                  min_blocks=blocks, max_blocks=blocks)[0]))
+    first = next(q for q, e in enumerate(errors, 1) if e <= tol)
+    assert info["blocks"] <= first + 1
+
+
+def test_error_estimate_of_a_geometric_decrease():
+    assert error_estimate([1e-2, 1e-4]) == np.inf  # two changes: one ratio, not enough
+    assert error_estimate([1e-2, 1e-4, 1e-6]) == pytest.approx(1e-6 * 0.01 / 0.99)
+    # the larger of the last two ratios; none extrapolated from a slow or a growing one
+    assert error_estimate([1.0, 1e-1, 1e-3]) == pytest.approx(1e-3 * 0.1 / 0.9)
+    assert error_estimate([1.0, 0.6, 0.3]) == np.inf
+    assert error_estimate([1e-3, 1e-2, 1e-4]) == np.inf
 
 
 def test_zeros_from_the_shared_basis_equal_those_from_their_own(at37):
