@@ -68,6 +68,7 @@ class ComponentFactors:
             self.factors.append(f)
         self.p = system.p
         self._columns: dict[int, np.ndarray] = {}  # stacked DOF j -> A^-1 e_j
+        self._blocks: dict[tuple, np.ndarray] = {}  # a J solved as one block -> A^-1 E_J
         self._joint: dict[tuple, np.ndarray] = {}  # (c, its joint DOFs) -> A_c^-1 E, c's rows
 
     def map(self, fn, b: np.ndarray) -> list:
@@ -102,16 +103,26 @@ class ComponentFactors:
         return X
 
     def columns(self, J: np.ndarray) -> np.ndarray:
-        """``A^-1 E_J`` (p x len(J)), the columns not seen before solved as one block."""
-        new = [int(j) for j in J if int(j) not in self._columns]
+        """``A^-1 E_J`` (p x len(J), read-only), the columns not seen before solved as one
+        block; a ``J`` solved as one block before is that block (the joints' columns, asked for
+        at every configuration: no copy of them each time)."""
+        key = tuple(int(j) for j in J)
+        if key in self._blocks:
+            return self._blocks[key]
+        new = [j for j in dict.fromkeys(key) if j not in self._columns]
         if new:
             E = np.zeros((self.p, len(new)))
             E[new, np.arange(len(new))] = 1.0
             Y = self.solve(E)
+            Y.flags.writeable = False
             for k, j in enumerate(new):
                 self._columns[j] = Y[:, k]
-        return np.column_stack([self._columns[int(j)] for j in J]) if len(J) else \
-            np.zeros((self.p, 0))
+            if tuple(new) == key:
+                self._blocks[key] = Y
+                return Y
+        out = np.column_stack([self._columns[j] for j in key]) if key else np.zeros((self.p, 0))
+        out.flags.writeable = False
+        return out
 
     def joint_columns(self, c: int, local: np.ndarray) -> np.ndarray:
         """``A_c^-1 E`` (component ``c``'s rows, contiguous) on its DOFs ``local`` that the
@@ -133,6 +144,7 @@ class ComponentFactors:
                 f.free()
         self.factors = []
         self._columns = {}
+        self._blocks = {}
         self._joint = {}
         if self._pool is not None:
             self._pool.shutdown()
