@@ -22,9 +22,10 @@ from __future__ import annotations
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
+import scipy.linalg.blas as blas
 import scipy.sparse as sp
 
-from .factor import Factor, FactorizationError, cpu_count, factorize, solves_beside_others
+from .factor import Factor, FactorizationError, cpu_count, factorize, solves_beside_others, tall
 from .system import Assembled, System
 
 _THREADED_FROM = 20_000  # DOFs: smaller components' solves are not worth a thread
@@ -164,7 +165,7 @@ class CoupledFactor(Factor):
         C = asm.C.tocsc()
         J = np.flatnonzero(np.diff(C.indptr))  # stacked DOFs the joints touch
         self.C = C[:, J].tocsr()
-        Z = parts.columns(J) @ self.C.T.toarray()  # A^-1 C^T, p x l
+        Z = tall(parts.columns(J), self.C.T.toarray())  # A^-1 C^T, p x l
         S = np.asarray(self.C @ Z[J])
         S = 0.5 * (S + S.T)
         # S is positive definite when C has full row rank; a redundant constraint row makes it
@@ -172,7 +173,7 @@ class CoupledFactor(Factor):
         w, Q = np.linalg.eigh(S)
         keep = w > 1e-12 * max(float(w.max(initial=0.0)), 1e-300)
         self._Sinv = (Q[:, keep] / w[keep]) @ Q[:, keep].T
-        self._Zm = np.ascontiguousarray(Z[masters])
+        self._Zm = Z.T[:, masters].T  # (its masters' rows, F-ordered as the solves are)
         # masters are sorted: those of component c are the contiguous x[a:e], and its few slave
         # rows split them into runs; slices of Fortran arrays keep the copies streaming
         self._maps = []
@@ -221,8 +222,9 @@ class CoupledFactor(Factor):
                 x[a:e] = W[c]
             for lo, hi, x0 in runs if not full else ():
                 x[x0:x0 + hi - lo] = W[c][lo:hi]
-        x -= self._Zm @ lam
-        return x
+        if not lam.size:  # (no joint)
+            return x
+        return blas.dgemm(-1.0, self._Zm, lam, 1.0, x, overwrite_c=True)  # x - Z lambda
 
     def solve_given(self, b: np.ndarray, G: list, W: list,
                     T: np.ndarray | None = None) -> np.ndarray:

@@ -565,16 +565,18 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
     ``converged``); ``converged`` is ``False`` when ``max_iter`` steps did not reach ``tol``.
     """
     r = 0 if deflate is None else deflate.shape[1]
+    if r:  # (F-ordered as the blocks are: their updates below keep one layout)
+        deflate = np.asfortranarray(deflate, dtype=float)
     MD = None if not r else spmm(M, deflate)
     X = np.array(start, dtype=float, order="F")
-    MX = None if start_m is None else np.array(start_m, dtype=float)
+    MX = None if start_m is None else np.array(start_m, dtype=float, order="F")
     if r:
         # (OP D = D / |sigma| for exact rigid-body modes: start_op's part along them goes with
         # the deflation of every block solve below)
         c = MD.T @ X
-        X -= deflate @ c
+        X -= tall(deflate, c)
         if MX is not None:
-            MX -= MD @ c
+            MX -= tall(MD, c)
     # one pass: the start is a close (and, from a synthesis, M-orthonormal) block already
     X, R, MX = _m_orthonormalize(X, M, with_mx=True, basis=deflate, passes=1, MX=MX)
     # (a dependent column replaced by a random one has a zero row of R: solved instead)

@@ -664,16 +664,17 @@ class Sweep:
             if q.shape[1] < nmodes + guard:  # (a count doubled past the first Ritz pairs)
                 w, q = start.ritz(asm, min(asm.n - 1, nmodes + guard))
             q = q[:, :min(nmodes + guard, q.shape[1])]
-            X, MX = start.lift(asm, q, mass=True)
+            # (the synthesis' first r Ritz vectors are its rigid-body modes: the exact ones
+            # are deflated instead, so they are not lifted)
+            X, MX = start.lift(asm, q[:, r:], mass=True)
             # the first block solve finds the synthesis converged when its shift-inverted
             # residual is within WARM_TOL (block Lanczos: 1e-10 and then a refinement): the
             # returned pairs are one inverse iteration beyond it. That block, A^-1 M X, comes
             # from the components' solves of their bases (ComponentModeStart.inverted): no
             # pass over the factors at a configuration whose synthesis has converged
-            kw.update(start=X[:, r:], start_m=MX[:, r:], tol=WARM_TOL)
+            kw.update(start=X, start_m=MX, tol=WARM_TOL)
             if start.inverts(factor):
-                kw["start_op"] = lambda T, q=q[:, r:], MX=MX[:, r:]: start.inverted(
-                    factor, q, MX, T)
+                kw["start_op"] = lambda T, q=q[:, r:], MX=MX: start.inverted(factor, q, MX, T)
         sigma = self.parts.sigma if self.parts is not None else None
         scale_check = not self._scale_checked
         while True:

@@ -168,7 +168,8 @@ class ComponentModeStart:
         masses), from the components' ``M_c V_c`` kept since the basis was built, where a
         product with the system's ``M`` would stream all of it.
         """
-        u = np.zeros((self.system.p, q.shape[1]))
+        # F-ordered, as an eigensolve's blocks are (a C-ordered start was transposed there)
+        u = np.zeros((self.system.p, q.shape[1]), order="F")
         mu = np.zeros_like(u) if mass else None
         off = 0
         for blk, V, MV in zip(self.blocks, self.bases, self.mass_bases, strict=True):
@@ -177,9 +178,8 @@ class ComponentModeStart:
             if mass:
                 mu[blk] = tall(MV, qc)
             off += V.shape[1]
-        if not mass:
-            return u[asm.masters]
-        return u[asm.masters], spmm(asm.PT, mu)
+        X = u.T[:, asm.masters].T  # (the masters' rows, F-ordered)
+        return X if not mass else (X, spmm(asm.PT, mu))
 
     def inverts(self, factor) -> bool:
         """Whether :meth:`inverted` solves through ``factor`` (a coupled factor of this
