@@ -76,7 +76,8 @@ class RemainderBasis:
     Attributes
     ----------
     Kr, Mr : ``V^T K V``, ``V^T M V``; ``Br`` : ``V^T B``; ``blocks``, ``solves``, ``m``
-    (Krylov vectors), ``exhausted`` (the Krylov space is invariant or the whole complement: the
+    (Krylov vectors), ``sizes`` (``k + m`` after each block: the reduced matrices of a shallower
+    depth are the leading blocks of these), ``exhausted`` (the Krylov space is invariant or the whole complement: the
     projection is exact), ``full`` (no room for another vector), ``modal_passes`` (blocks whose
     second orthogonalisation pass went against ``Phi`` too; with eigenvectors for ``Phi`` only
     the first block's does).
@@ -101,6 +102,7 @@ class RemainderBasis:
         self.Br = Phi.T @ self.B
         self.next = self.B
         self.blocks = self.solves = self.modal_passes = 0
+        self.sizes: list[int] = []  # len(V) after each block appended (a nested sequence)
         self.exhausted = self.rest <= 0
         self.full = self.W.shape[1] == 0
 
@@ -168,6 +170,7 @@ class RemainderBasis:
         self.Br = np.vstack([self.Br, X.T @ self.B])
         self.W[:, self.m:self.m + p] = X
         self.m += p
+        self.sizes.append(self.k + self.m)
         self.next = MX
         self.exhausted = self.m >= self.rest
         self.full = self.m >= self.W.shape[1]

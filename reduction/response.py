@@ -610,6 +610,19 @@ def _same_zeros(a, b, hi: float, rtol: float, zero_tol: float) -> bool:
     return bool(np.all(at_zero | (D[r, c] <= rtol * np.maximum(np.abs(a[r]), 1e-2 * hi))))
 
 
+def _band_zeros(basis, pair, band, symmetric, size=None) -> tuple:
+    """``(lambda, Y, mu)`` in the band of the bordered pencil projected on ``basis``'s first
+    ``size`` vectors (default all), real where QZ's are."""
+    N = basis.Kr.shape[0] if size is None else size
+    lam, Y, mu = _bordered_eig(basis.Kr[:N, :N], basis.Mr[:N, :N], basis.Br[:N, pair[0]],
+                               basis.Br[:N, pair[1]], real=symmetric)
+    lam, keep = _in_band(lam, band, symmetric)
+    lam, Y, mu = lam[keep], Y[:, keep], mu[keep]
+    if not (np.any(lam.imag) or np.any(Y.imag) or np.any(mu.imag)):
+        lam, Y, mu = lam.real, Y.real, mu.real  # QZ's real eigenvalues have real vectors
+    return lam, Y, mu
+
+
 def _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi, zero_tol, *,
                       max_blocks: int = 40, block_step: int = 1, conv_tol: float = 1e-10,
                       residual_tol: float = 1e-8, drop_tol: float = 1e-8, basis=None,
@@ -669,18 +682,17 @@ def _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi, zero_tol
                                   max_vectors=2 * max_blocks, drop_tol=drop_tol)
         pair = (0, basis.Br.shape[1] - 1)
     blocks0, solves0 = basis.blocks, basis.solves
-    # a shared basis already deep enough is looked at before it is extended
+    # a shared basis already deep enough is looked at before it is extended, and its zeros
+    # one block shallower (its leading blocks: the Krylov sequence is nested) are the ones
+    # they are compared with: no block more only to have two depths
     prev, last, checks = None, None, 0
     steps = 0 if blocks0 >= block_step else block_step
+    if steps == 0 and len(basis.sizes) >= 2:
+        prev = _band_zeros(basis, pair, band, symmetric, basis.sizes[-2])[0]
     while True:
         for _ in range(steps):
             basis.step()
-        lam, Y, mu = _bordered_eig(basis.Kr, basis.Mr, basis.Br[:, pair[0]],
-                                   basis.Br[:, pair[1]], real=symmetric)
-        lam, keep = _in_band(lam, band, symmetric)
-        lam, Y, mu = lam[keep], Y[:, keep], mu[keep]
-        if not (np.any(lam.imag) or np.any(Y.imag) or np.any(mu.imag)):
-            lam, Y, mu = lam.real, Y.real, mu.real  # QZ's real eigenvalues have real vectors
+        lam, Y, mu = _band_zeros(basis, pair, band, symmetric)
         settled = basis.exhausted or (prev is not None
                                       and _same_zeros(lam, prev, hi, conv_tol, zero_tol))
         prev, steps = lam, block_step

@@ -83,6 +83,26 @@ def test_error_estimate_of_a_geometric_decrease():
     assert error_estimate([1e-3, 1e-2, 1e-4]) == np.inf
 
 
+def test_a_shallower_depth_is_the_leading_block_of_a_deeper_basis(at37):
+    """The Krylov sequence is nested: the zeros projected on a basis four blocks deep are
+    those of the leading ``sizes[-2]`` vectors of the same basis five blocks deep (what the
+    zeros of a shared basis compare with, instead of a block more), to round-off."""
+    from reduction.response import _band_zeros
+
+    asm, md = at37
+    B = np.hstack([asm.G.toarray(), asm.H.T.toarray()])
+    bases = [RemainderBasis(asm.K, asm.M, md.factor, md.omega2, md.Phi, B, max_vectors=80)
+             for _ in range(2)]
+    for basis, depth in zip(bases, (4, 5), strict=True):
+        for _ in range(depth):
+            basis.step()
+    band = [0.0, 10.0]
+    shallow = _band_zeros(bases[0], (0, 1), band, True)[0]
+    leading = _band_zeros(bases[1], (0, 1), band, True, bases[1].sizes[-2])[0]
+    assert bases[1].sizes[-2] == bases[0].Kr.shape[0] and len(shallow) > 2
+    assert np.allclose(np.sort(leading), np.sort(shallow), rtol=1e-12, atol=0)
+
+
 def test_zeros_from_the_shared_basis_equal_those_from_their_own(at37):
     asm, md = at37
     G, Ht = asm.G.toarray(), asm.H.T.toarray()
