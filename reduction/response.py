@@ -656,10 +656,12 @@ def _projection_zeros(K, M, g, h, band, symmetric, factor, omega2, Phi, zero_tol
     square of its vector's), so a first check may find the vectors short: while the largest
     residual exceeds ``residual_tol`` more blocks are added, as many as its geometric decrease
     between two checks asks for, until ``max_blocks`` or until it stops decreasing (the floor set
-    by the modes' own residuals). (Checked at once, not after half as many blocks again: on the
-    Galileo model the zeros settle where the statics' blocks end, one block deeper, with
-    residuals of 1e-10 already, and the two blocks more that the wait added were a quarter of
-    the zeros' time; one block a step, not two, for the same reason.) Last, the Ritz values
+    by the modes' own residuals). A shared basis' zeros are compared first with those of its
+    leading blocks, one block shallower (the Krylov sequence is nested): settled there, they
+    take no block of their own. (Checked at once, not after half as many blocks again: on the
+    Galileo model the zeros settle at the depth where the statics end, with full-order
+    residuals of 1e-9 already, and the blocks the wait added were most of the zeros' time; one
+    block a step, not two, for the same reason.) Last, the Ritz values
     of ``(V^T K V, V^T M V)`` in the band must be the given modes' (by Courant-Fischer those on
     the complement of the lowest ``k`` modes lie above ``omega_k^2``): one more is a mode that
     ``Phi`` lacks. A mode that neither ``g`` nor ``h`` sees is a zero that no Krylov vector holds:
