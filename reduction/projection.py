@@ -106,7 +106,7 @@ def _m_qr(Psi: np.ndarray, M, scale=None, dependent: float = 1e-14, block: int =
         again = np.zeros(c1 - c0, dtype=bool)  # still shrinking after the block passes
         while q and passes < 2:
             H = MQ[:, :q].T @ X
-            blas.dgemm(-1.0, Q[:, :q], H, 1.0, X, overwrite_c=True)  # X -= Q H, in place
+            X = blas.dgemm(-1.0, Q[:, :q], H, 1.0, X, overwrite_c=True)  # X - Q H, in place
             R[:q, c0:c1] += H
             MX = spmm(M, X)
             new = np.sqrt(np.maximum(np.einsum("ij,ij->j", X, MX), 0.0))

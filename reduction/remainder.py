@@ -78,9 +78,9 @@ class RemainderBasis:
     Kr, Mr : ``V^T K V``, ``V^T M V``; ``Br`` : ``V^T B``; ``blocks``, ``solves``, ``m``
     (Krylov vectors), ``sizes`` (``k + m`` after each block: the reduced matrices of a shallower
     depth are the leading blocks of these), ``exhausted`` (the Krylov space is invariant or the
-    whole complement: the projection is exact), ``full`` (no room for another vector), ``modal_passes`` (blocks whose
-    second orthogonalisation pass went against ``Phi`` too; with eigenvectors for ``Phi`` only
-    the first block's does).
+    whole complement: the projection is exact), ``full`` (no room for another vector),
+    ``modal_passes`` (blocks whose second orthogonalisation pass went against ``Phi`` too; with
+    eigenvectors for ``Phi`` only the first block's does).
     """
 
     def __init__(self, K, M, factor, omega2, Phi, B, max_vectors: int, drop_tol: float = 1e-8,
@@ -206,8 +206,9 @@ class RemainderBasis:
         ``c_q / c_(q-1)`` (:func:`error_estimate`; a change below ``tol`` ends it as well).
         (The change alone below ``tol`` took a block more: on the Galileo model the changes run
         3e-6, 5e-8, 4e-10, 6e-12 from the third block on, rates of 1e-2, so the error after
-        the fifth, 5e-12, was already far below ``tol = 1e-10``.) Returns ``(F_e F, info)`` with ``blocks``,
-        ``change`` (the last relative change), ``error`` (its estimate) and ``converged``.
+        the fifth, 5e-12, was already far below ``tol = 1e-10``.) Returns ``(F_e F, info)``
+        with ``blocks``, ``change`` (the last relative change), ``error`` (its estimate) and
+        ``converged``.
         """
         columns = np.asarray(columns, dtype=int)
         k = self.k

@@ -28,8 +28,9 @@ basis (the size of ``V_c`` again in memory). At ``medium`` the eigensolves of 24
 configurations took 21.8-23.8 s summed instead of 29.3-33.1 s, the job 43.5-50.6 s instead of
 47.7-53.8 s (alternating runs); at 1e6 DOFs 296.1 s summed instead of 367.2 s, the job 534.3 s
 (547.0-625.8 s before), its peak 21.1 GiB instead of 19.7 (README: 486.3 s with the sitting's
-later steps). The modes are those of the solve to its rounding (the frequencies within 3e-10 of each other and of a block Lanczos to 1e-13), and
-their residuals are the true products' as before.
+later steps). The modes are those of the solve to its rounding (the frequencies within 3e-10
+of each other and of a block Lanczos to 1e-13), and their residuals are the true products' as
+before.
 
 Every configuration starts from the same basis, whatever came before it: a sweep's results do not
 depend on the order of its configurations, and a distributed sweep (each worker builds the same
