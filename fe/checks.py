@@ -73,6 +73,24 @@ def oversize(name: str, value, size: float, power: int = 1) -> str | None:
             f"times the component's size {size:.6g}: check its units")
 
 
+THIN_LIMIT = 1e-8
+"""A shell thickness (a layup's total) below this fraction of the component's size is an error:
+its bending stiffness, ``(t / L)^2`` of its membrane stiffness, is below round-off (a 1e-30
+thickness on a 1.8 m dish ended in 'the stiffness is indefinite', naming no block). Thin films
+pass: 7.6 um of Kapton on a 10 m array is 7.6e-7."""
+
+
+def undersize(name: str, value, size: float) -> str | None:
+    """What is wrong with a shell thickness ``name = value`` below :data:`THIN_LIMIT` times
+    the component's ``size``, or None (size 0, a value <= 0 or a non-finite one, each checked
+    elsewhere: None)."""
+    value = float(value)
+    if not size > 0 or not np.isfinite(value) or not value > 0 or value >= THIN_LIMIT * size:
+        return None
+    return (f"{name} = {value:.6g} is less than {THIN_LIMIT:g} times the component's size "
+            f"{size:.6g}: its bending stiffness would be lost in round-off; check its units")
+
+
 def section_oversize(areas: dict, inertias: dict, size: float) -> str | None:
     """What is wrong with a beam section against the component's ``size``, or None: an area
     (``sqrt``) or a second moment (fourth root) wider than :data:`SIZE_LIMIT` times the size,

@@ -166,7 +166,7 @@ connection with ``grid`` is that node itself. ``node = 17`` is the meshio point 
 files 0, 1, ... in the order of the file's node lines (for a file numbered 1..N without gaps,
 ``node = id - 1``). 2D meshes are padded to z = 0. A mesh node no element uses is ignored (its
 DOFs are inactive). A point is matched to the nearest node that an element uses, within 1e-6 of
-the model size.
+the size of the nodes the elements use.
 
 Errors
 ------
@@ -188,7 +188,7 @@ from pathlib import Path
 import meshio
 import numpy as np
 
-from .checks import K6ROT_LIMIT
+from .checks import K6ROT_LIMIT, model_size
 from .component import (
     COORDINATE_LIMIT,
     Component,
@@ -928,11 +928,19 @@ class _Blocks:
         self.six = np.asarray(six, bool).copy()  # nodes with rotations (beams, shells)
         self.nodesets = dict(nodesets)
         self.tied = np.zeros(len(P), bool)  # spider slaves
-        size = float(np.ptp(P, axis=0).max()) if len(P) else 1.0
-        self.tol = 1e-6 * max(size, 1e-300)
+        self.set_tolerance()
         self.unit_warnings: list[str] = []
 
+    def set_tolerance(self) -> None:
+        """Points match nodes within ``1e-6`` of the size of the nodes the elements use: a
+        node no element uses (ignored, as the README says) must not widen it (one at 1e6 in
+        a 2 m mesh let a point 1e-4 off the tip bind to it)."""
+        P = self.b.nodes[:self.n_mesh]
+        size = model_size(P[self.used] if self.used.any() else P)
+        self.tol = 1e-6 * max(size if size > 0 else 1.0, 1e-300)
+
     def run(self, autospc: bool = False) -> Component:
+        self.set_tolerance()  # (a mesh's elements are in now: its used nodes are known)
         bodies = self.spec.get("bodies", 1)
         if isinstance(bodies, bool) or not isinstance(bodies, int) or bodies < 1:
             raise ModelError(f"{self.src}: bodies must be an integer >= 1, got {bodies!r}")
@@ -996,13 +1004,24 @@ class _Blocks:
             if not isinstance(ids, list) or not ids:
                 raise ModelError(f"{self.src}: {label}: grids must be a non-empty list of node "
                                  f"IDs, got {ids!r}")
+            self.no_repeats(ids, label, "grids")
             return np.unique([self.node_of(v, label, "grid") for v in ids])
         return self.node_set(block[key], label)
+
+    def no_repeats(self, values: list, label, key) -> None:
+        """A node listed twice (``nodes = [100, 100, 100]``) is an error: a mass spread over
+        them, or a spider to them, would not count it twice, as the list suggests."""
+        seen: set = set()
+        for v in values:
+            if v in seen:
+                raise ModelError(f"{self.src}: {label}: {key} lists node {v!r} more than once")
+            seen.add(v)
 
     def node_set(self, name, label) -> np.ndarray:
         """The used nodes of a named node set, or of a list of mesh node indices."""
         if isinstance(name, list) and name and all(
                 isinstance(v, int) and not isinstance(v, bool) for v in name):
+            self.no_repeats(name, label, "nodes")
             return np.unique([self.node_of(v, label, "nodes") for v in name])
         if not isinstance(name, str) or name not in self.nodesets:
             valid = ", ".join(sorted(self.nodesets)) or "none"
@@ -1110,6 +1129,13 @@ class _Blocks:
         nodes = self.nodes_of(block, label, sets)
         if key != "point":
             master = self.node_of(block[key], label, key)
+            if np.isin(master, nodes):
+                # (Nastran refuses an RBE2 whose GN is among its GMi, Abaqus a coupling whose
+                # reference node is in its surface: the node would follow itself)
+                raise ModelError(f"{self.src}: {label}: the master node {master} is in its own "
+                                 f"tied set {block[sets]!r}: a node cannot follow itself; "
+                                 "take it out of the set, or tie the set to a new node at a "
+                                 "point = [x, y, z]")
         else:
             master = int(self.b.add_nodes(_vector(block["point"], 3, self.src, label, "point"))[0])
         self.spider_to(master, nodes, label)
@@ -1177,6 +1203,12 @@ class _Build(_Blocks):
         super().__init__(spec, ComponentBuilder(name, P, source=source), np.zeros(len(P), bool),
                          np.zeros(len(P), bool), node_sets(mesh, cells), source)
         self.mesh, self.cells = mesh, cells
+        # the size the element blocks' sections are checked against: the nodes of the mesh's
+        # cells (an unused far node would let a 1000x thickness through)
+        on_cells = np.unique(np.concatenate(
+            [np.asarray(cb.data, np.int64).ravel() for cb in mesh.cells if cb.type != "vertex"]
+            + [np.zeros(0, np.int64)]))
+        self.cells_size = model_size(P[on_cells] if len(on_cells) else P)
         self.assigned: dict[str, tuple[np.ndarray, list]] = {}
         self.materials = spec.get("materials", {})
         if not isinstance(self.materials, dict):
@@ -1323,23 +1355,25 @@ class _Build(_Blocks):
     def check_lengths(self, label, lengths: dict) -> None:
         """A shell's thickness (a layup's total) or offset more than
         :data:`fe.checks.SIZE_LIMIT` times the component is an error (a thickness of 1e4 on a
-        2 m plate gave 0 Hz modes of a supported plate, exit 0), as in a deck."""
-        from .checks import model_size, oversize
+        2 m plate gave 0 Hz modes of a supported plate, exit 0), as in a deck; so is a
+        thickness below :data:`fe.checks.THIN_LIMIT` times it."""
+        from .checks import oversize, undersize
 
-        size = model_size(self.b.nodes)
+        size = self.cells_size
         for name, v in lengths.items():
-            msg = oversize(name, v, size) if finite_number(v) else None
+            msg = (oversize(name, v, size) or (undersize(name, v, size) if name == "thickness"
+                                               else None)) if finite_number(v) else None
             if msg:
                 raise ModelError(f"{self.src}: {label}: {msg}")
 
     def check_section(self, label, props) -> None:
         """A beam section wider than :data:`fe.checks.SIZE_LIMIT` times the component
         (``sqrt(A)``, ``I^(1/4)``) is an error."""
-        from .checks import model_size, section_oversize
+        from .checks import section_oversize
 
         pick = lambda keys: {k: props[k] for k in keys if k in props}  # noqa: E731
         msg = section_oversize(pick(("A", "Ay", "Az")), pick(("Iy", "Iz", "J")),
-                               model_size(self.b.nodes))
+                               self.cells_size)
         if msg:
             raise ModelError(f"{self.src}: {label}: {msg}")
 

@@ -880,6 +880,26 @@ class _Deck:
             if c != 0:
                 sel = np.flatnonzero(self.cd == c)
                 self.Lam[sel] = self.axes(int(c), self.X[sel])
+                self.warn_on_axis(int(c), sel)
+
+    def warn_on_axis(self, cid: int, sel: np.ndarray) -> None:
+        """A warning naming the GRIDs whose cylindrical or spherical CD has them on its axis:
+        there theta is undefined (MSC's QRG: 'an ambiguity results'); they take theta = 0, the
+        system's own x axis as the radial direction (:meth:`axes`)."""
+        coord = self.m.coords.get(cid)
+        if coord is None or coord.Type == "R":
+            return
+        R = np.array([coord.i, coord.j, coord.k], float)
+        x, y, _ = ((self.X[sel] - np.asarray(coord.origin, float)) @ R.T).T
+        on = sel[np.hypot(x, y) <= self.coincident]
+        if len(on):
+            kind, angle, taken = ("cylindrical", "theta", "theta = 0 (the radial one along "
+                                  "the system's x axis)") if coord.Type == "C" else \
+                ("spherical", "phi", "phi = 0 (in the system's x-z plane)")
+            self.warnings.append(
+                f"{self.src}: GRID {_first_ids(self.ids[on])}: on the axis of its displacement "
+                f"system CD = {cid} ({kind}), where {angle} is undefined: its directions are "
+                f"taken at {taken}; give such GRIDs a rectangular CD")
 
     def apply_grdset(self, m) -> None:
         # (pyNastran keeps the last GRDSET; Nastran's QRG: only one may appear)
@@ -1504,7 +1524,7 @@ class _Deck:
                 x = self.axes(int(ref), self.X[conn[j]].mean(axis=0)[None])[0][0]
                 theta = 0.0
             else:
-                x, theta = self.X[conn[j, 1]] - self.X[conn[j, 0]], np.radians(float(ref))
+                x, theta = self.X[conn[j, 1]] - self.X[conn[j, 0]], np.radians(math.fmod(float(ref), 360.0))
             x = x - (x @ n[j]) * n[j]
             if np.linalg.norm(x) < 1e-8 * np.linalg.norm(self.X[conn[j, 1]] - self.X[conn[j, 0]]):
                 raise self.fail(f"{kind} {e.eid}", f"MCID = {ref}: its x axis is normal to the "
@@ -1534,7 +1554,7 @@ class _Deck:
         plies = [self.ply(int(mid), item) for mid in p.get_material_ids()]
         Q = np.array([q["Q"] for q in plies])
         Gz = np.array([q["Gz"] for q in plies])
-        theta = np.radians(np.asarray(p.get_thetas(), float))
+        theta = np.radians(np.fmod(np.asarray(p.get_thetas(), float), 360.0))  # (exact)
         T = float(t.sum())
         z0 = float(p.z0) if p.z0 is not None else -0.5 * T
         if not np.isfinite(z0):
@@ -2226,12 +2246,14 @@ class _Deck:
             if r.type == "RBE2":
                 master = self.node(r.gn, item)
                 slaves = self.nodes(r.Gmi, item)
+                if np.isin(master, slaves):  # (MSC refuses it: GN would depend on itself)
+                    raise self.fail(item, f"its independent GRID GN = {int(r.gn)} is also "
+                                    "among its dependent GRIDs GMi")
                 cm = str(r.cm)
                 identity = np.allclose(self.Lam[slaves], np.eye(3), atol=1e-12)
                 if sorted(set(cm)) == list("123456") or (identity and not cm):
                     for s in slaves:
-                        if s != master:
-                            self.claim(s, range(6), item, fixed=False)
+                        self.claim(s, range(6), item, fixed=False)
                     self.b.tie(master, slaves, what=item)
                 else:
                     R = rigid_motion(self.X[slaves] - self.X[master]).reshape(len(slaves), 6, 6)
@@ -2551,6 +2573,10 @@ class _Deck:
                     pairs = [(g, card.components) for g in card.nodes]
                 elif card.type == "SPC":
                     pairs = list(zip(card.nodes, card.components, strict=True))
+                    bad = [v for v in card.enforced if not math.isfinite(v or 0.0)]
+                    if bad:  # (a nan passed the nonzero test below without a word)
+                        raise self.fail(item, f"enforced value D = {bad[0]} must be a finite "
+                                        "number")
                     if any(abs(v or 0.0) > 0 for v in card.enforced):
                         self.warnings.append(f"{self.src}: {item}: enforced displacements "
                                              "have no part in the modes; the DOFs are fixed")

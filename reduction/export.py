@@ -494,6 +494,11 @@ def _load_basis(path, r: int) -> np.ndarray:
                          f"size), got {V.dtype} {' x '.join(map(str, V.shape))}")
     if not np.all(np.isfinite(V)):  # (export --format vtu wrote NaN mode shapes)
         raise ModelError(f"{path}: non-finite entries (NaN or inf)")
+    zero = np.flatnonzero(~np.any(V, axis=0))
+    if len(zero):  # (a zeroed basis wrote flat mode shapes to a VTU, exit 0)
+        raise ModelError(f"{path}: {len(zero)} of its {r} columns are zero (first: column "
+                         f"{int(zero[0])}): every reduced DOF has a shape, so the reduced mass "
+                         "V^T M V is positive definite; the file is not the one epa wrote")
     return V
 
 

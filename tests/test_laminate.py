@@ -237,6 +237,20 @@ def test_a_component_file_layup_is_the_pcomp_of_its_plies(tmp_path):
     assert abs(freqs(turned)[0] / freqs(ours)[0] - 1) > 1e-3
 
 
+def test_a_ply_angle_whole_turns_away_is_the_same_laminate_to_the_last_bit(tmp_path):
+    """Angles are reduced modulo 360 exactly before they become radians (as the articulation
+    angles are): 30 + 360 * 2^40 deg gives the 30 deg laminate's K and M bit for bit, and in a
+    deck's PCOMP too; 1e300 deg (its own remainder) gives finite numbers, not a cos of 1.7e298
+    rad."""
+    ply = lambda a: [{"material": "cfrp", "thickness": 0.002, "angle": a}]  # noqa: E731
+    base, far = strip_component(ply(30.0)), strip_component(ply(30.0 + 360.0 * 2.0**40))
+    for A, B in ((base.K, far.K), (base.M, far.M)):
+        assert (A != B).nnz == 0
+    deck = lambda a: strip_deck(tmp_path / "d.bdf", ["PCOMP,1", f",8,0.002,{a!r}"])  # noqa: E731
+    assert (deck(30.0).K != deck(30.0 + 360.0 * 2.0**40).K).nnz == 0
+    assert np.all(np.isfinite(strip_component(ply(1e300)).K.data))
+
+
 @pytest.mark.parametrize("layup, match", [
     ([{"material": "cfrp", "thickness": 0.001, "angle": 0.0},
       {"material": "cfrp", "thickness": 0.001, "angle": 90.0}],

@@ -961,6 +961,9 @@ point = [0, 0, 0]
     ("thickness = 1e4", r"thickness = 10000 is more than 1000 times the component's size 2"),
     ("thickness = 0.01\noffset = 1e4", r"offset = 10000 is more than 1000 times"),
     ("thickness = 0.01\ndrilling = 1e30", r"drilling = 1e\+30 is above 100"),
+    # 'the stiffness is indefinite ... a negative spring or DMIG', naming no block
+    ("thickness = 1e-30", r"thickness = 1e-30 is less than 1e-08 times the component's size 2: "
+                          r"its bending stiffness would be lost in round-off"),
 ])
 def test_an_absurd_shell_block_is_an_error_naming_it(tmp_path, capsys, shell, item):
     """Each gave zero-frequency modes of a supported plate with exit 0 (a deck's PSHELL T,
@@ -1030,3 +1033,33 @@ def test_a_supported_component_of_fewer_parts_than_its_bodies_is_warned(tmp_path
     code, _, err = run(capsys, "modes", tmp_path / "bar.toml", "--count", 2)
     assert code == 0
     assert "bodies = 1000, but the model is 1 part(s) connected to each other" in err, err
+
+
+def test_an_unused_far_node_does_not_widen_the_point_tolerance(tmp_path, capsys):
+    """A node no element uses at x = 1e6 made the tolerance 1: a connection point 1e-4 off the
+    tip then bound to it, exit 0 (the README: a node no element uses is ignored)."""
+    conn = '[[connection]]\nname = "tip"\npoint = [2.0001, 0, 0]\n'
+    (tmp_path / "bar.toml").write_text(BAR_TOML + conn)
+    for extra in ("", "\n10, 1e6, 0.0, 0.0"):
+        (tmp_path / "bar.inp").write_text(bar_mesh(extra))
+        assert_bad_input(run(capsys, "modes", tmp_path / "bar.toml", "--count", 2),
+                         tmp_path / "bar.toml", r"no mesh node within 2e-06 of point "
+                                                r"\[2.0001, 0.0, 0.0\]")
+
+
+@pytest.mark.parametrize("block, item", [
+    ("[[spider]]\nnode = 8\nnodes = [7, 8]\n",
+     r"\[\[spider\]\] #1: the master node 8 is in its own tied set \[7, 8\]"),
+    ("[[mass]]\nnodes = [7, 8, 7]\nmass = 1.0\n", r"\[\[mass\]\] #1: nodes lists node 7 more "
+                                                  r"than once"),
+])
+def test_a_spider_to_itself_or_a_node_listed_twice_is_an_error(tmp_path, capsys, block, item):
+    """A spider's master among its own slaves (Nastran's RBE2 refuses GN among the GMi) and a
+    node listed twice were accepted; the same blocks without them run."""
+    (tmp_path / "bar.inp").write_text(bar_mesh())
+    good = block.replace("node = 8\n", "point = [2.0, 0.5, 0]\n").replace("[7, 8, 7]", "[7, 8]")
+    (tmp_path / "bar.toml").write_text(BAR_TOML + good)
+    assert run(capsys, "modes", tmp_path / "bar.toml", "--count", 2)[0] == 0
+    (tmp_path / "bar.toml").write_text(BAR_TOML + block)
+    assert_bad_input(run(capsys, "modes", tmp_path / "bar.toml", "--count", 2),
+                     tmp_path / "bar.toml", item)

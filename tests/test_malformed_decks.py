@@ -259,6 +259,12 @@ NASTRAN = [
     # pyNastran keeps the last GRDSET, silently; Nastran allows one
     ("grdset-twice", FRAME + ["GRDSET,,,,,,,3", "GRDSET,,,,,,,4"],
      r"GRDSET: given 2 times: only one GRDSET card may appear in the bulk data"),
+    # a nan passed the nonzero-enforced-value warning without a word
+    ("spc-enforced-nan", FRAME + ["SPC,1,5,3,nan"],
+     r"SPC 1: enforced value D = nan must be a finite number"),
+    # GN among the GMi was accepted (MSC refuses it: GN would depend on itself)
+    ("rbe2-gn-in-gm", FRAME + ["RBE2,9,5,123456,4,5"],
+     r"RBE2 9: its independent GRID GN = 5 is also among its dependent GRIDs GMi"),
     ("spcadd-thru-reversed", edit(FRAME, "SPC1,1,123456,1", "SPCADD,1,9,THRU,2\nSPC1,2,123456,1"),
      r"SPCADD 1: 9 THRU 2: a THRU range must run from the lower ID to the higher"),
 ]
@@ -283,6 +289,25 @@ def test_an_element_id_shared_across_kinds_is_warned_naming_both(tmp_path, capsy
     code, out, err = run(capsys, path)
     assert code == 0, err
     assert f"element {pair.split()[1]}: duplicate ID ({pair}): Nastran asks element IDs" in err
+
+
+@pytest.mark.parametrize("cord", ["CORD2C", "CORD2S"])
+def test_a_grid_on_the_axis_of_its_cylindrical_or_spherical_cd_is_warned(tmp_path, capsys, cord):
+    """The system's z axis along the frame: GRID 5 on it has no radial direction (MSC: 'an
+    ambiguity results'); it was taken at theta = 0 without a word. GRID 4, off the axis of the
+    same system, is not named."""
+    lines = edit(FRAME, "GRID,5,,1.0,0.,0.", "GRID,5,,1.0,0.,0.,7")
+    lines = edit(lines, "GRID,4,,0.75,0.,0.", "GRID,4,,0.75,0.,0.2,7")
+    path = tmp_path / "deck.bdf"
+    path.write_text(HEAD + "\n".join(lines + [f"{cord},7,,0.,0.,0.,1.,0.,0.", ",0.,0.,1."])
+                    + "\nENDDATA\n")
+    code, out, err = run(capsys, path)
+    assert code == 0, err
+    angle = "theta" if cord == "CORD2C" else "phi"
+    assert (f"GRID 5: on the axis of its displacement system CD = 7 "
+            f"({'cylindrical' if cord == 'CORD2C' else 'spherical'}), where {angle} is "
+            "undefined") in err, err
+    assert "GRID 4" not in err
 
 
 def test_a_latin1_comment_reads_and_a_binary_include_is_named(tmp_path, capsys):

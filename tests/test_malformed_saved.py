@@ -69,17 +69,23 @@ def test_a_saved_model_that_gave_wrong_numbers_is_an_error(arm_out, tmp_path, ca
     assert not out.exists()
 
 
-@pytest.mark.parametrize("value", [np.nan, np.inf])
-def test_a_non_finite_basis_writes_no_vtu(arm_out, tmp_path, capsys, value):
-    """export --format vtu wrote NaN reduced mode shapes, exit 0."""
+@pytest.mark.parametrize("value, item", [
+    (np.nan, r"non-finite entries"), (np.inf, r"non-finite entries"),
+    (0.0, r"1 of its \d+ columns are zero \(first: column 2\)")])
+def test_a_non_finite_or_zeroed_basis_writes_no_vtu(arm_out, tmp_path, capsys, value, item):
+    """export --format vtu wrote NaN reduced mode shapes, or flat ones from a zeroed column,
+    exit 0."""
     d = edited_pa(arm_out, tmp_path, lambda d: None)
     V = np.load(d / "basis_link1.npy")
-    V[3, 2] = value
+    if value == 0.0:
+        V[:, 2] = 0.0
+    else:
+        V[3, 2] = value
     np.save(d / "basis_link1.npy", V)
     out = tmp_path / "s.vtu"
     assert_bad_input(run(capsys, "export", d, "--at", "shoulder=30,elbow=60", "--method", "pa",
                          "--format", "vtu", "--out", out, "--system", arm_out[0]),
-                     d / "basis_link1.npy", r"non-finite entries")
+                     d / "basis_link1.npy", item)
     assert not out.exists()
 
 

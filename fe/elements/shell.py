@@ -709,7 +709,7 @@ def add_laminate_shells(builder: ComponentBuilder, conn, *, plies, axis=None, of
     if len(t) == 0 or not np.all(t > 0):
         raise ModelError(f"{src}: {what}: ply thicknesses {t.tolist()} must be > 0")
     L = laminate(np.array([p["Q"] for p in plies]), np.array([p["Gz"] for p in plies]), t,
-                 np.radians([p["angle"] for p in plies]), -0.5 * t.sum())
+                 np.radians(np.fmod([p["angle"] for p in plies], 360.0)), -0.5 * t.sum())
     if np.abs(L["B"]).max() > 1e-9 * np.abs(L["A"]).max() * t.sum():
         raise ModelError(f"{src}: {what}: the layup couples membrane and bending about its "
                          "mid-plane (unsymmetric): not supported")
