@@ -524,7 +524,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
             h = basis.T @ MW
             _subtract_product(W, basis, h)
             coef += h
-            MW = spmm(M, W, out=MW)  # (the old M W is used up: its block takes the new one)
+            MW = spmm(M, W)
             if np.all(np.linalg.norm(W, axis=0) > 0.5 * before):
                 break
         Wq, R, MWq = _m_orthonormalize(W, M, rng=rng, basis=basis, MX=MW, with_mx=True,

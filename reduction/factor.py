@@ -719,7 +719,7 @@ def spmm_backend(backend: str = "auto") -> str:
     return name
 
 
-def spmm(A, X, backend: str = "auto", out: np.ndarray | None = None) -> np.ndarray:
+def spmm(A, X, backend: str = "auto") -> np.ndarray:
     """``Y = A X`` for a sparse ``A`` (m, n) and a dense ``X`` (n,) or (n, k), real or complex.
 
     MKL's ``mkl_sparse_d_mm`` on scipy's own CSR (or CSC, as the transpose of a CSR) arrays where
@@ -729,16 +729,7 @@ def spmm(A, X, backend: str = "auto", out: np.ndarray | None = None) -> np.ndarr
     few (a sensor's or a joint's: ``A[:, J] X[J]``). A dense ``A``: ``A @ X``. ``Y`` is C-ordered
     for a C-ordered ``X`` and F-ordered for an F-ordered one; a complex ``X`` is one product of
     ``[Re X, Im X]``.
-
-    ``out``: an array of ``Y``'s shape and order to write ``Y`` into (MKL's path; elsewhere
-    ``Y`` is copied into it), so a loop does not write and free a fresh block each time. It
-    must not share memory with ``X``.
     """
-    if out is not None:
-        Y = spmm(A, X, backend) if not _mkl_out_ok(A, X, out, backend) else _mkl_spmm(A, X, out)
-        if Y is not out:
-            out[...] = Y
-        return out
     X = np.asarray(X)
     if np.iscomplexobj(X):
         m = X.shape[-1] if X.ndim == 2 else 1
@@ -764,19 +755,7 @@ def spmm(A, X, backend: str = "auto", out: np.ndarray | None = None) -> np.ndarr
     return _mkl_spmm(A, X)
 
 
-def _mkl_out_ok(A, X, out, backend) -> bool:
-    """MKL's product can write straight into ``out``."""
-    return (sp.issparse(A) and A.format in ("csr", "csc") and A.nnz >= SPMM_FROM
-            and A.dtype == np.float64 and isinstance(X, np.ndarray) and X.dtype == np.float64
-            and X.ndim == 2 and out.dtype == np.float64 and out.shape == (A.shape[0], X.shape[1])
-            and (X.flags.c_contiguous and out.flags.c_contiguous
-                 or X.flags.f_contiguous and out.flags.f_contiguous)
-            and not np.shares_memory(X, out)
-            and A.indices.dtype == A.indptr.dtype and A.indices.dtype in (np.int32, np.int64)
-            and spmm_backend(backend) == "mkl")
-
-
-def _mkl_spmm(A, X: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+def _mkl_spmm(A, X: np.ndarray) -> np.ndarray:
     api = _SPARSE_API[A.indices.dtype.type]
     vector = X.ndim == 1
     X = X[:, None] if vector else X
@@ -789,7 +768,7 @@ def _mkl_spmm(A, X: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     if X.shape[0] != A.shape[1]:
         raise ValueError(f"dimension mismatch: {A.shape} times {X.shape}")
     row_major = X.flags.c_contiguous
-    Y = np.empty((m, k), order="C" if row_major else "F") if out is None else out
+    Y = np.empty((m, k), order="C" if row_major else "F")
     if m == 0 or k == 0:
         Y[...] = 0.0
         return Y[:, 0] if vector else Y

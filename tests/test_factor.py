@@ -325,13 +325,6 @@ def test_mkl_product_equals_scipys(pencil, fmt, index):
         assert Y.shape == ref.shape and Y.dtype == ref.dtype
         np.testing.assert_allclose(Y, ref, rtol=0, atol=1e-13 * np.abs(ref).max())
         np.testing.assert_array_equal(fac.spmm(A, Xi, "scipy"), ref)
-    # out=: the product written into the caller's block, the same numbers, in either order
-    for order in ("C", "F"):
-        Xo = np.array(X, order=order)
-        out = np.empty((A.shape[0], 9), order=order)
-        for backend in ("mkl", "scipy"):
-            assert fac.spmm(A, Xo, backend, out=out) is out
-            np.testing.assert_array_equal(out, fac.spmm(A, Xo, backend))
     # the transpose of a CSR matrix is CSC: A^T X through MKL's transposed product
     Z = rng.standard_normal((A.shape[0], 4))
     np.testing.assert_allclose(fac.spmm(A.T, Z, "mkl"), A.T @ Z, rtol=0,
