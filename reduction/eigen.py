@@ -64,8 +64,6 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.csgraph  # noqa: F401 - sp.csgraph
 import scipy.sparse.linalg as spla
-from scipy.linalg.blas import dgemm as _dgemm
-from scipy.linalg.blas import dtrsm as _dtrsm
 
 from .factor import Factor, absolute, factorize, spmm, tall
 
@@ -367,37 +365,8 @@ def _log(verbose: bool, msg: str) -> None:
         print(f"[eigen] {msg}", file=sys.stderr, flush=True)
 
 
-def _subtract_product(C: np.ndarray, A: np.ndarray, B: np.ndarray) -> None:
-    """``C -= A B`` in place: BLAS ``dgemm`` with ``beta = 1`` on F-ordered blocks, so no
-    ``n x p`` temporary is written and freed (on the 1e6-DOF benchmark the products' fresh
-    pages cost more kernel time than their arithmetic)."""
-    if A.shape[1] == 0:
-        return
-    if (C.flags.f_contiguous and A.flags.f_contiguous and C.dtype == A.dtype == np.float64
-            and C.ndim == A.ndim == 2):
-        out = _dgemm(-1.0, A, np.asfortranarray(B, dtype=np.float64), 1.0, C, overwrite_c=1)
-        if np.shares_memory(out, C):
-            return
-        C[...] = out  # (a copy was made after all: keep the result)
-        return
-    C -= tall(A, B)
-
-
-def _blas_block(X) -> bool:
-    """``X`` is an F-ordered float block that BLAS can overwrite in place."""
-    return (isinstance(X, np.ndarray) and X.ndim == 2 and X.dtype == np.float64
-            and X.flags.f_contiguous and X.flags.writeable)
-
-
-def _right_solve_in_place(X: np.ndarray, R: np.ndarray) -> None:
-    """``X := X R^{-1}`` in place for an upper triangular ``R`` (BLAS ``dtrsm``)."""
-    out = _dtrsm(1.0, np.asfortranarray(R), X, side=1, lower=0, overwrite_b=1)
-    if not np.shares_memory(out, X):
-        X[...] = out
-
-
 def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passes: int = 2,
-                      MX=None, with_mx: bool = False, overwrite: bool = False):
+                      MX=None, with_mx: bool = False):
     """``M``-orthonormalise the columns of ``X`` (SVQB, ``passes`` times): ``X = Q R``,
     ``Q^T M Q = I``. The second pass is not skipped even when the carried ``M X`` says the block
     is orthonormal already: that test sees the carried product, not ``M`` itself, and skipping
@@ -408,11 +377,6 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
     replaced by random vectors made ``M``-orthogonal to ``basis`` and ``Q`` (their row of ``R``
     is zero): a block Krylov space that has found an invariant subspace goes on in a fresh
     direction.
-
-    ``overwrite``: ``X`` and ``MX`` are the caller's temporaries, and a pass whose Gram matrix is
-    well conditioned (``cond <= 1e10``: the Cholesky QR of that pass loses no more orthogonality
-    than SVQB, ``eps cond``, and the second pass restores it) runs as a Cholesky QR in place,
-    ``X := X R^{-1}`` by ``dtrsm``, writing no new ``n x p`` block.
     """
     p = X.shape[1]
     R = np.eye(p)
@@ -420,18 +384,11 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
         MX = spmm(M, X)
     if p == 0:
         return (X, R, MX) if with_mx else (X, R)
-    in_place = overwrite and _blas_block(X) and _blas_block(MX) and not np.shares_memory(X, MX)
     for _ in range(passes):
         G = X.T @ MX
         G = 0.5 * (G + G.T)
         d = np.sqrt(np.maximum(np.diag(G), 1e-300))
         w, V = np.linalg.eigh(G / np.outer(d, d))
-        if in_place and w.min() > 1e-10 * w.max():
-            Rk = np.linalg.cholesky(G / np.outer(d, d)).T * d[None, :]  # G = Rk^T Rk
-            _right_solve_in_place(X, Rk)
-            _right_solve_in_place(MX, Rk)
-            R = Rk @ R
-            continue
         bad = w <= drop_tol * max(w.max(), 1e-300)
         w = np.where(bad, 1.0, w)
         # X D^-1 V w^-1/2 is M-orthonormal; R = w^1/2 V^T D
@@ -513,22 +470,21 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
         Ql = Q[:, lo:m + p]
         coef = np.zeros((m + p, p))
         h = Ql.T @ MW  # the three-term recurrence
-        _subtract_product(W, Ql, h)
+        W -= tall(Ql, h)
         if MQprev is not None:
-            _subtract_product(MW, MQprev, h[:p])
-        _subtract_product(MW, MQj, h[-p:])
+            MW -= tall(MQprev, h[:p])
+        MW -= tall(MQj, h[-p:])
         coef[lo:] = h
         basis = Q[:, :m + p]
         for _ in range(2):  # full reorthogonalisation, repeated only if it removed much
             before = np.linalg.norm(W, axis=0)
             h = basis.T @ MW
-            _subtract_product(W, basis, h)
+            W -= tall(basis, h)
             coef += h
             MW = spmm(M, W)
             if np.all(np.linalg.norm(W, axis=0) > 0.5 * before):
                 break
-        Wq, R, MWq = _m_orthonormalize(W, M, rng=rng, basis=basis, MX=MW, with_mx=True,
-                                       overwrite=True)
+        Wq, R, MWq = _m_orthonormalize(W, M, rng=rng, basis=basis, MX=MW, with_mx=True)
         coef[:L] = 0.0  # locked vectors are out of the projected problem
         H[:m + p, m:m + p] = coef
         H[m + p:m + 2 * p, m:m + p] = R

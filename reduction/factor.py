@@ -643,9 +643,7 @@ class PardisoFactor(Factor):
         return iparm
 
     def _solve(self, b):
-        # (no copy of an F-ordered float block: with iparm[5] = 0 PARDISO writes the solution
-        # to x and leaves b as it is; tests/test_factor.py checks it)
-        b = np.asarray(b, dtype=np.float64, order="F")
+        b = np.array(b, dtype=np.float64, order="F")  # a copy: PARDISO may write to b
         # (np.empty: numpy asks for huge pages where np.zeros takes calloc's 4 KiB ones, 5x slower
         # to first touch; PARDISO writes every entry of x)
         x = np.empty_like(b, order="F")

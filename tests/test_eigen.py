@@ -300,35 +300,3 @@ def test_a_negative_stiffness_is_an_error_not_a_zero_frequency():
     with pytest.raises(ScaleError, match=r"not positive semidefinite: flexible mode 1 has "
                                          r"omega\^2 = -"):
         modes(K.tocsr(), sp.identity(n, format="csr"), 4, on_residual="ignore")
-
-
-def test_in_place_block_updates_equal_the_products_they_replace():
-    """The Lanczos loop's in-place BLAS updates: ``C -= A B`` (dgemm, beta = 1) equals the
-    product written out, and the in-place Cholesky QR of a well-conditioned block (columns
-    scaled over seven decades) is M-orthonormal, reproduces the block as ``Q R`` with ``R``
-    upper triangular, and spans what SVQB's (allocating) result spans."""
-    from reduction.eigen import _m_orthonormalize, _subtract_product
-
-    rng = np.random.default_rng(7)
-    n, p = 5000, 8
-    A = np.asfortranarray(rng.standard_normal((n, 3 * p)))
-    B = rng.standard_normal((3 * p, p))
-    C = np.asfortranarray(rng.standard_normal((n, p)))
-    expect = C - A @ B
-    _subtract_product(C, A, B)
-    np.testing.assert_allclose(C, expect, rtol=0, atol=1e-12 * np.abs(expect).max())
-    Cc = np.array(expect, order="C")  # (a C-ordered block takes the product written out)
-    _subtract_product(Cc, A, B)
-    np.testing.assert_allclose(Cc, expect - A @ B, rtol=0, atol=1e-12 * np.abs(expect).max())
-    M = sp.diags(rng.uniform(0.5, 2.0, n)).tocsr()
-    X = np.asfortranarray(rng.standard_normal((n, p)) @ np.diag(10.0 ** np.arange(p)))
-    X0 = X.copy()
-    Q, R, MQ = _m_orthonormalize(X, M, with_mx=True, MX=np.asfortranarray(M @ X),
-                                 overwrite=True)
-    assert np.shares_memory(Q, X)  # written in place
-    np.testing.assert_allclose(Q.T @ (M @ Q), np.eye(p), rtol=0, atol=1e-14 * n ** 0.5)
-    np.testing.assert_allclose(MQ, M @ Q, rtol=0, atol=1e-13)
-    np.testing.assert_allclose(Q @ R, X0, rtol=0, atol=1e-12 * np.abs(X0).max())
-    assert np.allclose(np.tril(R, -1), 0.0)  # two Cholesky passes: R upper triangular
-    Q2, _ = _m_orthonormalize(X0.copy(order="F"), M)  # SVQB: the same span
-    np.testing.assert_allclose(Q @ (Q.T @ (M @ Q2)), Q2, rtol=0, atol=1e-12)

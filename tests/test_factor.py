@@ -76,11 +76,6 @@ def test_block_solve_equals_column_by_column(pencil, backend):
     assert np.allclose(F.solve(np.ascontiguousarray(B[:, ::2])), cols[:, ::2], rtol=0,
                        atol=1e-13 * np.abs(cols).max())
     assert F.solve(B[:, :0]).shape == (K.shape[0], 0)
-    # the right-hand sides are left as they were (PARDISO reads an F-ordered block uncopied)
-    Bf = np.asfortranarray(B)
-    before = Bf.copy()
-    F.solve(Bf)
-    assert np.array_equal(Bf, before)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
