@@ -240,11 +240,11 @@ def read_matrices(table: dict, base_dir, source: str = "<code>") -> MatrixData:
                                  "(one row per matrix row)")
     if "nodes" in table:
         npath = _existing(base / str(table["nodes"]), source, "[matrices] nodes")
-        ids, xyz = read_node_table(npath)
-        where = npath.name
+        ids, xyz, lam = read_node_table(npath, frames=True)
+        where, frame_file = npath.name, npath
     elif grids is not None:
-        ids, xyz = grids
-        where = f"the GRID cards of {paths['stiffness'].name}"
+        ids, xyz, lam = grids
+        where, frame_file = f"the GRID cards of {paths['stiffness'].name}", paths["stiffness"]
     else:
         # (a punch file cut short loses its GRID cards, which come after the matrices)
         why = f" ({', '.join(sorted({p.name for p in paths.values()}))} holds no GRID cards)" \
@@ -252,6 +252,8 @@ def read_matrices(table: dict, base_dir, source: str = "<code>") -> MatrixData:
         raise ModelError(f"{source}: [matrices]: give nodes = \"nodes.csv\" (id, x, y, z per "
                          f"line): the node table{why}")
     _check_labels(labels, ids, where, paths["stiffness"] if all(labelled) else dpath)
+    if lam is not None:  # the rows are on the GRIDs' CD components: turned to basic
+        K, M = _to_basic(labels, sp.csr_matrix(K), sp.csr_matrix(M), ids, lam, frame_file)
     held = np.zeros((0, 2), np.int64)
     if fmt == "abaqus":
         keep = K.diagonal() < ABAQUS_HELD
@@ -595,7 +597,7 @@ def _read_dmig(path: Path, name, key) -> _Raw:
     model.read_bdf(str(path), xref=False, punch=punch, validate=False)
     pick = _pick(sorted(model.dmig), name, path, key, key)
     labels, A = dmig_matrix(model.dmig[pick], path, f"{key}: DMIG {pick!r}")
-    return _Raw(A, labels, _grid_table(model) if model.nodes else None)
+    return _Raw(A, labels, _grid_table(model, path) if model.nodes else None)
 
 
 def dmig_matrix(d, path, item: str) -> tuple[np.ndarray, sp.csr_matrix]:
@@ -626,15 +628,63 @@ def dmig_matrix(d, path, item: str) -> tuple[np.ndarray, sp.csr_matrix]:
     return labels, sp.csr_matrix((v, (r, c)), shape=(len(labels),) * 2)
 
 
-def _grid_table(model) -> tuple[np.ndarray, np.ndarray]:
-    """IDs and basic-frame positions of a deck's GRIDs (``CP`` frames cross-referenced)."""
+def _grid_table(model, path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """IDs, basic-frame positions and displacement frames of a deck's GRIDs: ``CP`` frames
+    cross-referenced, and ``Lam`` (n, 3, 3), the rows the ``CD`` frame's axes in basic at each
+    GRID (``None`` where every CD is the basic frame). Nastran's g-set matrices (a DMIG punch,
+    EXTSEOUT's) are on the components of those frames."""
+    from .nastran import coord_axes
+
     gids = np.array(sorted(model.nodes), np.int64)
-    if any(model.nodes[g].cp not in (0, None) for g in gids):
-        model.cross_reference()
+    cds = np.array([int(model.nodes[g].cd or 0) for g in gids], np.int64)
+    turned = cds > 0
+    if any(model.nodes[g].cp not in (0, None) for g in gids) or turned.any():
+        missing = sorted(set(cds[turned].tolist()) - set(model.coords))
+        if missing:
+            g = int(gids[np.flatnonzero(cds == missing[0])[0]])
+            raise ModelError(f"{path}: GRID {g}: CD = {missing[0]}: no such coordinate system")
+        try:
+            model.cross_reference()
+        except Exception as e:  # pyNastran raises many types
+            raise ModelError(f"{path}: cannot resolve the GRIDs' coordinate systems: "
+                             f"{type(e).__name__}: {e}") from None
         xyz = [model.nodes[g].get_position() for g in gids]
     else:
         xyz = [model.nodes[g].xyz for g in gids]
-    return gids, np.array(xyz, float).reshape(-1, 3)
+    xyz = np.array(xyz, float).reshape(-1, 3)
+    if not turned.any():
+        return gids, xyz, None
+    lam = np.tile(np.eye(3), (len(gids), 1, 1))
+    for cd in np.unique(cds[turned]):
+        sel = np.flatnonzero(cds == cd)
+        lam[sel] = coord_axes(model.coords[int(cd)], xyz[sel])
+    return gids, xyz, lam
+
+
+def _to_basic(labels, K, M, ids, lam, path) -> tuple:
+    """``K`` and ``M`` on the (node, dof) ``labels`` of the GRIDs' CD frames turned to basic,
+    ``T^T A T`` with ``u_cd = T u_basic`` (``Lam`` on each translation and rotation triad):
+    the same labels, as Nastran's g-set matrices are on CD components. A turned GRID must
+    give its triads whole: one CD component alone mixes three basic ones."""
+    T = sp.identity(len(labels), format="lil")
+    row = {(int(g), int(c)): i for i, (g, c) in enumerate(labels)}
+    node = _index_of(ids, labels[:, 0])
+    turned = np.unique(labels[np.any(lam[node] != np.eye(3), axis=(1, 2)), 0])
+    for g in turned.tolist():
+        L = lam[_index_of(ids, np.array([g]))[0]]
+        for triad in ((1, 2, 3), (4, 5, 6)):
+            present = [c for c in triad if (g, c) in row]
+            if not present:
+                continue
+            if len(present) < 3:
+                raise ModelError(
+                    f"{path}: GRID {g}: its CD frame is turned from basic and the matrices give "
+                    f"components {present} of {list(triad)} only: a turned GRID needs its three "
+                    "translations (rotations) together, each a mix of the basic ones")
+            idx = [row[(g, c)] for c in triad]
+            T[np.ix_(idx, idx)] = L
+    T = T.tocsr()
+    return (T.T @ K @ T).tocsr(), (T.T @ M @ T).tocsr()
 
 
 def _union(kr: _Raw, mr: _Raw):
@@ -668,18 +718,22 @@ def _table_lines(path: Path) -> tuple[list[str], list[int]]:
         if s:
             out.append(s.replace(",", " "))
             numbers.append(i)
-    if out and any(ch.isalpha() for ch in out[0].replace("e", "").replace("E", "")):
-        out, numbers = out[1:], numbers[1:]  # a header line such as "id, x, y, z"
+    if out and not _all_float(out[0].split()):
+        # a header line such as "id, x, y, z" (a line "1, nan, 0, 0" is data: its nan is then
+        # named; it was taken for a header and dropped, and its node reported missing)
+        out, numbers = out[1:], numbers[1:]
     return out, numbers
 
 
-def read_node_table(path) -> tuple[np.ndarray, np.ndarray]:
+def read_node_table(path, frames: bool = False) -> tuple:
     """Node IDs (N,) and coordinates (N, 3): a CSV table, a Nastran deck's GRIDs or an Abaqus
-    ``.inp``'s ``*NODE`` lines. IDs must be unique integers > 0."""
+    ``.inp``'s ``*NODE`` lines. IDs must be unique integers > 0. ``frames``: also the GRIDs'
+    CD frames (:func:`_grid_table`; ``None`` for the other tables and where every CD is 0)."""
     path = Path(path)
     suffix = path.suffix.lower()
+    lam = None
     if suffix in (".bdf", ".dat", ".nas", ".pch", ".blk"):
-        ids, xyz = _nastran_grids(path)
+        ids, xyz, lam = _nastran_grids(path)
         lines = None
     elif suffix == ".inp":
         from .abaqus import read_inp_nodes
@@ -715,7 +769,7 @@ def read_node_table(path) -> tuple[np.ndarray, np.ndarray]:
         at = np.flatnonzero(ids == dup)
         where = f"lines {lines[at[0]]} and {lines[at[1]]}" if lines else "twice"
         raise ModelError(f"{path}: node {dup}: duplicate node ID ({where})")
-    return ids, xyz
+    return (ids, xyz, lam) if frames else (ids, xyz)
 
 
 def _all_float(r) -> bool:
@@ -737,7 +791,7 @@ def _nastran_grids(path: Path):
             from None
     if not model.nodes:
         raise ModelError(f"{path}: no GRID cards for the node table")
-    return _grid_table(model)
+    return _grid_table(model, path)
 
 
 def read_dof_table(path) -> np.ndarray:

@@ -939,31 +939,12 @@ class _Deck:
                                  "GRDSET's is used, as for a blank field")
 
     def axes(self, cid: int, X) -> np.ndarray:
-        """(n, 3, 3) rows: the unit axes of coordinate system ``cid`` at the basic points ``X``.
-
-        Rectangular: the system's axes. Cylindrical ``(r, theta, z)`` and spherical
-        ``(r, theta, phi)``: the local unit vectors at each point (theta = 0 on the axis).
-        """
+        """(n, 3, 3) rows: the unit axes of coordinate system ``cid`` at the basic points ``X``
+        (:func:`coord_axes`)."""
         X = np.atleast_2d(X)
         if cid == 0:
             return np.tile(np.eye(3), (len(X), 1, 1))
-        coord = self.m.coords[cid]
-        R = np.array([coord.i, coord.j, coord.k], float)  # rows: axes in basic
-        if coord.Type == "R":
-            return np.tile(R, (len(X), 1, 1))
-        x, y, z = ((X - np.asarray(coord.origin, float)) @ R.T).T
-        t = np.arctan2(y, x)
-        c, s = np.cos(t), np.sin(t)
-        o, one = np.zeros_like(t), np.ones_like(t)
-        if coord.Type == "C":
-            loc = np.stack([np.stack([c, s, o], -1), np.stack([-s, c, o], -1),
-                            np.stack([o, o, one], -1)], 1)
-        else:  # spherical: theta from the z axis, phi about it
-            th = np.arctan2(np.hypot(x, y), z)
-            ct, st = np.cos(th), np.sin(th)
-            loc = np.stack([np.stack([st * c, st * s, ct], -1), np.stack([ct * c, ct * s, -st], -1),
-                            np.stack([-s, c, o], -1)], 1)
-        return loc @ R
+        return coord_axes(self.m.coords[cid], X)
 
     def node(self, gid, item: str) -> int:
         try:
@@ -2963,3 +2944,28 @@ WALLED = {
 """The walled PBARL/PBEAML sections: number of dimensions and the checks on them."""
 _WALLS = {"BOX": _box, "BOX1": _box1, "I": _i, "H": _h, "CROSS": _cross, "T": _t,
           "CHAN": _chan, "CHAN1": _chan1}
+
+
+def coord_axes(coord, X) -> np.ndarray:
+    """(n, 3, 3) rows: the unit axes of the (cross-referenced) pyNastran coordinate system
+    ``coord`` at the basic points ``X``. Rectangular: the system's axes. Cylindrical
+    ``(r, theta, z)`` and spherical ``(r, theta, phi)``: the local unit vectors at each point
+    (theta = 0 on the axis). Shared by the deck reader and the DMIG matrix readers
+    (:mod:`fe.matrices`)."""
+    X = np.atleast_2d(X)
+    R = np.array([coord.i, coord.j, coord.k], float)  # rows: axes in basic
+    if coord.Type == "R":
+        return np.tile(R, (len(X), 1, 1))
+    x, y, z = ((X - np.asarray(coord.origin, float)) @ R.T).T
+    t = np.arctan2(y, x)
+    c, s = np.cos(t), np.sin(t)
+    o, one = np.zeros_like(t), np.ones_like(t)
+    if coord.Type == "C":
+        loc = np.stack([np.stack([c, s, o], -1), np.stack([-s, c, o], -1),
+                        np.stack([o, o, one], -1)], 1)
+    else:  # spherical: theta from the z axis, phi about it
+        th = np.arctan2(np.hypot(x, y), z)
+        ct, st = np.cos(th), np.sin(th)
+        loc = np.stack([np.stack([st * c, st * s, ct], -1), np.stack([ct * c, ct * s, -st], -1),
+                        np.stack([-s, c, o], -1)], 1)
+    return loc @ R

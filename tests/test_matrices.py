@@ -371,3 +371,57 @@ def test_entries_a_two_digit_exponent_cannot_write_are_round_off_set_to_zero_els
                       (np.array([[1e100]]), "holds |x| < 1e100")):
         with pytest.raises(ValueError, match=re.escape(what)):
             write_op4(tmp_path / "c.op4", {"C": bad})
+
+
+@pytest.mark.parametrize("cord", ["CORD2R,7,,0.,0.,0.,0.,0.,1.,\n,1.,1.,0.",
+                                  "CORD2C,7,,0.,0.3,0.,1.,0.3,0.,\n,0.,1.3,0."])
+def test_dmig_terms_are_on_the_grids_cd_components_as_nastran_writes_them(tmp_path, capsys, cord):
+    """A punch of the beam's K and M with GRID 3's rows turned into its CD frame (a rectangular
+    system at 45 deg about z, or a cylindrical one about an axis along x 0.3 off the beam) is
+    the same structure: the same frequencies and mass. They were read as basic (a turned CD
+    moved the first flexible mode by 15%, exit 0). A turned GRID with one translation of three
+    is an error naming it."""
+    from fe.matrices import component_labels
+    from fe.nastran import coord_axes
+
+    beam = beam_component("beam", [([0.0, 0.0, 0.0], [2.0, 0.0, 0.0])], 3)
+    out = write_matrices(beam, tmp_path / "basic", "dmig", stem="b")
+    labels = component_labels(beam)[1]
+    # (the trace of M: each GRID's 3 x 3 blocks keep theirs when turned, the sum would not)
+    ref = [modes(beam.K, beam.M, 10).frequencies_hz, beam.M.diagonal().sum()]
+    text = out["stiffness"].read_text()
+    from pyNastran.bdf.bdf import BDF
+
+    deck = BDF(debug=None)
+    deck.read_bdf(out["stiffness"], punch=True, xref=False)
+    deck.add_card(cord.replace("\n", "").split(","), cord[:6])
+    deck.cross_reference()
+    X3 = np.array(deck.nodes[3].get_position())
+    lam = coord_axes(deck.coords[7], X3)[0]  # rows: the CD axes in basic at GRID 3
+    T = sp.identity(len(labels), format="lil")
+    for triad in ((1, 2, 3), (4, 5, 6)):
+        idx = [int(np.flatnonzero((labels[:, 0] == 3) & (labels[:, 1] == c))[0]) for c in triad]
+        T[np.ix_(idx, idx)] = lam
+    T = T.tocsr()
+    K, M = (sp.csr_matrix(A) for A in (beam.K, beam.M))
+    turned = tmp_path / "turned"
+    turned.mkdir()
+    write_dmig(turned / "b.pch", {"KAAX": T @ K @ T.T, "MAAX": T @ M @ T.T}, labels)
+    grids = [ln for ln in text.splitlines() if ln.startswith("GRID")]
+    grids = [ln + ",7" if ln.startswith("GRID,3,") else ln for ln in grids]
+    with open(turned / "b.pch", "a") as f:
+        f.write("\n".join(grids + cord.splitlines()) + "\n")
+    (turned / "b.toml").write_text(out["component"].read_text())
+    comp = read_component(turned / "b.toml")
+    np.testing.assert_allclose(modes(comp.K, comp.M, 10).frequencies_hz[6:], ref[0][6:],
+                               rtol=1e-9)
+    assert math.isclose(comp.M.diagonal().sum(), ref[1], rel_tol=1e-12)
+    assert not np.allclose((T @ M @ T.T).toarray(), M.toarray())  # (the punch is turned)
+    # one translation of GRID 3 alone cannot be turned to basic
+    keep = ~((labels[:, 0] == 3) & (labels[:, 1] == 2))
+    write_dmig(turned / "b.pch", {"KAAX": (T @ K @ T.T)[keep][:, keep],
+                                  "MAAX": (T @ M @ T.T)[keep][:, keep]}, labels[keep])
+    with open(turned / "b.pch", "a") as f:
+        f.write("\n".join(grids + cord.splitlines()) + "\n")
+    _fails(turned / "b.toml", capsys, "b.pch: GRID 3: its CD frame is turned from basic and "
+           "the matrices give components [1, 3] of [1, 2, 3] only")
