@@ -363,7 +363,15 @@ def _required(kw: Keyword, path, k: int, what: str) -> list[float | None]:
 
 def _materials(deck, path) -> dict:
     mats, current = {}, None
+    given: dict = {}  # (material, option) -> the keyword that gave it
     for kw in deck:
+        if kw.name in ("ELASTIC", "DENSITY") and current is not None:
+            prev = given.get((current, kw.name))
+            if prev is not None:  # (the second silently replaced the first: f1 24 -> 41 Hz)
+                raise ModelError(f"{kw.label(path)}: material {current} already has "
+                                 f"*{kw.name} (line {prev.line}): an "
+                                 "option is given once in a material")
+            given[(current, kw.name)] = kw
         if kw.name == "MATERIAL":
             current = kw.params.get("NAME", "").upper()
             if not current:

@@ -900,7 +900,7 @@ def node_sets(mesh: meshio.Mesh, cells: dict | None = None) -> dict[str, np.ndar
 
 # -- a mesh-based component -------------------------------------------------------------------
 def finish_component(spec: dict, builder: ComponentBuilder, used, six, nodesets: dict,
-                     source: str = "<code>", autospc: bool = False) -> Component:
+                     source: str = "<code>", autospc: bool = False, slots=None) -> Component:
     """Apply a spec's ``[[mass]]``, ``[[spring]]``, ``[[spider]]``, ``[[connection]]`` and
     ``[[support]]`` blocks (and ``bodies``) to a builder whose elements are in, and build it.
 
@@ -909,9 +909,12 @@ def finish_component(spec: dict, builder: ComponentBuilder, used, six, nodesets:
     blocks mean the same everywhere. ``used`` marks the nodes an element uses, ``six`` those with
     rotations (beams, shells), ``nodesets`` the named node sets; ``grid = ID`` / ``grids = [...]``
     name nodes by ``builder.node_ids``. ``autospc`` removes DOFs without stiffness
-    (:meth:`ComponentBuilder.build`).
+    (:meth:`ComponentBuilder.build`). ``slots`` (nodes, 6) marks the DOFs a matrix component's
+    rows give (else every translation of a used node is taken to have them).
     """
-    return _Blocks(spec, builder, used, six, nodesets, source).run(autospc)
+    blocks = _Blocks(spec, builder, used, six, nodesets, source)
+    blocks.slots = None if slots is None else np.asarray(slots, bool)
+    return blocks.run(autospc)
 
 
 class _Blocks:
@@ -928,6 +931,7 @@ class _Blocks:
         self.six = np.asarray(six, bool).copy()  # nodes with rotations (beams, shells)
         self.nodesets = dict(nodesets)
         self.tied = np.zeros(len(P), bool)  # spider slaves
+        self.slots = None  # (nodes, 6): the DOFs a matrix component's rows give
         self.set_tolerance()
         self.unit_warnings: list[str] = []
 
@@ -1073,7 +1077,26 @@ class _Blocks:
                              "node): a mass with inertia or an offset centre needs "
                              "nodes = \"<set>\" to reach it through a spider")
         else:
-            self.b.add_elements(6 * n + np.arange(3), None, (m * np.eye(3))[None])
+            slots = self.mass_slots(n, label)
+            self.b.add_elements(6 * n + slots, None, (m * np.eye(len(slots)))[None])
+
+    def mass_slots(self, n: int, label) -> np.ndarray:
+        """The translations of node ``n`` a point mass goes on: all three, or those a matrix
+        component's rows give, with a warning naming the others (a mass on a slot without
+        stiffness was a zero-frequency mode of a supported chain; Nastran's AUTOSPC removes
+        such DOFs, its mass with them)."""
+        have = np.arange(3) if self.slots is None else np.flatnonzero(self.slots[n, :3])
+        nid = int(self.b.node_ids[n]) if self.b.node_ids is not None else n
+        if len(have) == 0:
+            raise ModelError(f"{self.src}: {label}: node {nid}: the matrices give it no "
+                             "translation: a point mass has nothing to act on")
+        if len(have) < 3:
+            gone = [d + 1 for d in range(3) if d not in have]
+            self.unit_warnings.append(
+                f"{self.src}: {label}: the matrices give node {nid} DOF(s) "
+                f"{[int(d) + 1 for d in have]} of the translations only: the mass acts on "
+                f"those, not on DOF(s) {gone} (no stiffness there, as Nastran's AUTOSPC)")
+        return have
 
     def spring(self, label, block):
         if "a" not in block or "k" not in block:

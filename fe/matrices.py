@@ -145,7 +145,11 @@ def matrix_component(spec: dict, base_dir, source: str = "<code>") -> Component:
     if not isinstance(supported, bool):
         raise ModelError(f"{source}: [matrices]: supported must be true or false, got "
                          f"{supported!r}")
-    comp = finish_component(spec, b, used | (held > 0), six, {}, source)
+    slots = np.zeros((len(data.ids), 6), bool)
+    slots[node, data.labels[:, 1] - 1] = True
+    if len(data.held):
+        slots[_index_of(data.ids, data.held[:, 0]), data.held[:, 1] - 1] = True
+    comp = finish_component(spec, b, used | (held > 0), six, {}, source, slots=slots)
     comp.supported = comp.supported or supported
     return comp
 

@@ -467,6 +467,11 @@ ABAQUS = [
      r"\*NONSTRUCTURAL MASS"),
     ("node-cylindrical", BEAM.replace("*NODE\n", "*NODE, SYSTEM=C\n"),
      r"\*NODE \(line 3\): SYSTEM=C"),
+    # a second *ELASTIC or *DENSITY replaced the first without a word (f1 24 -> 41 Hz)
+    ("elastic-twice", BEAM.replace("*DENSITY", "*ELASTIC\n200e9, 0.3\n*DENSITY"),
+     r"\*ELASTIC \(line 15\): material AL already has \*ELASTIC \(line 13\)"),
+    ("density-twice", BEAM.replace("2700.\n", "2700.\n*DENSITY\n7800.\n"),
+     r"\*DENSITY \(line 17\): material AL already has \*DENSITY \(line 15\)"),
     ("density-two-lines", BEAM.replace("2700.\n", "2700., 20.\n2600., 100.\n"),
      r"\*DENSITY \(line 15\): one line"),
     ("general-density-text",

@@ -425,3 +425,31 @@ def test_dmig_terms_are_on_the_grids_cd_components_as_nastran_writes_them(tmp_pa
         f.write("\n".join(grids + cord.splitlines()) + "\n")
     _fails(turned / "b.toml", capsys, "b.pch: GRID 3: its CD frame is turned from basic and "
            "the matrices give components [1, 3] of [1, 2, 3] only")
+
+
+def test_a_point_mass_on_a_node_with_one_translation_acts_on_that_one(tmp_path, capsys):
+    """A supported 2-DOF chain along x (nodes 1, 2, DOF 1 each): a [[mass]] on node 2 took
+    its three translations, two without stiffness: two 0 Hz modes of a supported component,
+    exit 0. It acts on DOF 1 (with a warning naming 2 and 3), so the frequencies are those of
+    the chain with the mass added, and a node the matrices give no translation is an error."""
+    import scipy.linalg as sla
+
+    (tmp_path / "nodes.csv").write_text("1,0,0,0\n2,1,0,0\n")
+    (tmp_path / "dofs.csv").write_text("1,1\n2,1\n")
+    K = np.array([[2.0, -1.0], [-1.0, 1.0]])
+    write_matrix_market(tmp_path / "K.mtx", sp.csr_matrix(K))
+    write_matrix_market(tmp_path / "M.mtx", sp.identity(2, format="csr"))
+    spec = ('name = "chain"\n[matrices]\nstiffness = "K.mtx"\nmass = "M.mtx"\nnodes = '
+            '"nodes.csv"\ndofs = "dofs.csv"\nsupported = true\n[[mass]]\ngrid = {}\nmass = 1.0\n')
+    (tmp_path / "chain.toml").write_text(spec.format(2))
+    code = main(["modes", str(tmp_path / "chain.toml"), "--count", "2", "--json"])
+    cap = capsys.readouterr()
+    assert code == 0, cap.err
+    w = sla.eigh(K, np.diag([1.0, 2.0]), eigvals_only=True)
+    np.testing.assert_allclose(json.loads(cap.out)["frequencies_hz"], np.sqrt(w) / (2 * np.pi),
+                               rtol=1e-9)
+    assert ("[[mass]] #1: the matrices give node 2 DOF(s) [1] of the translations only: the "
+            "mass acts on those, not on DOF(s) [2, 3]") in cap.err
+    (tmp_path / "dofs.csv").write_text("1,1\n2,4\n")
+    _fails(tmp_path / "chain.toml", capsys, "[[mass]] #1: node 2: the matrices give it no "
+           "translation")
