@@ -35,6 +35,7 @@ from functools import cached_property
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
+import scipy.sparse.linalg  # noqa: F401 - sp.linalg.norm
 
 from fe import DOF_NAMES, Component, ModelError, dof_index, finite_number
 
@@ -791,8 +792,30 @@ def assemble(system: System, config: dict | None = None,
     blocks = {name: slice(off[name], off[name] + c.n) for name, c in system.components.items()}
     G = (P.T @ system.G()).tocsr()
     H = (system.H() @ P).tocsr()
+    _warn_cancelled(system, config, G.T.tocsr(), system.G().T.tocsr(), system.inputs, "input")
+    _warn_cancelled(system, config, H, system.H(), system.outputs, "output")
     return Assembled(dict(config or {}), K.tocsr(), M.tocsr(), G, H, P, C, blocks,
                      system.expected_rigid(), cache.masters)
+
+
+def _warn_cancelled(system: System, config, rows, stacked, signals, kind: str) -> None:
+    """A warning (once a signal) for a signal whose terms cancel through the joints at
+    ``config``: its row of the assembled ``H`` (``G^T``) is zero where the stacked one is not
+    (equal and opposite loads on two frames a locked joint joins: every gain exactly 0, the
+    study of a zero input written with exit 0). It can be the physics at that configuration,
+    so it is a warning, not an error."""
+    norms = sp.linalg.norm(rows, axis=1) if rows.shape[0] else np.zeros(0)
+    raw = sp.linalg.norm(stacked, axis=1) if stacked.shape[0] else np.zeros(0)
+    said = system.__dict__.setdefault("_cancelled_said", set())
+    for i in np.flatnonzero(norms <= 1e-12 * raw):
+        s = signals[i]
+        if (kind, s.name) in said:
+            continue
+        said.add((kind, s.name))
+        warnings.warn(f"{system.source}: [[{kind}]] {s.name!r}: its terms cancel through the "
+                      f"joints at {dict(config or {}) or 'all angles zero'} (equal and opposite "
+                      f"on DOFs a locked joint joins): the {kind} is zero there, and so is "
+                      "every response to it", stacklevel=2)
 
 
 def rigid_modes(system: System, asm: Assembled) -> np.ndarray | None:

@@ -1063,3 +1063,22 @@ def test_a_spider_to_itself_or_a_node_listed_twice_is_an_error(tmp_path, capsys,
     (tmp_path / "bar.toml").write_text(BAR_TOML + block)
     assert_bad_input(run(capsys, "modes", tmp_path / "bar.toml", "--count", 2),
                      tmp_path / "bar.toml", item)
+
+
+def test_loads_that_cancel_through_a_locked_joint_are_warned_naming_the_input(tmp_path, capsys):
+    """+1 and -1 on uz of link1.tip and link2.root, which the elbow (about z) locks together:
+    every gain exactly 0 with no word. The input is zero in the assembled system: a warning
+    naming it and the configuration; the torque across the joint (rz, released) is no such
+    input."""
+    system = write_arm(tmp_path / "model")
+    text = system.read_text()
+    system.write_text(text.replace('dof = "rz", value = 1.0', 'dof = "uz", value = 1.0')
+                      .replace('dof = "rz", value = -1.0', 'dof = "uz", value = -1.0'))
+    code, out, err = run(capsys, "modes", system, "--at", "shoulder=30,elbow=60", "--json")
+    assert code == 0, err
+    assert ("[[input]] 'elbow_torque': its terms cancel through the joints at {'elbow': 60.0, "
+            "'shoulder': 30.0}") in err, err
+    assert json.loads(out)["pseudo_static_gain"]["tip_y"]["elbow_torque"] == 0.0
+    system.write_text(text)
+    code, out, err = run(capsys, "modes", system, "--at", "shoulder=30,elbow=60", "--json")
+    assert code == 0 and "cancel" not in err, err
