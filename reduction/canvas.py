@@ -32,7 +32,14 @@ def _plt():
 def preload() -> threading.Thread:
     """Import matplotlib (Agg) on a thread of its own, started now: a job that draws its
     figures at its end imports it while it builds its model, on the core the build leaves
-    (0.7 s of the main process' part of the figures' writing at the Galileo model's end)."""
+    (0.7 s of the main process' part of the figures' writing at the Galileo model's end).
+
+    ``matplotlib.style`` is imported here, on the calling thread, first (0.2 s): it reads its
+    style files inside ``warnings.catch_warnings(record=True)``, which holds for every thread,
+    and re-logs what it caught as ``In <style file>: ...``, so a warning of the model's build
+    issued meanwhile came out under a matplotlib file's name (3 runs in 8)."""
+    import matplotlib.style  # noqa: F401
+
     thread = threading.Thread(target=_plt, name="epa-matplotlib", daemon=True)
     thread.start()
     return thread

@@ -282,6 +282,14 @@ def build_system(spec: dict, components: dict[str, Component], source: str = "<c
     blocks = _tables(spec, "joint", src)
     joints = [_joint(js, name, components, src)
               for js, name in zip(blocks, _names(blocks, "joint", src), strict=True)]
+    pairs: dict = {}
+    for j in joints:  # ('a connection DOF is constrained by two joints', naming neither)
+        key = frozenset([j.a, j.b])
+        if key in pairs:
+            raise ModelError(f"{src}: [[joint]] {j.name!r}: joins {'.'.join(j.a)} and "
+                             f"{'.'.join(j.b)}, as [[joint]] {pairs[key]!r} does: two joints "
+                             "on one pair of connections (give one, with the DOFs it releases)")
+        pairs[key] = j.name
     inputs = _signals(_tables(spec, "input", src), "input", "loads", components, src)
     outputs = _signals(_tables(spec, "output", src), "output", "sensors", components, src)
     params = sorted({j.articulation for j in joints if j.articulation})

@@ -348,6 +348,8 @@ def parse_configuration(text, parameters, src: str = "", item: str = "--at") -> 
         if k in out:
             raise ModelError(f"{where}: {text!r}: parameter {k!r} is given twice")
         try:
+            if "_" in v:  # (float() reads '1_0' as 10: a typo taken as another angle)
+                raise ValueError
             out[k] = float(v)
         except ValueError:
             raise ModelError(f"{where}: {text!r}: {v!r} is not a number") from None

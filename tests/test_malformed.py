@@ -1082,3 +1082,14 @@ def test_loads_that_cancel_through_a_locked_joint_are_warned_naming_the_input(tm
     system.write_text(text)
     code, out, err = run(capsys, "modes", system, "--at", "shoulder=30,elbow=60", "--json")
     assert code == 0 and "cancel" not in err, err
+
+
+@pytest.mark.parametrize("a, b", [("bus.mount", "link1.root"), ("link1.root", "bus.mount")])
+def test_two_joints_on_one_pair_of_connections_are_an_error_naming_both(tmp_path, capsys, a, b):
+    """'a connection DOF is constrained by two joints (closed loops ...)', naming no joint."""
+    system = write_arm(tmp_path / "model")
+    system.write_text(system.read_text().replace(
+        '[[joint]]\nname = "elbow"', f'[[joint]]\nname = "shoulder2"\na = "{a}"\nb = "{b}"\n'
+        'axis = [0, 0, 1]\n[[joint]]\nname = "elbow"'))
+    assert_bad_input(run(capsys, "modes", system, "--at", "shoulder=0,elbow=0"), system,
+                     r"\[\[joint\]\] 'shoulder2': joins .* as \[\[joint\]\] 'shoulder' does")

@@ -438,3 +438,18 @@ def test_out_that_is_the_working_folder_is_refused_before_any_work(arm_file, tmp
             out == ".." and "--out holds the input file" in err
         assert "full order at" not in err
     assert not any(here.iterdir())
+
+
+def test_matplotlib_reads_its_style_files_before_the_preload_thread_starts():
+    """matplotlib reads its style files inside a process-wide warnings.catch_warnings and
+    re-logs what it catches under a style file's name: a warning of the model's build issued
+    meanwhile came out as 'In .../bmh.mplstyle: system.toml: ...' (3 runs in 8). The style
+    library is read on the caller's thread, before preload() returns."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from reduction import canvas; t = canvas.preload(); "
+            "print('matplotlib.style' in sys.modules); t.join()")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "True"

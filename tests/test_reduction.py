@@ -367,6 +367,7 @@ def test_unknown_method_is_an_error(tiny):
 @pytest.mark.parametrize("projection, message", [
     ("clock=45", r"projection configuration 'clock=45' is not one of the design configurations"),
     ("clock=north", r"'north' is not a number"),
+    ("clock=3_00", r"'3_00' is not a number"),  # (float() took it for 300)
     ("cone=0", r"parameter 'cone' is not an articulation"),
     ("300", r"expected name=value"),
 ])
