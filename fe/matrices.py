@@ -22,7 +22,8 @@ A ``[matrices]`` table in a component file replaces the mesh and the element blo
 Formats
 -------
 ``"matrix-market"`` (``.mtx`` starting ``%%MatrixMarket``, ``.mm``)
-    ``coordinate`` or ``array``, ``general``, ``symmetric`` or ``skew-symmetric`` storage,
+    ``coordinate`` or ``array``, ``general`` or ``symmetric`` storage (``skew-symmetric`` is
+    refused: no stiffness or mass is one),
     read by ``scipy.io.mmread`` once its text is checked (``_read_matrix_market``). Rows
     follow the ``dofs`` table.
 ``"abaqus"`` (any other ``.mtx``)
@@ -328,6 +329,12 @@ def _read_one(fmt, path: Path, name, key, rows: tuple | None = None) -> _Raw:
             elif "invalid literal" in text or "could not convert" in text:
                 text += (" (a field that is not a number where the header's format expects "
                          "one: a NaN or a truncated line)")
+        elif fmt == "dmig" and "to be complex" in text:  # (pyNastran: 'tin=2 and must 0, 3
+            # or 4 to be complex', naming the TOUT field as tin)
+            text += (" (a DMIG header's TIN and TOUT, fields 5 and 6: a complex matrix (TIN or "
+                     "TOUT 3 or 4) beside a real form; real matrices only: TIN = TOUT = 1 or 2)")
+        elif fmt == "dmig" and "must be between [0, 6]" in text:
+            text += " (a DMIG entry's component: 0 for a scalar point, 1..6 for a GRID)"
         raise ModelError(f"{path}: {key}: cannot read it as {fmt}: {text}") from None
 
 
@@ -348,7 +355,7 @@ _MM_SKIP = re.compile(rb"(?:[ \t]*(?:%[^\n]*)?\r?\n)*+")  # comments and blank l
 def _read_matrix_market(path: Path, key: str = "matrix",
                         rows: tuple | None = None) -> sp.csr_matrix:
     """``scipy.io.mmread`` of a real Matrix Market file (``coordinate`` or ``array``; ``real``
-    or ``integer``; ``general``, ``symmetric`` or ``skew-symmetric``), its text checked first.
+    or ``integer``; ``general`` or ``symmetric``), its text checked first.
 
     scipy's reader (fast_matrix_market) takes ``1e+`` for 1.0 and ``3.5.1`` for 3.5, reads a
     line with a number missing or one too many without a word (taking the next line's numbers),
@@ -406,6 +413,9 @@ def _checked_matrix_market(path: Path, key: str, rows: tuple | None = None) -> b
         raise ModelError(f"{path}: {key}: line 1: expected '%%MatrixMarket matrix coordinate|"
                          f"array real|integer general|symmetric|skew-symmetric', got "
                          f"{first[:80]!r}")
+    if head[4] == "skew-symmetric":  # (it was mirrored with its sign, then 'not symmetric')
+        raise ModelError(f"{path}: {key}: line 1: a skew-symmetric matrix (A^T = -A) is not a "
+                         "stiffness or a mass: give it 'general' or 'symmetric'")
     coordinate = head[2] == "coordinate"
     at = _MM_SKIP.match(data, eol + 1).end()
     size_end = data.find(b"\n", at) + 1

@@ -507,6 +507,12 @@ def _export(args) -> int:
     out = Path(args.out)
     if not out.resolve().parent.is_dir():
         raise ModelError(f"{out}: --out: its folder does not exist")
+    named = out.suffix.lower().lstrip(".")
+    if named in ("mat", "npz", "op4", "vtu") and named != args.format:
+        # (a zip archive named x.mat, which MATLAB's load then refuses)
+        raise ModelError(f"{out}: --out: its suffix .{named} names the {named} format, and "
+                         f"--format is {args.format}: give the file a .{args.format} name or "
+                         f"--format {named}")
     side = Path(f"{out}.json")  # op4 and vtu write this sidecar after the file itself
     results = Path(args.dir).resolve()
     for f in (out, side) if args.format in ("op4", "vtu") else (out,):

@@ -1093,3 +1093,15 @@ def test_two_joints_on_one_pair_of_connections_are_an_error_naming_both(tmp_path
         'axis = [0, 0, 1]\n[[joint]]\nname = "elbow"'))
     assert_bad_input(run(capsys, "modes", system, "--at", "shoulder=0,elbow=0"), system,
                      r"\[\[joint\]\] 'shoulder2': joins .* as \[\[joint\]\] 'shoulder' does")
+
+
+@pytest.mark.parametrize("fmt, name", [("npz", "ss.mat"), ("mat", "ss.npz"), ("op4", "ss.vtu")])
+def test_an_export_whose_suffix_names_another_format_is_an_error(arm_out, tmp_path, capsys, fmt,
+                                                                 name):
+    """--format npz --out x.mat wrote a zip archive named .mat (MATLAB's load refuses it)."""
+    _, out = arm_out
+    target = tmp_path / name
+    assert_bad_input(run(capsys, "export", out, "--at", "shoulder=30,elbow=60", "--method", "pa",
+                         "--format", fmt, "--out", target), target,
+                     rf"--out: its suffix \.{target.suffix[1:]} names the .* --format is {fmt}")
+    assert not target.exists()

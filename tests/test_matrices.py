@@ -453,3 +453,13 @@ def test_a_point_mass_on_a_node_with_one_translation_acts_on_that_one(tmp_path, 
     (tmp_path / "dofs.csv").write_text("1,1\n2,4\n")
     _fails(tmp_path / "chain.toml", capsys, "[[mass]] #1: node 2: the matrices give it no "
            "translation")
+
+
+def test_a_skew_symmetric_matrix_market_file_is_refused_at_its_header(beam_files, capsys):
+    """It passed the header check, was mirrored with its sign and then failed as 'not
+    symmetric ... relative difference 2e+300'."""
+    _, out = beam_files
+    text = out["stiffness"].read_text().splitlines()
+    text[0] = "%%MatrixMarket matrix coordinate real skew-symmetric"
+    out["stiffness"].write_text("\n".join(text) + "\n")
+    _fails(out["component"], capsys, "b_K.mtx: stiffness: line 1: a skew-symmetric matrix")
