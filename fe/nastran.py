@@ -337,7 +337,25 @@ def read_deck(path, source: str | None = None, encoding: str | None = None):
                              f"{str(e).splitlines()[0]}") from None
         raise ModelError(f"{src}: {_pynastran_message(e)}") from None
     model.epa_after_enddata = _after_enddata(path)
+    _check_executive(model, src)
     return model
+
+
+# case control commands that select what the modes see: before CEND Nastran stops on them
+_CASE_SELECTORS = re.compile(r"^\s*(SPC|MPC|METHOD|K2GG|M2GG|K2PP|M2PP|SUBCASE|MASS|"
+                             r"SUPORT1|SUPORT)\b\s*(=|\s\d)", re.IGNORECASE)
+
+
+def _check_executive(model, src: str) -> None:
+    """A case control command that selects a set (``SPC = 1``, ``MPC``, ``METHOD``, ``K2GG``,
+    ...) in the executive control, before CEND, is an error: pyNastran keeps it as an
+    executive line, so the set was reported 'not selected' and the model solved without it;
+    Nastran stops there with a fatal message."""
+    for line in getattr(model, "executive_control_lines", None) or []:
+        text = line.split("$", 1)[0]
+        if _CASE_SELECTORS.match(text):
+            raise ModelError(f"{src}: {text.strip()!r} is a case control command in the "
+                             "executive control (before CEND): move it after CEND")
 
 
 def _after_enddata(path: Path) -> int | None:

@@ -291,6 +291,17 @@ def test_an_element_id_shared_across_kinds_is_warned_naming_both(tmp_path, capsy
     assert f"element {pair.split()[1]}: duplicate ID ({pair}): Nastran asks element IDs" in err
 
 
+@pytest.mark.parametrize("command", ["SPC = 1", "MPC=2", "METHOD = 1"])
+def test_a_case_control_command_before_cend_is_an_error(tmp_path, capsys, command):
+    """'SPC = 1' in the executive control was kept there by pyNastran: the SPC set was 'not
+    selected' and the frame solved free, exit 0; Nastran stops on it."""
+    path = tmp_path / "deck.bdf"
+    path.write_text(f"SOL 103\n{command}\nCEND\nSPC = 1\nBEGIN BULK\n" + "\n".join(FRAME)
+                    + "\nENDDATA\n")
+    assert_bad(run(capsys, path), path, re.escape(f"'{command}' is a case control command in "
+                                                  "the executive control (before CEND)"))
+
+
 @pytest.mark.parametrize("cord", ["CORD2C", "CORD2S"])
 def test_a_grid_on_the_axis_of_its_cylindrical_or_spherical_cd_is_warned(tmp_path, capsys, cord):
     """The system's z axis along the frame: GRID 5 on it has no radial direction (MSC: 'an
