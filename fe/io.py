@@ -460,6 +460,7 @@ def _abaqus_sets(text: str, mesh: meshio.Mesh) -> None:
     # the first spelling as the set's name
     defs = {"ELSET": {}, "NSET": {}}
     spelling = {"ELSET": {}, "NSET": {}}
+    from_elsets: dict[str, list[str]] = {}  # *NSET, ELSET=: node set -> element set names
     for (kw, params), a, b in zip(keywords, heads, bounds, strict=True):
         body = [ln for ln in lines[a + 1 : b] if ln.strip() and not ln.startswith("**")]
         kind = "ELSET" if kw == "ELEMENT" else kw
@@ -475,6 +476,12 @@ def _abaqus_sets(text: str, mesh: meshio.Mesh) -> None:
             elem_ids.append(ids)
             if name:
                 defs["ELSET"].setdefault(name.upper(), []).append(ids)
+        elif kw == "NSET" and name and "ELSET" in params:
+            # the nodes of element sets: ELSET=NAME, or bare ELSET with their names as data
+            # (the parameter was ignored: an empty set, or the sets' nodes silently dropped)
+            named = [params["ELSET"]] if params["ELSET"] else \
+                [t.strip() for t in ",".join(body).split(",") if t.strip()]
+            from_elsets.setdefault(name.upper(), []).extend(named)
         elif name:
             defs[kw].setdefault(name.upper(), []).extend(_set_entries(body, "GENERATE" in params))
     if node_ids is None or len(node_ids) != len(mesh.points):
@@ -494,6 +501,16 @@ def _abaqus_sets(text: str, mesh: meshio.Mesh) -> None:
     mesh.point_sets = {name: np.unique(_lookup(node_ids, _resolve(defs["NSET"], key),
                                                f"*NSET {name}", "node"))
                        for key, name in spelling["NSET"].items()}
+    upper = {k.upper(): k for k in mesh.cell_sets}
+    for key, names in from_elsets.items():
+        nodes = [mesh.point_sets[spelling["NSET"][key]]]
+        for e in names:
+            if e.upper() not in upper:
+                raise ValueError(f"*NSET {spelling['NSET'][key]}, ELSET={e}: no element set "
+                                 f"{e!r}")
+            nodes += [mesh.cells[k].data[idx].ravel()
+                      for k, idx in enumerate(mesh.cell_sets[upper[e.upper()]]) if len(idx)]
+        mesh.point_sets[spelling["NSET"][key]] = np.unique(np.concatenate(nodes))
 
 
 def _join_keyword_lines(text: str) -> str:

@@ -3,6 +3,7 @@
 neither the file nor the card, or exit 0 with a card silently dropped or a value that makes the
 physics wrong (a negative stiffness or mass, a constraint that constrains nothing)."""
 
+import json
 import re
 import textwrap
 
@@ -677,3 +678,20 @@ def test_an_s3_triangle_is_read_as_kirchhoff_with_a_warning(tmp_path, capsys):
     code, out, err = run(capsys, path)
     assert code == 0, err
     assert "TYPE=S3 is read as a Kirchhoff triangle" in err
+
+
+@pytest.mark.parametrize("nset", ["*NSET, NSET=ROOT, ELSET=FIRST\n",
+                                  "*NSET, NSET=ROOT, ELSET\nFIRST\n"])
+def test_an_abaqus_node_set_of_an_element_sets_nodes_is_read(tmp_path, capsys, nset):
+    """*NSET, ELSET=: the nodes of the element set (ELSET=NAME, or its names as data lines).
+    The parameter was ignored: an empty set ('no element uses any node of set'), or the nodes
+    silently dropped. The same frame with ROOT = nodes 1, 2 given by label."""
+    freqs = []
+    for text in (BEAM.replace("*NSET, NSET=ROOT\n1\n", "*NSET, NSET=ROOT\n1, 2\n"),
+                 BEAM.replace("*NSET, NSET=ROOT\n1\n", "*ELSET, ELSET=FIRST\n1\n" + nset)):
+        path = tmp_path / "frame.inp"
+        path.write_text(text)
+        code, out, err = run(capsys, path)
+        assert code == 0, err
+        freqs.append(json.loads(out)["frequencies_hz"])
+    assert freqs[0] == freqs[1]
