@@ -275,12 +275,17 @@ class ReducedSystem:
         return statics.modal_gain(w, Z, self.G, self.H, nr)
 
     def gain(self, output=None, input=None):
-        """Pseudo-static gain ``H F_e G`` (METHOD.md 5): the m x a matrix, or one entry by
-        output and input name (or index)."""
+        """Pseudo-static gain ``H F_e G`` (METHOD.md 5): the m x a matrix, one entry by
+        output and input name (or index), or one output's row (``gain(output)``) or one input's
+        column (``gain(input=...)``)."""
         if output is None and input is None:
             return self._gain.copy()
-        i = self._index(output, self.output_names, "output")
+        if input is None:  # ('no input None')
+            return self._gain[self._index(output, self.output_names, "output")].copy()
         j = self._index(input, self.input_names, "input")
+        if output is None:
+            return self._gain[:, j].copy()
+        i = self._index(output, self.output_names, "output")
         return float(self._gain[i, j])
 
     def zeros(self, band_hz) -> dict:
@@ -347,6 +352,13 @@ class ReducedSystem:
                              "input (None: all of them)")
         cols = [self._index(u, self.input_names, "input")
                 for u in (self.input_names if inputs is None else inputs)]
+        for what, picked in (("input", cols), ("output", rows)):
+            if len(set(picked)) < len(picked):  # (a state space with two signals of one name)
+                twice = next(x for x in picked if picked.count(x) > 1)
+                name = (self.input_names[twice] if what == "input"
+                        else f"{self.output_names[twice[0]]} ({twice[1]})")
+                raise ModelError(f"{self.model.topology.name}: state space: {what} {name} is "
+                                 "selected twice")
         w, Z, nr = self._eig
         om = np.sqrt(w)
         c = self.model.damping.coefficients(om)

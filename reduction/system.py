@@ -214,7 +214,8 @@ def configurations(values: dict, grid: bool = False, src: str = "<code>",
     if len(set(lengths.values())) != 1:
         raise ModelError(f"{src}: {item}: the lists of {', '.join(names)} differ in length "
                          f"({lengths}) and are zipped (one configuration per position); give "
-                         "grid = true in [configurations] for their cross product")
+                         f"{'grid=True' if item == 'over()' else 'grid = true in [configurations]'}"
+                         " for their cross product")
     return [{k: float(v[i]) for k, v in zip(names, lists, strict=True)}
             for i in range(len(lists[0]))]
 

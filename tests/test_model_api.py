@@ -479,3 +479,27 @@ def test_vtu_with_more_modes_than_there_are_warns_and_writes_those(arm, tmp_path
                      r"flexible modes to write and the reduced model \d+: those are written", err)
     side = json.loads((tmp_path / "x.vtu.json").read_text())
     assert len(side["reduced_frequencies_hz"]) < 500
+
+
+def test_a_gain_by_output_alone_is_its_row_and_a_signal_selected_twice_is_an_error(arm_out):
+    """gain('tip_y') said 'no input None'; state_space(outputs=['tip_y', 'tip_y']) gave a
+    state space with two outputs of one name; over()'s zipped lists of two lengths named the
+    TOML key, not over(grid=True)."""
+    import reduction
+
+    _, out = arm_out
+    m = reduction.open_reduced(out)["pa"]
+    rs = m.at(shoulder=30, elbow=60)
+    G = rs.gain()
+    np.testing.assert_array_equal(rs.gain("tip_y"), G[rs.output_names.index("tip_y")])
+    np.testing.assert_array_equal(rs.gain(input="elbow_torque"),
+                                  G[:, rs.input_names.index("elbow_torque")])
+    with pytest.raises(fe.ModelError, match=r"state space: output tip_y \(displacement\) is "
+                                            r"selected twice"):
+        rs.state_space(outputs=["tip_y", "tip_y"])
+    with pytest.raises(fe.ModelError, match=r"state space: input elbow_torque is selected twice"):
+        rs.state_space(inputs=["elbow_torque", "elbow_torque"])
+    both = rs.state_space_arrays(outputs=[("tip_y", "displacement"), ("tip_y", "velocity")])
+    assert both.C.shape[0] == 2  # (one output in two kinds is two outputs)
+    with pytest.raises(fe.ModelError, match=r"give grid=True for their cross product"):
+        m.over(shoulder=[0, 10], elbow=[0])
