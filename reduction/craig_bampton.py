@@ -47,6 +47,7 @@ holding only the DOFs a joint locks would leave a component on a free bearing si
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -276,6 +277,10 @@ def fixed_interface_modes(comp: Component, itf: Interface, Kii, Mii, spec,
     ni = Kii.shape[0]
     band = spec["band_hz"] if isinstance(spec, dict) else None
     count = min(ni, 20) if band is not None else min(int(spec), ni)
+    if band is None and int(spec) > ni:  # (all of them were kept without a word)
+        warnings.warn(f"{comp.source}: component {comp.name!r}: cb_modes = {int(spec)}, but it "
+                      f"has {ni} interior DOFs: all {ni} fixed-interface modes are kept (the "
+                      "CB basis is then the whole component)", stacklevel=2)
     if count == 0:
         return None
     kw = {}
@@ -294,6 +299,11 @@ def fixed_interface_modes(comp: Component, itf: Interface, Kii, Mii, spec,
     if band is not None:
         f = md.frequencies_hz
         keep = (f >= band[0]) & (f <= band[1])
+        if not keep.any() and not spec.get("default"):  # (silently a Guyan reduction)
+            warnings.warn(f"{comp.source}: component {comp.name!r}: cb_modes band "
+                          f"{band[0]:g}-{band[1]:g} Hz holds no fixed-interface mode (they run "
+                          f"{f[0]:.4g} to {f[-1]:.4g} Hz): its CB basis is Guyan's, constraint "
+                          "modes only", stacklevel=2)
         md = eigen.Modes(md.omega2[keep], md.Phi[:, keep], 0, md.residuals[keep], md.timings_s,
                          md.sigma, md.factor, md.method, md.info)
     return md

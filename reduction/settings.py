@@ -244,9 +244,11 @@ class Settings:
 
     @property
     def cb_spec(self) -> int | dict:
-        """``cb_modes``, its default resolved: ``{"band_hz": [0, 2 x the band's top]}``."""
+        """``cb_modes``, its default resolved: ``{"band_hz": [0, 2 x the band's top],
+        "default": True}`` (a stiff component with no fixed-interface mode in it is then
+        Guyan's without a warning)."""
         return self.cb_modes if self.cb_modes is not None else \
-            {"band_hz": [0.0, 2.0 * self.band_hz[1]]}
+            {"band_hz": [0.0, 2.0 * self.band_hz[1]], "default": True}
 
     def as_dict(self) -> dict:
         """JSON-ready: every setting by name (damping in its file form)."""

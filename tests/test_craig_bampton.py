@@ -396,3 +396,27 @@ def test_galileo_report_has_cb_in_every_table(tmp_path):
         assert len(rows) == 8 and all(len(r) == 2 + 5 * 4 for r in rows)
         assert all(c.strip() != "-" for r in rows for c in r[-5:-1])
     assert "Cost to build: CB" in text
+
+
+@pytest.mark.parametrize("cb_modes, item", [
+    ("{ band_hz = [1e5, 2e5] }", r"component 'link1': cb_modes band 100000-200000 Hz holds no "
+                                 r"fixed-interface mode"),
+    ("1000", r"component 'link1': cb_modes = 1000, but it has \d+ interior DOFs: all \d+ "
+             r"fixed-interface modes are kept")])
+def test_cb_modes_that_give_none_or_fewer_than_asked_are_warned(tmp_path, capsys, cb_modes,
+                                                                 item):
+    """A band without fixed-interface modes was silently a Guyan reduction, and a count above
+    the interior DOFs silently all of them."""
+    import re
+
+    from arm import write_arm
+
+    from reduction.cli import main
+
+    system = write_arm(tmp_path / "model")
+    system.write_text(system.read_text().replace(
+        "[reduction]\n", f"[reduction]\nmethods = [\"cb\"]\ncb_modes = {cb_modes}\n"))
+    code = main(["reduce", str(system), "--out", str(tmp_path / "out"), "--no-plots"])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert re.search(item, err), err
