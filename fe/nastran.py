@@ -2698,6 +2698,12 @@ class _Deck:
         eigensolve's 'the mass M's largest entry is 0', naming no card)."""
         if comp.M.nnz and np.abs(comp.M.data).max() > 0:
             return
+        masses = sorted(i for i, c in self.m.masses.items() if getattr(c, "mass", 1.0))
+        if masses:  # (the message said no CONM2 gave any mass beside one AUTOSPC had removed)
+            raise self.fail(f"{self.m.masses[masses[0]].type} {_first_ids(masses)}",
+                            "the model has no mass left: every DOF these masses act on has no "
+                            "stiffness and is removed (AUTOSPC, as Nastran), so no modes; "
+                            "connect their GRIDs by an element, an RBE or a selected MPC")
         kinds = "/".join(sorted({self.m.materials[i].type for i in self.no_rho}))
         mats = f"{kinds} {_first_ids(self.no_rho)}" if self.no_rho else "the materials"
         raise self.fail(mats, f"RHO is blank or 0 ({'its' if len(self.no_rho) == 1 else 'their'}"

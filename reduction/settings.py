@@ -14,6 +14,7 @@ requires a value for every articulation parameter.
 from __future__ import annotations
 
 import copy
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 
@@ -301,6 +302,15 @@ def settings_of(system, overrides: dict | None = None) -> Settings:
         raise ModelError(f"{system.source}: [reduction] cb_modes is given but methods "
                          f"{s.methods} has no \"cb\" (Craig-Bampton): add it, or drop cb_modes")
     _check_configuration_settings(system, s)
+    sel = s.selection_band_hz
+    said = system.__dict__.setdefault("_settings_said", set())
+    if sel is not None and (sel[0] > s.band_hz[1] or sel[1] < s.band_hz[0]) \
+            and (tuple(sel), tuple(s.band_hz)) not in said:
+        said.add((tuple(sel), tuple(s.band_hz)))
+        # (modes chosen where no response is asked for, without a word)
+        warnings.warn(f"{system.source}: [reduction] selection_band_hz = {list(sel)} lies "
+                      f"outside [response] band_hz = {list(s.band_hz)}: the modes are selected "
+                      "where no response is compared", stacklevel=2)
     return s
 
 

@@ -266,6 +266,10 @@ NASTRAN = [
     # GN among the GMi was accepted (MSC refuses it: GN would depend on itself)
     ("rbe2-gn-in-gm", FRAME + ["RBE2,9,5,123456,4,5"],
      r"RBE2 9: its independent GRID GN = 5 is also among its dependent GRIDs GMi"),
+    # 'no CONM1, CONM2, CMASS or NSM gives any' beside a CONM2 on a GRID AUTOSPC removed
+    ("conm2-on-a-free-grid", ["GRID,1,,0.,0.,0.", "GRID,2,,1.,0.,0.", "CELAS2,1,1000.,2,1",
+                              "CONM2,2,1,,2.", "SPC1,1,2,2"],
+     r"CONM2 2: the model has no mass left: every DOF these masses act on has no stiffness"),
     ("spcadd-thru-reversed", edit(FRAME, "SPC1,1,123456,1", "SPCADD,1,9,THRU,2\nSPC1,2,123456,1"),
      r"SPCADD 1: 9 THRU 2: a THRU range must run from the lower ID to the higher"),
 ]

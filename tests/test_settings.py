@@ -150,3 +150,15 @@ def test_damping_kinds_give_their_modal_ratios(spec, omega, zeta):
     np.testing.assert_allclose(d.coefficients(np.array(omega)),
                                2 * np.array(zeta) * np.array(omega), rtol=1e-12)
     assert parse_damping(d.to_dict()) == d  # the file form round trips
+
+
+def test_a_selection_band_outside_the_response_band_is_warned_once(arm_dir):
+    """selection_band_hz = [100, 200] beside band_hz = [0, 40] selected modes where no response
+    is compared, without a word."""
+    edit(arm_dir, "count = 3\n", "count = 3\nselection_band_hz = [100.0, 200.0]\n")
+    system = read_system(arm_dir / "system.toml")
+    with pytest.warns(UserWarning, match=r"selection_band_hz = \[100.0, 200.0\] lies outside "
+                                         r"\[response\] band_hz = \[0.0, 40.0\]") as rec:
+        settings_of(system)
+        settings_of(system)
+    assert sum("selection_band_hz" in str(w.message) for w in rec) == 1
