@@ -737,8 +737,16 @@ def mass_properties(comp) -> dict:
     off-diagonal entries are ``-int x y dm`` etc. (Nastran's GPWG prints the products of
     inertia ``I(S)`` with the opposite sign, its ``MO`` matrix the tensor itself). With
     ``PARAM,GRDPNT`` the 6x6 rigid-body mass matrix ``MO`` about that point is added.
+
+    A deck's ``PARAM,WTMASS`` is taken out, as the GPWG prints its weights (WTMASS "does not
+    affect ... mass properties calculated by the Grid Point Weight Generator"): ``wtmass`` says
+    by how much the analysis mass (the component's ``mass``, which the modes see) differs.
     """
     mp = comp.mass_properties()
+    wt = float(comp.notes.get("nastran", {}).get("wtmass", 1.0) or 1.0)
+    if wt != 1.0:
+        mp = {**mp, **{k: np.asarray(mp[k], float) / wt
+                       for k in ("mass", "inertia", "mass_xyz", "Mrr") if k in mp}}
     out = {"mass": float(mp["mass"]), "center_of_mass": [float(x) for x in mp["center"]],
            "inertia": np.asarray(mp["inertia"], float).tolist(),
            "inertia_convention": "tensor about the centre of mass, basic axes: off-diagonal "
@@ -760,6 +768,8 @@ def mass_properties(comp) -> dict:
         out["reference_grid"] = g["grid"]
         out["reference_point"] = [float(x) for x in g["point"]]
         out["MO"] = (S.T @ Mrr @ S).tolist()
+    if wt != 1.0:
+        out["wtmass"] = wt
     return out
 
 

@@ -1334,6 +1334,15 @@ def test_grdpnt_gives_the_rigid_body_mass_matrix_about_that_grid(tmp_path, capsy
     R = comp.rigid_body_vectors(origin=comp.nodes[comp.node_of_id(3)])
     assert r["mass_properties"]["reference_grid"] == 3
     np.testing.assert_allclose(r["mass_properties"]["MO"], R.T @ comp.M @ R, atol=1e-12)
+    # PARAM,WTMASS scales the analysis mass, not the GPWG's figures (Nastran prints weights)
+    p = deck(tmp_path, bulk + "\nPARAM,WTMASS,0.5", case="")
+    assert main(["modes", str(p), "--count", "8", "--json"]) == 0
+    w = json.loads(capsys.readouterr()[0])
+    assert w["mass"] == pytest.approx(0.5 * r["mass"], rel=1e-12)
+    assert w["mass_properties"]["wtmass"] == 0.5 and "wtmass" not in r["mass_properties"]
+    for key in ("mass", "MO", "inertia", "center_of_mass"):
+        np.testing.assert_allclose(w["mass_properties"][key], r["mass_properties"][key],
+                                   rtol=1e-12, atol=1e-14)
 
 
 def test_conm1_is_its_lower_triangle_made_symmetric(tmp_path):
