@@ -342,8 +342,8 @@ def read_deck(path, source: str | None = None, encoding: str | None = None):
 
 
 # case control commands that select what the modes see: before CEND Nastran stops on them
-_CASE_SELECTORS = re.compile(r"^\s*(SPC|MPC|METHOD|K2GG|M2GG|K2PP|M2PP|SUBCASE|MASS|"
-                             r"SUPORT1|SUPORT)\b\s*(=|\s\d)", re.IGNORECASE)
+_CASE_SELECTORS = re.compile(r"^\s*(SPC|MPC|METHOD|K2GG|M2GG|K2PP|M2PP|SUBCASE|SUPORT1)\b"
+                             r"\s*(=|\s\d)", re.IGNORECASE)
 
 
 def _check_executive(model, src: str) -> None:
