@@ -65,11 +65,53 @@ def check_output(out, force: bool = False, inputs=()) -> Path:
         raise ModelError(f"{out}: --out: cannot create a folder in {parent} "
                          f"({e.strerror or e})") from None
     os.rmdir(probe)
-    if out.is_dir() and not force and any(out.iterdir()) and not (out / "summary.json").is_file():
-        raise ModelError(f"{out}: --out is a folder that is not empty and not an earlier epa "
-                         "output (no summary.json); it would be replaced as a whole: give "
-                         "--force, or another folder")
+    if out.is_dir() and not force and any(out.iterdir()):
+        why = _not_an_earlier_output(out)
+        if why:
+            raise ModelError(f"{out}: --out is a folder that is not empty and not an earlier "
+                             f"epa output ({why}); it would be replaced as a whole: give "
+                             "--force, or another folder")
     return out
+
+
+# written by a run beside the files its summary lists (the Galileo job's paper variant)
+_OWN_NAMES = {"summary.json", "report.md", "paper-variant"}
+
+
+def _not_an_earlier_output(out: Path) -> str | None:
+    """Why ``out`` is not a folder an earlier ``epa reduce`` or ``epa galileo`` wrote, or None.
+
+    Its ``summary.json`` must be epa's (a study's ``system``, ``settings`` and ``files``, or
+    the Galileo job's ``size`` and ``own``), and every entry of the folder one that run wrote
+    (named in the summary, or the report): any ``summary.json`` had been enough, and a
+    user's folder holding one lost its other files."""
+    import json
+
+    path = out / "summary.json"
+    if not path.is_file():
+        return "no summary.json"
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return "its summary.json is not JSON"
+    if not (isinstance(data, dict) and ({"system", "settings", "files"} <= data.keys()
+                                        or {"size", "own"} <= data.keys())):
+        return "its summary.json is not epa's"
+    names = set(_OWN_NAMES)
+    stack = [data]
+    while stack:  # (every string of the summary: the files it lists among them)
+        x = stack.pop()
+        if isinstance(x, str):
+            names.add(x.split("/", 1)[0])
+        elif isinstance(x, dict):
+            stack.extend(x.values())
+        elif isinstance(x, list):
+            stack.extend(x)
+    foreign = sorted(p.name for p in out.iterdir() if p.name not in names)
+    if foreign:
+        return (f"it holds {', '.join(foreign[:4])}{' ...' if len(foreign) > 4 else ''}, which "
+                "no epa run wrote")
+    return None
 
 
 @contextlib.contextmanager
