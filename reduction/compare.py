@@ -152,12 +152,13 @@ def compare(fo: FullOrder, model: ReducedModel, band_hz=None) -> Comparison:
 
 def add_responses(c: Comparison, fo: FullOrder, freqs: np.ndarray, band_hz) -> None:
     """The reduced FRF over ``freqs``, its relative RMS error in the band against the full
-    order's (``sqrt(sum |H_r - H_f|^2 / sum |H_f|^2)``), and the reduced zeros (in place)."""
+    order's (``sqrt(sum |H_r - H_f|^2 / sum |H_f|^2)``; ``None`` where no point of ``freqs`` is
+    in the band: every pair read exactly 0.0), and the reduced zeros (in place)."""
     rs = c.system
     c.frf = rs.frf(freqs)
     inb = (freqs >= band_hz[0]) & (freqs <= band_hz[1])
     gone = fo.vanishing()
-    if fo.frf is not None:
+    if fo.frf is not None and inb.any():  # (no point in the band: no measure, not 0.0)
         num = np.sum(np.abs(c.frf[inb] - fo.frf[inb]) ** 2, axis=0)
         den = np.sum(np.abs(fo.frf[inb]) ** 2, axis=0)
         # the gains' floor: a pair whose response vanishes by symmetry is measured on the scale

@@ -304,6 +304,17 @@ def settings_of(system, overrides: dict | None = None) -> Settings:
     _check_configuration_settings(system, s)
     sel = s.selection_band_hz
     said = system.__dict__.setdefault("_settings_said", set())
+    lo, hi = s.frf_range_hz
+    b0, b1 = s.band_hz
+    if s.responses and (b1 > hi or b0 > hi or b1 < lo) and ("frf", lo, hi, b0, b1) not in said:
+        said.add(("frf", lo, hi, b0, b1))
+        part = "holds no point of" if b0 > hi or b1 < lo else f"stops at {hi:g} Hz, inside"
+        warnings.warn(f"{system.source}: [reduction] frf_range_hz = [{lo:g}, {hi:g}] {part} "
+                      f"[response] band_hz = [{b0:g}, {b1:g}]: the band FRF errors (and the "
+                      "Bode figures) leave out "
+                      + ("the whole band (its errors are null)" if b0 > hi or b1 < lo else
+                         f"{hi:g}-{b1:g} Hz") + "; give frf_range_hz to cover the band",
+                      stacklevel=2)
     if sel is not None and (sel[0] > s.band_hz[1] or sel[1] < s.band_hz[0]) \
             and (tuple(sel), tuple(s.band_hz)) not in said:
         said.add((tuple(sel), tuple(s.band_hz)))

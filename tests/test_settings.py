@@ -162,3 +162,23 @@ def test_a_selection_band_outside_the_response_band_is_warned_once(arm_dir):
         settings_of(system)
         settings_of(system)
     assert sum("selection_band_hz" in str(w.message) for w in rec) == 1
+
+
+def test_a_band_the_frf_grid_misses_is_warned_and_its_errors_are_null(arm_dir, tmp_path,
+                                                                       capsys):
+    """band_hz = [120, 300] beside the default frf_range_hz [0.1, 100]: no FRF point in the
+    band, and every band error read exactly 0.0 ('0.00e+00' in the report, as if exact). A
+    band reaching past the grid (0-150 Hz) is warned naming the part left out."""
+    path = edit(arm_dir, "band_hz = [0.0, 40.0]", "band_hz = [120.0, 300.0]")
+    out = tmp_path / "out"
+    code, _, err = run(capsys, "reduce", str(path), "--out", str(out), "--methods", "pa",
+                       "--no-plots")
+    assert code == 0, err
+    assert "frf_range_hz = [0.1, 100] holds no point of [response] band_hz = [120, 300]" in err
+    S = json.loads((out / "summary.json").read_text())
+    assert all(r["methods"]["pa"]["frf_band_rel_rms"] is None for r in S["results"])
+    assert "0.00e+00" not in (out / "report.md").read_text()
+    edit(arm_dir, "band_hz = [120.0, 300.0]", "band_hz = [0.0, 150.0]")
+    with pytest.warns(UserWarning, match=r"stops at 100 Hz, inside \[response\] band_hz = "
+                                         r"\[0, 150\]: .* leave out 100-150 Hz"):
+        settings_of(read_system(path))
