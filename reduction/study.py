@@ -93,6 +93,10 @@ def run_study(system: System, overrides: dict | None = None, progress=None,
     if full is None:
         return run_studies(system, [overrides], progress, sweep_factory)[0]
     s = settings_of(system, overrides)
+    # (a count or band of its own was taken without a check: the files then recorded settings
+    # the lent full-order results were not computed with)
+    _check_shared(system, [full.settings, s], "run_study()'s settings differ from those of "
+                  "the study given as full=")
     return _reduce_and_compare(system, [s], (full.designs, full.evaluates, full.sweep),
                                [{"full_order": 0.0}], time.perf_counter(), progress)[0]
 
@@ -147,14 +151,16 @@ def run_studies(system: System, variants: list[dict | None], progress=None,
         sweep.free()
 
 
-def _check_shared(system: System, settings: list[Settings]) -> None:
-    """The variants of :func:`run_studies` differ in :data:`REDUCTION_ONLY` settings only."""
+def _check_shared(system: System, settings: list[Settings], what: str | None = None) -> None:
+    """The variants of :func:`run_studies` (or a :func:`run_study` and the earlier study it
+    borrows from) differ in :data:`REDUCTION_ONLY` settings only."""
     base = settings[0].as_dict()
     for k, s in enumerate(settings[1:], start=1):
         other = s.as_dict()
         differ = [n for n in base if n not in REDUCTION_ONLY and base[n] != other[n]]
         if differ:
-            raise ValueError(f"{system.source}: study variant {k} differs from the first in "
+            head = what or f"study variant {k} differs from the first"
+            raise ValueError(f"{system.source}: {head} in "
                              f"{', '.join(differ)}: settings of the full-order sweep they "
                              "would share (only " + ", ".join(REDUCTION_ONLY) + " may differ)")
 

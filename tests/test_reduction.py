@@ -456,3 +456,13 @@ def test_orthonormalize_is_the_svd_of_the_mass_weighted_set_below_sqrt_eps(block
     assert np.abs(sR[:m] - s[:m]).max() < 50 * np.finfo(float).eps * s[0]
     assert np.all(s[m:] < 50 * np.finfo(float).eps * s[0])  # (the dropped: dependent)
     assert np.abs(Q.T @ (M @ Q) - np.eye(Q.shape[1])).max() < 1e-13
+
+
+def test_a_study_borrowing_full_order_results_must_share_their_settings(stand):
+    """run_study(..., full=earlier) took a count or band of its own without a check (the files
+    then recorded settings the lent full-order results were not computed with); a projection
+    of its own is what it is for."""
+    system, own = stand["own"]
+    with pytest.raises(ValueError, match=r"run_study\(\)'s settings differ from those of the "
+                                         r"study given as full= in count"):
+        run_study(system, {**QUICK, "count": 2}, full=own)
