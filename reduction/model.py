@@ -141,6 +141,10 @@ class ReducedModel:
             raise ModelError(f"{self.method} model of {self.topology.name!r}: at({config!r}): "
                              "give the configuration as at(name=angle, ...) or a dict "
                              "{name: angle}")
+        both = sorted(set(config or {}) & set(values))
+        if both:  # (at({"elbow": 30}, elbow=31) took 31 without a word)
+            raise ModelError(f"{self.method} model of {self.topology.name!r}: at(): {both[0]} "
+                             "is given twice, in the dict and as a keyword")
         config = {**dict(config or {}), **values}
         where = f"{self.method} model of {self.topology.name!r}: at({config})"
         config = complete_configuration(config, self.parameters, where)

@@ -275,6 +275,11 @@ def settings_of(system, overrides: dict | None = None) -> Settings:
 
     Overrides are checked like file values and named as command-line options (``--count``).
     """
+    if isinstance(overrides, Settings):  # (a raw AttributeError: 'no attribute items')
+        overrides = overrides.as_dict()
+    if overrides is not None and not isinstance(overrides, dict):
+        raise ModelError(f"{system.source}: settings overrides must be a dict of setting = "
+                         f"value (or a Settings), got {type(overrides).__name__}")
     values = check_tables(system.reduction, system.response, system.source)
     for key, v in (overrides or {}).items():
         if v is None:

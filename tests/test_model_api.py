@@ -503,3 +503,33 @@ def test_a_gain_by_output_alone_is_its_row_and_a_signal_selected_twice_is_an_err
     assert both.C.shape[0] == 2  # (one output in two kinds is two outputs)
     with pytest.raises(fe.ModelError, match=r"give grid=True for their cross product"):
         m.over(shoulder=[0, 10], elbow=[0])
+
+
+def test_an_angle_given_twice_or_odd_overrides_are_errors_naming_them(arm_out, tmp_path):
+    """at({"elbow": 30}, elbow=31) took 31 without a word; run_study(system, Settings) was a
+    raw AttributeError (a Settings is now taken as its values); a missing basis file named
+    the Python call to a CLI user, not the file."""
+    import shutil
+
+    import reduction
+    from reduction.settings import settings_of
+
+    system_path, out = arm_out
+    m = reduction.open_reduced(out)["pa"]
+    with pytest.raises(fe.ModelError, match=r"at\(\): elbow is given twice, in the dict and as "
+                                            r"a keyword"):
+        m.at({"elbow": 30, "shoulder": 10}, elbow=31)
+    system = reduction.read_system(system_path)
+    s = settings_of(system)
+    assert settings_of(system, s) == s
+    with pytest.raises(fe.ModelError, match=r"settings overrides must be a dict"):
+        settings_of(system, ["count", 3])
+    res = tmp_path / "res"
+    shutil.copytree(out, res)
+    (res / "reduced" / "pa" / "basis_link1.npy").unlink()
+    missing = reduction.open_reduced(res, bases=True)["pa"]
+    from reduction.export import write_vtu
+
+    with pytest.raises(fe.ModelError, match=r"basis_link1.npy is missing \(reduce with "
+                                            r"save_bases = true"):
+        write_vtu(missing, missing.at(shoulder=10, elbow=20), system, tmp_path / "x.vtu", 4)
