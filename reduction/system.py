@@ -188,6 +188,8 @@ def configurations(values: dict, grid: bool = False, src: str = "<code>",
 
     Three shoulder and three elbow angles are three configurations zipped, nine as a grid.
     """
+    if not isinstance(grid, (bool, np.bool_)):  # (System(grid="no") was the cross product)
+        raise ModelError(f"{src}: {item}: grid must be true or false, got {grid!r}")
     if not values:
         return []
     names = list(values)

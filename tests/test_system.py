@@ -537,3 +537,17 @@ def test_a_grid_of_too_many_configurations_is_an_error_before_it_is_built():
     with pytest.raises(fe.ModelError, match=r"9000000 configurations \(the grid of 3000 x 3000\)"):
         configurations({"a": list(range(3000)), "b": list(range(3000))}, grid=True, src="s.toml")
     assert MAX_CONFIGURATIONS >= 10_000  # a design study on Dask reaches thousands
+
+
+def test_a_grid_flag_that_is_not_a_boolean_is_an_error(tmp_path):
+    """System(grid="no") (any truthy value) gave the cross product of the lists."""
+    import dataclasses
+
+    from arm import write_arm
+
+    from reduction import read_system
+
+    system = read_system(write_arm(tmp_path / "m", nel=3))
+    with pytest.raises(fe.ModelError, match=r"\[configurations\]: grid must be true or false, "
+                                            r"got 'no'"):
+        dataclasses.replace(system, grid="no")
