@@ -929,9 +929,7 @@ def finish_component(spec: dict, builder: ComponentBuilder, used, six, nodesets:
     (:meth:`ComponentBuilder.build`). ``slots`` (nodes, 6) marks the DOFs a matrix component's
     rows give (else every translation of a used node is taken to have them).
     """
-    blocks = _Blocks(spec, builder, used, six, nodesets, source)
-    blocks.slots = None if slots is None else np.asarray(slots, bool)
-    return blocks.run(autospc)
+    return _Blocks(spec, builder, used, six, nodesets, source, slots).run(autospc)
 
 
 class _Blocks:
@@ -940,7 +938,7 @@ class _Blocks:
 
     KINDS = ("mass", "spring", "spider", "connection", "support")
 
-    def __init__(self, spec, builder, used, six, nodesets, source):
+    def __init__(self, spec, builder, used, six, nodesets, source, slots=None):
         self.spec, self.src, self.b = spec, source, builder
         P = builder.nodes
         self.n_mesh = len(P)
@@ -948,7 +946,8 @@ class _Blocks:
         self.six = np.asarray(six, bool).copy()  # nodes with rotations (beams, shells)
         self.nodesets = dict(nodesets)
         self.tied = np.zeros(len(P), bool)  # spider slaves
-        self.slots = None  # (nodes, 6): the DOFs a matrix component's rows give
+        # (nodes, 6): the DOFs a matrix component's rows give (None: a mesh's)
+        self.slots = None if slots is None else np.asarray(slots, bool)
         self.set_tolerance()
         self.unit_warnings: list[str] = []
 

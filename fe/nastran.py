@@ -907,8 +907,7 @@ class _Deck:
         coord = self.m.coords.get(cid)
         if coord is None or coord.Type == "R":
             return
-        R = np.array([coord.i, coord.j, coord.k], float)
-        x, y, _ = ((self.X[sel] - np.asarray(coord.origin, float)) @ R.T).T
+        x, y, _ = coord_local(coord, self.X[sel]).T
         on = sel[np.hypot(x, y) <= self.coincident]
         if len(on):
             kind, angle, taken = ("cylindrical", "theta", "theta = 0 (the radial one along "
@@ -2980,7 +2979,7 @@ def coord_axes(coord, X) -> np.ndarray:
     R = np.array([coord.i, coord.j, coord.k], float)  # rows: axes in basic
     if coord.Type == "R":
         return np.tile(R, (len(X), 1, 1))
-    x, y, z = ((X - np.asarray(coord.origin, float)) @ R.T).T
+    x, y, z = coord_local(coord, X).T
     t = np.arctan2(y, x)
     c, s = np.cos(t), np.sin(t)
     o, one = np.zeros_like(t), np.ones_like(t)
@@ -2993,3 +2992,10 @@ def coord_axes(coord, X) -> np.ndarray:
         loc = np.stack([np.stack([st * c, st * s, ct], -1), np.stack([ct * c, ct * s, -st], -1),
                         np.stack([-s, c, o], -1)], 1)
     return loc @ R
+
+
+def coord_local(coord, X) -> np.ndarray:
+    """(n, 3): the basic points ``X`` in the rectangular frame of the (cross-referenced)
+    pyNastran coordinate system ``coord``: its origin, its axes."""
+    R = np.array([coord.i, coord.j, coord.k], float)  # rows: axes in basic
+    return (np.atleast_2d(X) - np.asarray(coord.origin, float)) @ R.T

@@ -14,7 +14,6 @@ requires a value for every articulation parameter.
 from __future__ import annotations
 
 import copy
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 
@@ -307,27 +306,32 @@ def settings_of(system, overrides: dict | None = None) -> Settings:
         raise ModelError(f"{system.source}: [reduction] cb_modes is given but methods "
                          f"{s.methods} has no \"cb\" (Craig-Bampton): add it, or drop cb_modes")
     _check_configuration_settings(system, s)
-    sel = s.selection_band_hz
-    said = system.__dict__.setdefault("_settings_said", set())
+    _band_warnings(system, s)
+    return s
+
+
+def _band_warnings(system, s: Settings) -> None:
+    """Warnings (once a system) for a response band the FRF grid ``frf_range_hz`` misses, in
+    part or whole (its band errors were 0.0, as if exact), and a selection band outside the
+    response band (modes chosen where no response is compared)."""
+    from .system import warn_once
+
     lo, hi = s.frf_range_hz
     b0, b1 = s.band_hz
-    if s.responses and (b1 > hi or b0 > hi or b1 < lo) and ("frf", lo, hi, b0, b1) not in said:
-        said.add(("frf", lo, hi, b0, b1))
-        part = "holds no point of" if b0 > hi or b1 < lo else f"stops at {hi:g} Hz, inside"
-        warnings.warn(f"{system.source}: [reduction] frf_range_hz = [{lo:g}, {hi:g}] {part} "
-                      f"[response] band_hz = [{b0:g}, {b1:g}]: the band FRF errors (and the "
-                      "Bode figures) leave out "
-                      + ("the whole band (its errors are null)" if b0 > hi or b1 < lo else
-                         f"{hi:g}-{b1:g} Hz") + "; give frf_range_hz to cover the band",
-                      stacklevel=2)
-    if sel is not None and (sel[0] > s.band_hz[1] or sel[1] < s.band_hz[0]) \
-            and (tuple(sel), tuple(s.band_hz)) not in said:
-        said.add((tuple(sel), tuple(s.band_hz)))
-        # (modes chosen where no response is asked for, without a word)
-        warnings.warn(f"{system.source}: [reduction] selection_band_hz = {list(sel)} lies "
-                      f"outside [response] band_hz = {list(s.band_hz)}: the modes are selected "
-                      "where no response is compared", stacklevel=2)
-    return s
+    if s.responses and (b1 > hi or b1 < lo):
+        missed = b0 > hi or b1 < lo
+        part = "holds no point of" if missed else f"stops at {hi:g} Hz, inside"
+        left = "the whole band (its errors are null)" if missed else f"{hi:g}-{b1:g} Hz"
+        warn_once(system, ("frf", lo, hi, b0, b1),
+                  f"{system.source}: [reduction] frf_range_hz = [{lo:g}, {hi:g}] {part} "
+                  f"[response] band_hz = [{b0:g}, {b1:g}]: the band FRF errors (and the Bode "
+                  f"figures) leave out {left}; give frf_range_hz to cover the band")
+    sel = s.selection_band_hz
+    if sel is not None and (sel[0] > b1 or sel[1] < b0):
+        warn_once(system, ("selection", tuple(sel), b0, b1),
+                  f"{system.source}: [reduction] selection_band_hz = {list(sel)} lies outside "
+                  f"[response] band_hz = {list(s.band_hz)}: the modes are selected where no "
+                  "response is compared")
 
 
 def same_angles(a: dict, b: dict, tol: float = 1e-9) -> bool:

@@ -793,10 +793,11 @@ def assemble(system: System, config: dict | None = None,
     Ps = P[_flat(cache.slaves)]
     K, M = (_project(*cache.blocks[k], Ps) for k in ("K", "M"))
     blocks = {name: slice(off[name], off[name] + c.n) for name, c in system.components.items()}
-    G = (P.T @ system.G()).tocsr()
-    H = (system.H() @ P).tocsr()
-    _warn_cancelled(system, config, G.T.tocsr(), system.G().T.tocsr(), system.inputs, "input")
-    _warn_cancelled(system, config, H, system.H(), system.outputs, "output")
+    Gs, Hs = system.G(), system.H()
+    G = (P.T @ Gs).tocsr()
+    H = (Hs @ P).tocsr()
+    _warn_cancelled(system, config, G.T.tocsr(), Gs.T.tocsr(), system.inputs, "input")
+    _warn_cancelled(system, config, H, Hs, system.outputs, "output")
     return Assembled(dict(config or {}), K.tocsr(), M.tocsr(), G, H, P, C, blocks,
                      system.expected_rigid(), cache.masters)
 
@@ -809,16 +810,22 @@ def _warn_cancelled(system: System, config, rows, stacked, signals, kind: str) -
     so it is a warning, not an error."""
     norms = sp.linalg.norm(rows, axis=1) if rows.shape[0] else np.zeros(0)
     raw = sp.linalg.norm(stacked, axis=1) if stacked.shape[0] else np.zeros(0)
-    said = system.__dict__.setdefault("_cancelled_said", set())
     for i in np.flatnonzero(norms <= 1e-12 * raw):
         s = signals[i]
-        if (kind, s.name) in said:
-            continue
-        said.add((kind, s.name))
-        warnings.warn(f"{system.source}: [[{kind}]] {s.name!r}: its terms cancel through the "
-                      f"joints at {dict(config or {}) or 'all angles zero'} (equal and opposite "
-                      f"on DOFs a locked joint joins): the {kind} is zero there, and so is "
-                      "every response to it", stacklevel=2)
+        warn_once(system, ("cancelled", kind, s.name),
+                  f"{system.source}: [[{kind}]] {s.name!r}: its terms cancel through the "
+                  f"joints at {dict(config or {}) or 'all angles zero'} (equal and opposite on "
+                  f"DOFs a locked joint joins): the {kind} is zero there, and so is every "
+                  "response to it")
+
+
+def warn_once(system: System, key, message: str) -> None:
+    """``message`` as a warning the first time ``key`` comes up for ``system``: a sweep
+    assembles it at every configuration, and its settings are read more than once."""
+    said = system.__dict__.setdefault("_warned", set())
+    if key not in said:
+        said.add(key)
+        warnings.warn(message, stacklevel=3)
 
 
 def rigid_modes(system: System, asm: Assembled) -> np.ndarray | None:

@@ -13,6 +13,7 @@ File names come from sanitised names (:func:`reduction.export.safe_name`) and st
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import shutil
 import tempfile
@@ -85,8 +86,6 @@ def _not_an_earlier_output(out: Path) -> str | None:
     the Galileo job's ``size`` and ``own``), and every entry of the folder one that run wrote
     (named in the summary, or the report): any ``summary.json`` had been enough, and a
     user's folder holding one lost its other files."""
-    import json
-
     path = out / "summary.json"
     if not path.is_file():
         return "no summary.json"
