@@ -42,7 +42,8 @@ FORMATS = ("mat", "npz", "op4", "vtu")
 def main(argv=None) -> int:
     """Run ``epa`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code.
 
-    No traceback reaches the user: bad input is exit 2, an unexpected exception exit 3.
+    No traceback reaches the user: bad input (and memory that runs out) is exit 2, an
+    unexpected exception exit 3.
     """
     parser = _parser()
     args = parser.parse_args(argv)
@@ -61,12 +62,28 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("epa: interrupted", file=sys.stderr)
         return 130
+    except MemoryError as e:  # a request too large for the memory at hand, not a bug
+        print(f"epa: error: {_out_of_memory(e)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except Exception as e:  # noqa: BLE001 - the guard: a bug, reported as one
         if os.environ.get("EPA_DEBUG", "") not in ("", "0"):
             traceback.print_exc()
         print(f"epa: internal error: {type(e).__name__}: {e}", file=sys.stderr)
         print(BUG_HINT, file=sys.stderr)
         return EXIT_INTERNAL
+
+
+def _out_of_memory(e: MemoryError) -> str:
+    """The message of a ``MemoryError`` the estimates before the work did not foresee (a
+    ``ulimit -v`` or a container's limit met inside a solver library, other processes'
+    memory): what could not be allocated and what limits this process."""
+    from .factor import memory_limit
+
+    have, limit = memory_limit()
+    what = str(e).strip() or "an allocation failed"
+    tail = f" ({limit} {have / 2**30:.1f} GiB)" if have is not None else ""
+    return (f"out of memory: {what}{tail}; ask for fewer modes or configurations, a smaller "
+            "model or fewer --workers")
 
 
 @contextlib.contextmanager
@@ -87,15 +104,20 @@ def _epa_warnings():
 
 def _check_environment() -> None:
     """``EPA_FACTOR`` and ``EPA_SPMM``, where set, name a backend that exists here, and
-    ``EPA_SOLVE_THREADS``, ``EPA_SWEEP_STREAMS`` are counts: checked before any work, since a
-    small model never reaches the code that reads them (a bad value would be ignored) and a
-    large one would reach it only after its files were read."""
+    ``EPA_SOLVE_THREADS``, ``EPA_SWEEP_STREAMS`` are counts (``EPA_WORKER_WAIT`` seconds):
+    checked before any work, since a small model never reaches the code that reads them (a
+    bad value would be ignored) and a large one would reach it only after its files were
+    read."""
     # counts read deep inside a run (a small model never reads EPA_SOLVE_THREADS: 'abc' was
     # ignored there, and a ValueError naming nothing on a large one; -3 streams were one)
     for var, low in (("EPA_SOLVE_THREADS", 0), ("EPA_SWEEP_STREAMS", 1)):
         text = os.environ.get(var, "").strip()
         if text and not (text.isdigit() and int(text) >= low):
             raise ModelError(f"{var}={text!r}: expected a whole number >= {low}")
+    if os.environ.get("EPA_WORKER_WAIT", "").strip():
+        from .distributed import worker_wait_s
+
+        worker_wait_s()
     if not any(os.environ.get(v, "").strip() for v in ("EPA_FACTOR", "EPA_SPMM")):
         return  # the common case imports nothing
     from .factor import resolve_backend, spmm_backend
@@ -304,7 +326,7 @@ def _sweeps(args, recipe):
     from .distributed import DaskSweep, cluster
 
     threads = args.threads or (max(1, cpu_count() // args.workers) if args.workers else 1)
-    with cluster(args.workers, args.scheduler, threads) as client:
+    with cluster(args.workers, args.scheduler, threads, progress=_progress) as client:
         _progress(f"dask: {len(client.scheduler_info().get('workers', {}))} workers at "
                   f"{client.scheduler.address}, {threads} thread(s) each")
         yield functools.partial(DaskSweep, client=client, recipe=recipe(), threads=threads)
@@ -402,21 +424,22 @@ DOFS_PER_LEVEL2, BYTES_PER_DOF = 260, 15e3
 
 
 def _check_size(size: str) -> None:
-    """A refinement level whose model cannot fit in twice this machine's memory is an error
-    before any work (``--size 10000`` was killed by the kernel, with no message)."""
+    """A refinement level whose model cannot fit in twice the memory this process may use
+    (:func:`reduction.factor.memory_limit`) is an error before any work (``--size 10000``
+    was killed by the kernel, with no message)."""
     from examples.galileo.model import level_of
 
-    from .factor import physical_memory
+    from .factor import memory_limit
 
     level = level_of(size)
     need = DOFS_PER_LEVEL2 * level**2 * BYTES_PER_DOF
-    have = physical_memory()
+    have, limit = memory_limit()
     if have is None:  # not on this system: no check
         return
     if need > 2 * have:
         raise ModelError(f"--size {size}: refinement level {level} is about "
                          f"{DOFS_PER_LEVEL2 * level**2:.2g} DOFs, which need about "
-                         f"{need / 2**30:.0f} GiB; this machine has {have / 2**30:.0f} GiB")
+                         f"{need / 2**30:.0f} GiB; {limit} {have / 2**30:.0f} GiB")
 
 
 def _check_model_folder(d: Path, force: bool) -> None:

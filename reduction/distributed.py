@@ -131,9 +131,46 @@ def _check_scheduler(address: str) -> None:
                          "scheduler's address")
 
 
+# how long a running scheduler without workers is given for its first one (a batch queue's
+# workers start when their jobs do); EPA_WORKER_WAIT=SECONDS sets it
+WORKER_WAIT_S = 60.0
+
+
+def worker_wait_s() -> float:
+    """``EPA_WORKER_WAIT`` (seconds, a number >= 0), else :data:`WORKER_WAIT_S`."""
+    text = os.environ.get("EPA_WORKER_WAIT", "").strip()
+    if not text:
+        return WORKER_WAIT_S
+    try:
+        wait = float(text)
+    except ValueError:
+        wait = float("nan")
+    if not (wait >= 0 and wait < float("inf")):
+        raise ModelError(f"EPA_WORKER_WAIT={text!r}: expected a number of seconds >= 0")
+    return wait
+
+
+def _wait_for_a_worker(client, address: str, progress=None) -> None:
+    """A scheduler without workers gets :func:`worker_wait_s` for its first one; then a
+    :class:`ModelError` saying so (the scattered system waited 30 s, then Dask's "No valid
+    workers found", naming nothing)."""
+    if client.scheduler_info().get("workers"):
+        return
+    wait = worker_wait_s()
+    if progress:
+        progress(f"dask: no worker at {address} yet: waiting up to {wait:g} s for one "
+                 "(EPA_WORKER_WAIT)")
+    try:
+        client.wait_for_workers(1, timeout=wait)
+    except TimeoutError:
+        raise ModelError(f"--scheduler {address}: no worker joined the scheduler within "
+                         f"{wait:g} s: start one (dask worker {address}), or wait longer "
+                         "with EPA_WORKER_WAIT=SECONDS") from None
+
+
 @contextlib.contextmanager
 def cluster(workers: int | None = None, scheduler: str | None = None,
-            threads: int | None = None):
+            threads: int | None = None, progress=None):
     """A ``distributed.Client``: on a new ``LocalCluster`` of ``workers`` single-threaded worker
     processes (each task pins its own thread count, :class:`DaskSweep` ``threads``) or on the
     running scheduler at ``scheduler`` (dask-jobqueue, dask-mpi, Kubernetes...). Closed on exit.
@@ -142,7 +179,10 @@ def cluster(workers: int | None = None, scheduler: str | None = None,
     and ``OPENBLAS_NUM_THREADS``. OpenBLAS initialised on one thread and OpenBLAS initialised on
     every core then pinned to one do not give the same bits; workers of a remote cluster must be
     started with the same variables as the serial run they are compared with (Dask's nanny sets
-    all three to 1 unless told otherwise: ``distributed.nanny.pre-spawn-environ``)."""
+    all three to 1 unless told otherwise: ``distributed.nanny.pre-spawn-environ``).
+
+    A running scheduler without workers is given :func:`worker_wait_s` for its first one
+    (``progress``, a function of a message, hears of the wait)."""
     if (workers is None) == (scheduler is None):
         raise ModelError("give either --workers N or --scheduler ADDRESS")
     distributed = _distributed()
@@ -154,6 +194,7 @@ def cluster(workers: int | None = None, scheduler: str | None = None,
             raise ModelError(f"--scheduler {scheduler}: cannot connect ({type(e).__name__}: "
                              f"{e})") from None
         with client:
+            _wait_for_a_worker(client, scheduler, progress)
             yield client
         return
     if workers < 1:

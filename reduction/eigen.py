@@ -67,7 +67,7 @@ import scipy.sparse.linalg as spla
 
 from fe import ModelError
 
-from .factor import Factor, absolute, factorize, physical_memory, spmm, tall
+from .factor import Factor, absolute, factorize, memory_limit, spmm, tall
 
 # Block Lanczos' default tolerance: about the round-off floor of the shift-inverted residual as
 # a solve measures it. On the 100k-DOF benchmark cylinder the returned (refined) modes'
@@ -1144,20 +1144,21 @@ def _check_memory(n: int, count: int, method: str, block: int | None) -> None:
     """:class:`ModeMemoryError` when the dense arrays of the request cannot fit in this
     machine's memory: about eight ``n x n`` arrays on the dense path (every mode of a
     21k-DOF component asked for 3.3 GiB at a time and ended in numpy's ``MemoryError``), the
-    Krylov basis and its products (``n x 2 (2 count + 8 block)``) on block Lanczos."""
+    Krylov basis and its products (``n x 2 (2 count + 8 block)``) on block Lanczos; against
+    :func:`reduction.factor.memory_limit` (a container's limit and ``ulimit -v`` too)."""
     if method == "dense":
         need = 8.0 * 8 * n * n
     elif method == "lanczos":
         need = 8.0 * n * 2 * (2 * count + 9 * _block_size(count, block))
     else:
         return
-    have = physical_memory()
+    have, limit = memory_limit()
     if have is not None and need > have:  # (None: the system does not say, no check)
         what = "the dense eigensolver's, for every mode" if method == "dense" else \
             "the Krylov basis'"
         raise ModeMemoryError(
             f"{count} modes of a {n}-DOF model need about {need / 2**30:.0f} GiB of dense "
-            f"arrays ({what}); this machine has {have / 2**30:.0f} GiB: ask for fewer modes")
+            f"arrays ({what}); {limit} {have / 2**30:.0f} GiB: ask for fewer modes")
 
 
 def _check_negative(md: Modes, rtol: float = 1e-6) -> None:

@@ -411,6 +411,63 @@ def test_modes_that_cannot_fit_in_memory_are_an_error_before_any_work(tmp_path, 
                      r"fewer modes", err), err
 
 
+def test_a_container_limit_and_ulimit_v_bound_the_memory(tmp_path, monkeypatch):
+    """The memory estimates took the machine's physical memory only: under ``ulimit -v`` or in
+    a container (cgroup) a request that passed ended in numpy's MemoryError (fuzz round 8).
+    The limit is the smallest of the three, the cgroup's from the process's own group or an
+    ancestor (v1 and v2 layouts, their "no limit" values ignored)."""
+    import resource
+
+    from reduction import factor
+
+    v1, v2 = tmp_path / "v1", tmp_path / "v2"
+    (v1 / "memory" / "jobs" / "42").mkdir(parents=True)
+    (v1 / "memory" / "jobs" / "42" / "memory.limit_in_bytes").write_text("9223372036854771712\n")
+    (v1 / "memory" / "jobs" / "memory.limit_in_bytes").write_text(f"{3 * 2**30}\n")
+    (v1 / "memory" / "memory.limit_in_bytes").write_text("9223372036854771712\n")
+    table = tmp_path / "cgroup"
+    table.write_text("5:devices:/\n4:memory:/jobs/42\n0::/\n")
+    assert factor._cgroup_limit(v1, table) == 3 * 2**30
+    (v2 / "pod" / "c1").mkdir(parents=True)
+    (v2 / "pod" / "c1" / "memory.max").write_text("max\n")
+    (v2 / "pod" / "memory.max").write_text(f"{2**31}\n")
+    table.write_text("0::/pod/c1\n")
+    assert factor._cgroup_limit(v2, table) == 2**31
+    table.write_text("0::/\n")
+    assert factor._cgroup_limit(v2, table) is None
+    assert factor._cgroup_limit(v2, tmp_path / "none") is None
+
+    monkeypatch.setattr(factor, "_cgroup_limit", lambda: 2**33)
+    monkeypatch.setattr(resource, "getrlimit", lambda which: (2**40, resource.RLIM_INFINITY))
+    have, what = factor.memory_limit()
+    assert have == min(2**33, factor.physical_memory()) and what
+    monkeypatch.setattr(resource, "getrlimit", lambda which: (2**31, resource.RLIM_INFINITY))
+    have, what = factor.memory_limit()
+    assert have < 2**31 and what == "this process's address-space limit (ulimit -v) leaves"
+
+
+def test_memory_that_runs_out_all_the_same_is_a_clear_error(tmp_path, capsys, monkeypatch):
+    """A MemoryError the estimates did not foresee (another process's memory, a limit met
+    inside a solver library) was 'epa: internal error ... a bug in epa', exit 3: it is an
+    error saying what could not be allocated and what limits the process, exit 2."""
+    from reduction import eigen
+
+    link = write_arm(tmp_path / "model").parent / "link1.toml"
+
+    def no_memory(*args, **kwargs):
+        raise MemoryError("Unable to allocate 7.45 GiB for an array with shape (1000000, "
+                          "1000) and data type float64")
+
+    monkeypatch.setattr(eigen, "_block_lanczos", no_memory)
+    monkeypatch.setattr(eigen, "_dense_shift_invert", no_memory)
+    monkeypatch.setattr(eigen, "_null_stiffness_modes", no_memory)
+    code, out, err = run(capsys, "modes", str(link), "--count", "10")
+    assert code == 2 and out == "", err
+    assert err.startswith("epa: error: out of memory: Unable to allocate 7.45 GiB"), err
+    assert re.search(r"\(this machine has \d+\.\d GiB\); ask for fewer modes", err), err
+    assert "internal error" not in err
+
+
 def test_a_study_whose_modes_cannot_fit_in_memory_names_the_setting(tmp_path, capsys,
                                                                     monkeypatch):
     """[reduction] modes = 1000000 on the medium model was exit 3, 'a bug in epa' (fuzz round

@@ -322,7 +322,7 @@ def test_epa_reduce_workers_beyond_the_cores_are_the_cores_with_a_warning(paper_
     seen = []
 
     @contextlib.contextmanager
-    def recorded(workers, scheduler, threads):
+    def recorded(workers, scheduler, threads, progress=None):
         seen.append(workers)
         raise distributed.ModelError("stop here")
         yield  # pragma: no cover
@@ -423,3 +423,28 @@ def test_a_task_lost_with_its_cluster_is_an_error_naming_the_cluster():
         distributed.DaskSweep._result(driver, future(lost))
     with pytest.raises(ModelError, match=r"bad input on a worker"):
         distributed.DaskSweep._result(driver, future(ModelError("bad input on a worker")))
+
+
+def test_a_scheduler_without_workers_is_given_time_then_an_error_naming_the_wait(
+        tmp_path, capsys, monkeypatch):
+    """A running scheduler without a worker gave Dask's 'No valid workers found' after 30 s,
+    naming nothing (fuzz round 8): the wait is said, and so is its end (EPA_WORKER_WAIT)."""
+    distributed_ = pytest.importorskip("distributed")
+    from arm import write_arm
+
+    system = write_arm(tmp_path / "model")
+    with distributed_.LocalCluster(n_workers=0, processes=False,
+                                   dashboard_address=None) as lc:
+        monkeypatch.setenv("EPA_WORKER_WAIT", "0.5")
+        code = main(["reduce", str(system), "--out", str(tmp_path / "out"), "--scheduler",
+                     lc.scheduler_address])
+    err = capsys.readouterr().err
+    assert code == 2 and not (tmp_path / "out").exists(), err
+    assert "waiting up to 0.5 s for one (EPA_WORKER_WAIT)" in err, err
+    assert (f"epa: error: --scheduler {lc.scheduler_address}: no worker joined the scheduler "
+            "within 0.5 s") in err, err
+    for bad in ("-1", "abc", "inf"):
+        monkeypatch.setenv("EPA_WORKER_WAIT", bad)
+        assert main(["reduce", str(system), "--out", str(tmp_path / "out")]) == 2
+        assert f"EPA_WORKER_WAIT='{bad}': expected a number of seconds >= 0" in \
+            capsys.readouterr().err
