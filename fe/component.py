@@ -320,6 +320,7 @@ class ComponentBuilder:
         self._groups: list[tuple[np.ndarray, np.ndarray | None, np.ndarray | None]] = []
         self._spiders: list[tuple[int, np.ndarray, str]] = []
         self._fixed: list[np.ndarray] = []
+        self._held_by_equations = False  # a support as constraint equations (a turned frame's)
         self._force_active: list[np.ndarray] = []
         self._mpcs: list[tuple] = []
         self.autospc_removed = np.zeros(0, np.int64)
@@ -421,14 +422,18 @@ class ComponentBuilder:
         self.connections[name] = c
         return c
 
-    def constrain(self, dependent, independent, coefs, what: str = "MPC") -> None:
+    def constrain(self, dependent, independent, coefs, what: str = "MPC",
+                  support: bool = False) -> None:
         """General linear multipoint constraints on raw slots (RBE3, MPC, SPCs in a rotated frame).
 
         Row ``i``: ``u[dependent[i]] = sum_j coefs[i, j] u[independent[i, j]]``. An independent
         slot may itself be dependent in another constraint (a chain of rigid elements): chains
         are resolved at :meth:`build`; a closed loop is an error. A slot can be dependent in one
         constraint only. ``independent`` and ``coefs`` are (k, m) (pad with coefficient 0).
+        ``support``: the rows hold directions at zero (an SPC in a turned frame, ``n . u = 0``),
+        so the component is supported as by :meth:`fix`.
         """
+        self._held_by_equations |= bool(support)
         dep = np.asarray(dependent, np.int64).ravel()
         ind = np.asarray(independent, np.int64).reshape(len(dep), -1)
         c = np.asarray(coefs, float).reshape(ind.shape)
@@ -507,7 +512,7 @@ class ComponentBuilder:
             dofs=index.reshape(N, 6), T=T, node_sets=dict(self.node_sets),
             connections=dict(self.connections), source=self.source, bodies=self.bodies,
             cells=list(self.cells),
-            supported=bool(fixed.any()),
+            supported=bool(fixed.any()) or self._held_by_equations,
             rigid_mass=_rigid_mass(M_raw, self.nodes),
             node_ids=None if self.node_ids is None else self.node_ids.copy(),
         )

@@ -577,7 +577,8 @@ def read_deck_component(path, spec: dict | None = None, source: str | None = Non
     comp.notes["nastran"] = deck.report
     if not deck.consistent:  # Nastran's lumping leaves rotations without mass, by design
         comp.notes["massless_dofs"] = "Nastran lumped mass"
-    comp.notes.setdefault("warnings", []).extend(deck.warnings)
+    # (each once: a MAT1's was given once per element that uses it, 42 times in one deck)
+    comp.notes.setdefault("warnings", []).extend(dict.fromkeys(deck.warnings))
     if deck.grdpnt is not None:
         comp.notes["grdpnt"] = deck.grdpnt
     return comp
@@ -611,6 +612,12 @@ class _Deck:
         auto = str(self.params.get("AUTOSPC", ["YES"])[0]).strip().upper()
         if auto not in ("YES", "Y", "NO", "N", "1", "0"):  # 'MAYBE' was read as YES
             raise self.fail("PARAM AUTOSPC", f"must be YES or NO, got {auto!r}")
+        command = self.autospc_command(model)
+        if command is not None:
+            if "AUTOSPC" in self.params and (auto in ("NO", "N", "0")) != (command == "NO"):
+                self.warnings.append(f"{self.src}: the case control's AUTOSPC = {command} and "
+                                     f"PARAM AUTOSPC {auto} differ: the command is used")
+            auto = command
         self.autospc = auto not in ("NO", "N", "0")
         mass = spec.get("mass", "deck")
         if mass not in ("deck", "lumped", "consistent"):
@@ -672,6 +679,26 @@ class _Deck:
             params[name] = [value]
             self.case_control_params[name] = value
         return params
+
+    def autospc_command(self, model) -> str | None:
+        """The case control's ``AUTOSPC = YES/NO`` command (the first subcase's, else the one
+        above the subcases), ``None`` where there is none. It was not read: MSC's actuator
+        deck (``AUTOSPC = NO``, a GRID with a CONM2 and no element) lost its 0 Hz mode."""
+        cc = model.case_control_deck
+        if cc is None:
+            return None
+        first = min((s for s in cc.subcases if s > 0), default=0)
+        for sid in dict.fromkeys((first, 0)):
+            sub = cc.subcases.get(sid)
+            entry = None if sub is None else sub.params.get("AUTOSPC")
+            if entry is not None:
+                value = str(entry[0]).strip().upper()
+                if value not in ("YES", "NO"):
+                    raise self.fail("AUTOSPC (case control)", f"must be YES or NO, got "
+                                    f"{entry[0]!r}")
+                self.case_control_params["AUTOSPC command"] = value
+                return value
+        return None
 
     def _param_float(self, key, default) -> float:
         if key not in self.params:
@@ -853,6 +880,9 @@ class _Deck:
         for nid, node in m.nodes.items():
             if not 0 < nid <= 99_999_999:  # (3e9 was 'CBAR 4: GRID 3000000000 does not exist')
                 raise self.fail(f"GRID {nid}", "the ID is outside Nastran's range 1..99999999")
+            if node.cd == -1:  # (was "CD = -1: no such coordinate system")
+                raise self.fail(f"GRID {nid}", "CD = -1: a fluid GRID (fluid-structure "
+                                "interaction, MAT10, PSOLID FCTN = PFLUID) is not supported")
             for key in ("cp", "cd"):
                 c = getattr(node, key)
                 if c not in m.coords:
@@ -1187,6 +1217,10 @@ class _Deck:
                 for k in ("J", "K1", "K2"):
                     if not s[k] >= 0:
                         raise self.fail(f"{p.type} {p.pid}", f"{k} must be >= 0, got {s[k]}")
+                for k in ("I1", "I2"):  # (the flexibility of a taper integrates 1 / (E I))
+                    if "stations" in s and not np.all(np.asarray(s["stations"][k]) > 0):
+                        raise self.fail(f"{p.type} {p.pid}", f"{k} of a tapered beam must be "
+                                        f"> 0 at every station, got {s['stations'][k]}")
                 mat = self.mat(s["mid"], f"{p.type} {p.pid}")
                 if (s["K1"] > 0 or s["K2"] > 0) and not mat["G"] > 0:
                     # (shear areas K A without a shear modulus: an infinite shear flexibility,
@@ -1204,7 +1238,16 @@ class _Deck:
                                 "the torsion constant J > 0")
             if kind == "CBEAM" and ((e.sa or 0) or (e.sb or 0)):
                 raise self.fail(item, "warping scalar points SA/SB are not supported")
-            offt = (getattr(e, "offt", None) or "GGG").upper()
+            offt = getattr(e, "offt", None)
+            if isinstance(offt, (int, np.integer)):
+                # the F flag field 9 held before OFFT (1: X1-X3 a vector, 2: X1 a GRID G0,
+                # which the field types already tell): MSC reads it as GGG (its PT145 test
+                # deck's every CBAR; an AttributeError, exit 3)
+                if offt not in (0, 1, 2):
+                    raise self.fail(item, f"field 9 = {offt}: expected OFFT (GGG, BGG, ...) or "
+                                    "the old orientation flag 1 or 2")
+                offt = "GGG"
+            offt = (offt or "GGG").upper()
             if getattr(e, "bit", None) is not None:
                 offt = "GGG"
             # OFFT = 'XYZ' was read as GGG without a word
@@ -1256,14 +1299,19 @@ class _Deck:
             cols["rp"][i] = (mat["rho"] * (I1 + I2) + s["nsi"]) * self.wtmass
             cols["As1"][i] = s["K1"] * A if s["K1"] > 0 else np.inf
             cols["As2"][i] = s["K2"] * A if s["K2"] > 0 else np.inf
+        # (I1 or I2 = 0: no bending stiffness in that plane, as MSC runs it, e.g. PT145's stick
+        # model with the plane held by PS; AUTOSPC or the constraints then take the DOFs)
         for k in ("A", "I1", "I2"):
-            bad = ~(cols[k] > 0)
+            bad = ~(cols[k] > 0) if k == "A" else ~(cols[k] >= 0)
             if bad.any():
                 raise self.fail(f"{kind} {items[int(np.flatnonzero(bad)[0])][0]}",
-                                f"its property has {k} = {cols[k][bad][0]}, must be > 0")
+                                f"its property has {k} = {cols[k][bad][0]}, must be "
+                                f"{'> 0' if k == 'A' else '>= 0'}")
         if np.any(cols["I12"]):
             self.principal_axes(kind, items, cols, v, ends, wa, wb, released)
-        mass = "consistent" if self.consistent else ("bar" if kind == "CBAR" else "beam")
+        # (Nastran's CBAR has no rotary inertia, lumped or coupled: MSC's PT145 f06)
+        mass = ("translational" if kind == "CBAR" else "consistent") if self.consistent else \
+            ("bar" if kind == "CBAR" else "beam")
         args = {"E": cols["E"], "G": cols["G"], "A": cols["A"], "I1": cols["I1"],
                 "I2": cols["I2"], "J": cols["J"], "mass_per_length": cols["mu"],
                 "rho_polar": cols["rp"], "orientation": v, "shear_area_1": cols["As1"],
@@ -1423,10 +1471,11 @@ class _Deck:
                                                                    "thicknesses) is not "
                                                                    "supported")),
             # T1 = ... = 0 gave a shell without stiffness or mass (exit 0), a negative one an
-            # eigensolve failure naming no card
-            (plain & (given & ~(corner > 0)).any(axis=1),
-             lambda i: (item(i), f"corner thicknesses T1..T{nn} = {cor(i)} must be > 0 (or "
-                                 "blank: the PSHELL's T)")),
+            # eigensolve failure naming no card; some corners 0 (a wing plate tapered to its
+            # edges) is Nastran's Ti >= 0: MSC's HA145E runs it, its GPWG mass that of t = 0 there
+            (plain & ((given & ~(corner >= 0)).any(axis=1) | ~(ts > 0).any(axis=1)),
+             lambda i: (item(i), f"corner thicknesses T1..T{nn} = {cor(i)} must be >= 0, "
+                                 "not all 0 (or blank: the PSHELL's T)")),
             (plain & ~(mass_at >= 0).all(axis=1),  # a negative NSM: a negative mass
              lambda i: (item(i), f"mass per area RHO T + NSM = {rho[i]} * {ts[i].tolist()} + "
                                  f"{nsm[i]} must be >= 0")),
@@ -2191,12 +2240,7 @@ class _Deck:
         solved for the ``k`` basic slots ``D`` with the best-conditioned ``E_D``:
         ``u_D = E_D^-1 (F u_rhs - E_I u_I)``.
         """
-        digits = sorted({int(c) - 1 for c in str(comps) if c in "123456"})
-        if not digits or not set(str(comps)) <= set("0123456"):
-            # SPC1 C = 0, an SPC or RBE2 with C blank ('None') constrained nothing, silently
-            shown = "blank" if str(comps) in ("None", "") else repr(str(comps))
-            raise self.fail(what, f"components {shown} of GRID {int(self.ids[node])}: give "
-                            "digits 1..6")
+        digits = self.digits(node, comps, what)
         self.claim(node, digits, what, fixed=rhs is None or len(rhs) == 0)
         lam = self.Lam[node]
         F = np.zeros((6, 0)) if F is None else np.asarray(F, float)
@@ -2223,7 +2267,18 @@ class _Deck:
             inv = np.linalg.inv(E[:, D])
             coef = np.hstack([inv @ Fb, -inv @ E[:, Ii]]) if len(rhs) else -inv @ E[:, Ii]
             ind = np.concatenate([rhs, base + np.array(Ii)])
-            self.b.constrain(base + np.array(D), np.tile(ind, (len(D), 1)), coef, what)
+            self.b.constrain(base + np.array(D), np.tile(ind, (len(D), 1)), coef, what,
+                             support=len(rhs) == 0)
+
+    def digits(self, node: int, comps, what: str) -> list[int]:
+        """The 0-based components of Nastran's digits ``comps`` (an error where none is given)."""
+        digits = sorted({int(c) - 1 for c in str(comps) if c in "123456"})
+        if not digits or not set(str(comps)) <= set("0123456"):
+            # SPC1 C = 0, an SPC or RBE2 with C blank ('None') constrained nothing, silently
+            shown = "blank" if str(comps) in ("None", "") else repr(str(comps))
+            raise self.fail(what, f"components {shown} of GRID {int(self.ids[node])}: give "
+                            "digits 1..6")
+        return digits
 
     def claim(self, node: int, digits, what: str, fixed: bool) -> None:
         """Record the GRID components a rigid element, an MPC or an SPC takes (Nastran's rule:
@@ -2560,10 +2615,24 @@ class _Deck:
     def constraints(self) -> None:
         """SPC/SPC1/SPCADD of the selected set, GRID PS, MPC/MPCADD of the selected set."""
         m = self.m
+        # GRID -> (components, cards): Nastran's s-set is the union of a GRID's PS and every
+        # SPC of the set, so one GRID's are applied at once (in a turned CD frame two cards'
+        # equations each solved for the basic slots they claimed, and collided: MSC's
+        # sbuckl2a, a spherical GRDSET CD with PS and SPC1s, was refused)
+        held: dict[int, tuple[set, list]] = {}
+
+        def hold(nid, comps, what):
+            node = self.node(nid, what)
+            digits = self.digits(node, comps, what)
+            self.claim(node, digits, what, fixed=True)
+            entry = held.setdefault(node, (set(), []))
+            entry[0].update(digits)
+            if what not in entry[1]:
+                entry[1].append(what)
+
         for nid, node in m.nodes.items():
             if node.ps:
-                self.frame_rows(self.node(nid, f"GRID {nid}"), str(node.ps), None, None,
-                                f"GRID {nid} PS")
+                hold(nid, str(node.ps), f"GRID {nid} PS")
         sid, origin = self.case_set("SPC")
         self.report["spc_set"] = sid
         if sid is None and m.spcs:
@@ -2589,15 +2658,25 @@ class _Deck:
                 else:
                     raise self.fail(item, f"{card.type} is not supported")
                 for g, comps in pairs:
-                    self.frame_rows(self.node(g, item), str(comps), None, None, item)
+                    hold(g, str(comps), item)
+        for node, (digits, cards) in held.items():
+            self.frame_rows(node, "".join(str(d + 1) for d in sorted(digits)), None, None,
+                            " and ".join(cards))
         mid, origin = self.case_set("MPC")
         self.report["mpc_set"] = mid
         if mid is None and m.mpcs:
             self.warnings.append(f"{self.src}: MPC sets {sorted(m.mpcs)} are defined but not "
                                  "selected: none is applied")
-        if mid is not None:
-            if mid not in m.mpcs and mid not in m.mpcadds:
+        if mid is not None and mid not in m.mpcs and mid not in m.mpcadds:
+            if origin == "component file":  # (asked for by name: a mistake to stop at)
                 raise self.set_missing("mpc", mid, origin, f"no MPC or MPCADD {mid}")
+            # MSC runs such a deck (UWM 2047, undefined multipoint constraint set: none applied;
+            # its modele_petite_zone f06, a Patran export)
+            self.warnings.append(f"{self.src}: MPC = {mid} ({origin}): the deck has no MPC or "
+                                 "MPCADD of that ID: no MPC is applied (as Nastran, which warns "
+                                 "of an undefined multipoint constraint set)")
+            mid = self.report["mpc_set"] = None
+        if mid is not None:
             for card in self._set(mid, m.mpcs, m.mpcadds, "MPC"):
                 self.mpc(card, f"MPC {mid}")
 

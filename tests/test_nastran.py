@@ -54,6 +54,12 @@ def hand_bar(n, L, A, Iy, Iz, J, mass, Ay=None, Az=None, theory="euler-bernoulli
     if mass == "consistent":
         add_beams(b, conn, E=E, rho=RHO, G=G, A=A, Iy=Iy, Iz=Iz, J=J, orientation=[0, 0, 1],
                   theory=theory, Ay=Ay, Az=Az)
+    elif mass == "translational":  # the consistent mass of a section without rotary inertia
+        Ke, _ = frame_matrices(X[conn[:, 0]], X[conn[:, 1]], E=E, G=G, rho=RHO, A=A, Iy=Iy,
+                               Iz=Iz, J=J, orientation=[0, 0, 1], theory=theory, Ay=Ay, Az=Az)
+        _, Me = frame_matrices(X[conn[:, 0]], X[conn[:, 1]], E=E, G=G, rho=RHO, A=A, Iy=1e-300,
+                               Iz=1e-300, J=1e-300, orientation=[0, 0, 1], theory=theory)
+        b.add_elements(element_dofs(conn), Ke, Me)
     else:  # Nastran's lumping built by hand: rho A L / 2 on the translations of each end
         Ke, _ = frame_matrices(X[conn[:, 0]], X[conn[:, 1]], E=E, G=G, rho=RHO, A=A, Iy=Iy,
                                Iz=Iz, J=J, orientation=[0, 0, 1], theory=theory, Ay=Ay, Az=Az)
@@ -79,9 +85,16 @@ def test_cbar_deck_matches_hand_built_lumped_euler_bernoulli_model(tmp_path):
 
 
 def test_coupmass_gives_the_consistent_mass_and_mass_key_overrides_it(tmp_path):
+    """PARAM,COUPMASS,1: a CBAR's consistent mass without rotary inertia, as MSC's CBAR coupled
+    mass (test_cbar_coupled_mass_is_msc_s_on_its_pt145_stick_model); a CBEAM's with it."""
     p = deck(tmp_path, cantilever(extra="PARAM,COUPMASS,1"))
-    ref = hand_bar(10, 1.0, 1e-4, Iy=3e-9, Iz=2e-9, J=4e-9, mass="consistent")
+    ref = hand_bar(10, 1.0, 1e-4, Iy=3e-9, Iz=2e-9, J=4e-9, mass="translational")
+    # (the root's rotations and the torsion carry no mass: count the modes below the massless)
     np.testing.assert_allclose(freqs(read_component(p), 8), freqs(ref, 8), rtol=1e-9)
+    beam = deck(tmp_path, cantilever(prop="PBEAM,1,1,1.e-4,2.e-9,3.e-9,,4.e-9\n,,,,,,,,\n,0.,0.",
+                                     card="CBEAM", extra="PARAM,COUPMASS,1"), name="beam.bdf")
+    ref = hand_bar(10, 1.0, 1e-4, Iy=3e-9, Iz=2e-9, J=4e-9, mass="consistent")
+    np.testing.assert_allclose(freqs(read_component(beam), 8), freqs(ref, 8), rtol=1e-9)
     toml = tmp_path / "c.toml"
     toml.write_text('nastran = "m.bdf"\nmass = "lumped"\n')
     lumped = hand_bar(10, 1.0, 1e-4, Iy=3e-9, Iz=2e-9, J=4e-9, mass="lumped")
@@ -699,10 +712,10 @@ def test_cquad4_drilling_is_nastrans_k6rot_at_the_corners(tmp_path):
 
 
 def test_shell_errors_name_the_first_bad_element_in_card_order(tmp_path):
-    """A zero corner thickness on CQUAD4 1 is named before CQUAD4 2's missing GRID and missing
-    property (the GRIDs and PIDs of every element were checked first)."""
+    """A negative corner thickness on CQUAD4 1 is named before CQUAD4 2's missing GRID and
+    missing property (the GRIDs and PIDs of every element were checked first)."""
     bulk, _ = plate_bulk(n=2)
-    bad = bulk.replace("CQUAD4,1,1,1,2,5,4", "CQUAD4,1,1,1,2,5,4\n,,,.01,0.,.01,.01")
+    bad = bulk.replace("CQUAD4,1,1,1,2,5,4", "CQUAD4,1,1,1,2,5,4\n,,,.01,-.01,.01,.01")
     assert bad != bulk
     # (a degenerate CQUAD4 1 is named before CQUAD4 2's zero corner too)
     flat = bulk.replace("CQUAD4,1,1,1,2,5,4", "CQUAD4,1,1,1,2,2,4").replace(
@@ -1818,3 +1831,168 @@ def test_a_plate_on_soft_springs_to_ground_is_said_to_be_grounded(tmp_path, caps
     assert code == 0
     assert "the stiffness restrains rigid-body motion" in err and "springs to ground" in err
     assert "where 6 were expected" not in err
+
+
+# -- MSC's conventions found against its f06 files (f06 reference round 9) ------------------------
+# MSC's test problem PT145 (a 15-degree swept wing as a stick: 10 CBARs in a turned CORD2R,
+# GRID PS = 126 in it, CMASS2 on the pitch rotation, PARAM,COUPMASS,1, PBAR I2 blank, every
+# CBAR with the old F flag 1 in field 9); its SOL 145 f06 (MSC 2020) prints these real modes
+PT145_F06_HZ = [39.96147, 236.4137, 250.4423, 701.4011, 703.4198, 1153.105]
+PT145 = """
+GRID    1       1       .0      0.000   .0      1       126
+GRID    2       1       .0      0.572   .0      1       126
+GRID    3       1       .0      1.144   .0      1       126
+GRID    4       1       .0      1.716   .0      1       126
+GRID    5       1       .0      2.288   .0      1       126
+GRID    6       1       .0      2.860   .0      1       126
+GRID    7       1       .0      3.432   .0      1       126
+GRID    8       1       .0      4.004   .0      1       126
+GRID    9       1       .0      4.576   .0      1       126
+GRID    10      1       .0      5.148   .0      1       126
+GRID    11      1       .0      5.720   .0      1       126
+CORD2R  1               .0      .0      .0      .0      .0      1.      +C1
++C1     .96593  -.25882 .0
+SPC1    1       345     1
+PBAR    1       1       7.175-2 9.83-6          36.8-6
+MAT1    1       10.4+6  3.9+6           2.61-4
+PARAM   COUPMASS1
+"""
+
+
+def pt145(mass_at_tip=1.4e-6):
+    cbars = [f"CBAR    {i:<8d}1       {i:<8d}{i + 1:<8d}.0      .0      1.0     1"
+             for i in range(1, 11)]
+    cmass = [f"CMASS2  {i + 10:<8d}{2.8e-6 if i < 11 else mass_at_tip:<8.2g}{i:<8d}5"
+             for i in range(2, 12)]
+    return PT145 + "\n".join(cbars + cmass)
+
+
+def test_cbar_coupled_mass_is_msc_s_on_its_pt145_stick_model(tmp_path, capsys):
+    """MSC's CBAR coupled mass has no rotary inertia, bending or polar: with it PT145's modes
+    were 1e-5 to 2.6e-4 off the f06; the old F flag in field 9 was an internal error (exit 3);
+    I2 blank (0) refused, where MSC runs the bar without bending in that plane (PS holds it)."""
+    p = deck(tmp_path, pt145())
+    code = main(["modes", str(p), "--count", "6", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    got = json.loads(out)
+    # (the f06's seven digits)
+    np.testing.assert_allclose(got["frequencies_hz"], PT145_F06_HZ, rtol=6e-7)
+    assert got["rigid_body_modes"] == 0
+    # a turned CD frame's PS and SPC1 hold the wing: supported, no ground-check warning
+    assert "restrains rigid-body motion" not in err, err
+    assert got["supported"] is True
+
+
+def test_field_9_of_a_cbar_takes_the_old_orientation_flag_as_msc_does(tmp_path, capsys):
+    """F = 1 (X1-X3 a vector) and 2 (X1 a GRID) in the OFFT field mean OFFT = GGG; any other
+    number is an error naming the CBAR."""
+    base = cantilever(n=4)
+    ref = freqs(read_component(deck(tmp_path, base, name="a.bdf")), 6)
+    flagged = base.replace(",0.,0.,1.\n", ",0.,0.,1.,1\n").replace(",0.,0.,1.", ",0.,0.,1.,1")
+    np.testing.assert_array_equal(freqs(read_component(deck(tmp_path, flagged, name="b.bdf")), 6),
+                                  ref)
+    bad = deck(tmp_path, base.replace(",0.,0.,1.", ",0.,0.,1.,7"), name="c.bdf")
+    assert main(["modes", str(bad)]) == 2
+    assert "CBAR 1: field 9 = 7: expected OFFT (GGG, BGG, ...) or the old orientation flag 1 " \
+           "or 2" in capsys.readouterr().err
+
+
+def test_a_pbar_without_bending_stiffness_in_one_plane_leaves_that_plane_to_the_supports(
+        tmp_path):
+    """I2 = 0: the bar bends in plane 1 only; with plane 2 held (PS) its modes are those of the
+    bar with any I2 (the held DOFs never see it). A negative I is still an error."""
+    held = "PARAM,AUTOSPC,YES\n"
+    text = cantilever(n=6, prop="PBAR,1,1,1.e-4,2.e-9,0.,4.e-9")
+    ps = "\n".join(f"GRID,{i + 1},,{i / 6},0.,0.,,26" for i in range(7))  # plane 2 held
+    text = re.sub(r"GRID,[^\n]*", "", text).strip() + "\n" + ps + "\n" + held
+    some = text.replace("PBAR,1,1,1.e-4,2.e-9,0.,4.e-9", "PBAR,1,1,1.e-4,2.e-9,7.e-9,4.e-9")
+    np.testing.assert_allclose(freqs(read_component(deck(tmp_path, text, name="a.bdf")), 4),
+                               freqs(read_component(deck(tmp_path, some, name="b.bdf")), 4),
+                               rtol=1e-10)
+    neg = text.replace("PBAR,1,1,1.e-4,2.e-9,0.,4.e-9", "PBAR,1,1,1.e-4,2.e-9,-1.e-9,4.e-9")
+    with pytest.raises(fe.ModelError, match=r"CBAR 1: its property has I2 = -1e-09, must be >= 0"):
+        read_component(deck(tmp_path, neg, name="c.bdf"))
+
+
+def test_the_case_control_autospc_command_is_read(tmp_path):
+    """``AUTOSPC = NO`` (MSC's case control command, beside PARAM,AUTOSPC): a GRID with a mass
+    and no element keeps its DOFs and its 0 Hz mode (MSC's actuator deck: 0, 0.0795775,
+    0.275664 Hz); the command was ignored and AUTOSPC removed them."""
+    bulk = """
+    GRID,1,,1.,0.,0.,,23456
+    GRID,2,,2.,0.,0.,,23456
+    GRID,3,,3.,0.,0.,,23456
+    CELAS2,21,1.,1,1
+    CELAS2,22,1.,1,1,2,1
+    CONM2,31,1,,1.
+    CONM2,32,2,,0.5
+    CONM2,33,3,,0.4
+    """
+    f = freqs(read_component(deck(tmp_path, bulk, case="AUTOSPC = NO\n")), 3)
+    k = np.array([[2.0, -1.0], [-1.0, 1.0]])
+    s = np.diag(np.array([1.0, 0.5]) ** -0.5)
+    w2 = np.linalg.eigvalsh(s @ k @ s)
+    np.testing.assert_allclose(f[1:], np.sqrt(w2) / (2 * np.pi), rtol=1e-9)
+    assert abs(f[0]) < 1e-6
+    assert read_component(deck(tmp_path, bulk, case="AUTOSPC(PRINT) = YES\n",
+                               name="y.bdf")).n == 2  # GRID 3 removed
+    with pytest.raises(fe.ModelError, match=r"AUTOSPC \(case control\): must be YES or NO"):
+        read_component(deck(tmp_path, bulk, case="AUTOSPC = MAYBE\n", name="z.bdf"))
+
+
+def test_constraints_of_one_grid_in_a_turned_frame_are_their_union(tmp_path):
+    """PS and SPC1 cards, or two SPC1s, on one GRID whose CD frame is turned: Nastran's s-set
+    is their union (MSC's sbuckl2a: a spherical GRDSET CD with PS and SPC1s). Each card made
+    its own equations and the two collided ('dependent' errors). The union of 1 and 3 in a
+    frame turned about y is the plane y = 0 held, whatever the cards."""
+    common = "\n".join(["CORD2R,5,,0.,0.,0.,0.7071068,0.,0.7071068", ",1.,0.,0.",
+                         f"MAT1,1,{E},,{NU},{RHO}", "PBAR,1,1,1.e-4,2.e-9,3.e-9,4.e-9",
+                         "GRID,2,,1.,0.,0.", "GRID,3,,2.,0.,0.", "CBAR,1,1,1,2,0.,0.,1.",
+                         "CBAR,2,1,2,3,0.,0.,1.", ""])
+    one = freqs(read_component(deck(tmp_path, common + "GRID,1,,0.,0.,0.,5\nSPC1,1,13456,1",
+                                    name="a.bdf")), 5)
+    split = read_component(deck(tmp_path, common + "GRID,1,,0.,0.,0.,5,3\nSPC1,1,1456,1\n"
+                                "SPC1,1,3,1", name="b.bdf"))
+    np.testing.assert_allclose(freqs(split, 5), one, rtol=1e-10)
+    assert split.supported
+    basic = freqs(read_component(deck(tmp_path, common + "GRID,1,,0.,0.,0.\nSPC1,1,13456,1",
+                                      name="c.bdf")), 5)
+    np.testing.assert_allclose(one, basic, rtol=1e-10)
+
+
+def test_an_undefined_mpc_set_of_the_case_control_is_a_warning_as_in_msc(tmp_path):
+    """MSC runs a deck whose case control selects an MPC set it lacks (UWM 2047: none
+    applied; a Patran export); a component file's ``mpc = ID`` is still an error."""
+    text = cantilever(n=4)
+    ref = freqs(read_component(deck(tmp_path, text, name="a.bdf")), 4)
+    comp = read_component(deck(tmp_path, text, case="SPC = 1\nMPC = 77\n", name="b.bdf"))
+    np.testing.assert_array_equal(freqs(comp, 4), ref)
+    assert any("MPC = 77 (case control): the deck has no MPC or MPCADD of that ID" in w
+               for w in comp.notes["warnings"])
+    toml = tmp_path / "c.toml"
+    toml.write_text('nastran = { file = "a.bdf", mpc = 77 }\n')
+    with pytest.raises(fe.ModelError, match=r"nastran.mpc = 77"):
+        read_component(toml)
+
+
+def test_corner_thicknesses_of_zero_taper_a_plate_as_msc_s_do(tmp_path):
+    """Ti = 0 at some corners (a wing plate tapered to its edges): Nastran's Ti >= 0, the
+    thickness bilinear over the element (MSC's HA145E: its GPWG mass is that of t = 0 there).
+    The mass of a square with T = 0, 0, t, t is rho t A / 2; all corners 0 is an error."""
+    t = 0.01
+    bulk = "\n".join([f"MAT1,1,{E},,{NU},{RHO}", f"PSHELL,1,1,{t},1,,1", "GRID,1,,0.,0.,0.",
+                      "GRID,2,,1.,0.,0.", "GRID,3,,1.,1.,0.", "GRID,4,,0.,1.,0.",
+                      "CQUAD4,1,1,1,2,3,4,,", f",,,0.,0.,{t},{t}"])
+    comp = read_component(deck(tmp_path, bulk, case=""))
+    assert comp.mass_properties()["mass"] == pytest.approx(RHO * t / 2, rel=1e-12)
+    with pytest.raises(fe.ModelError, match=r"corner thicknesses T1..T4 = \[0.0, 0.0, 0.0, "
+                                            r"0.0\] must be >= 0, not all 0"):
+        read_component(deck(tmp_path, bulk.replace(f",,,0.,0.,{t},{t}", ",,,0.,0.,0.,0."),
+                            case="", name="z.bdf"))
+
+
+def test_a_fluid_grid_is_named_as_one(tmp_path):
+    with pytest.raises(fe.ModelError, match=r"GRID 2: CD = -1: a fluid GRID"):
+        read_component(deck(tmp_path, cantilever(n=2).replace("GRID,2,,0.5,0.,0.",
+                                                              "GRID,2,,0.5,0.,0.,-1")))

@@ -487,8 +487,10 @@ def _tapered_local(L, E, G, taper: dict, mass: str) -> tuple[np.ndarray, np.ndar
 
 
 # -- bars and beams of a Nastran deck: offsets, pin flags, per-element shear, Nastran lumping ---
-LUMPINGS = ("consistent", "bar", "beam")
-"""Mass of :func:`bar_matrices`: consistent, or Nastran's lumped CBAR/CROD (``"bar"``:
+LUMPINGS = ("consistent", "translational", "bar", "beam")
+"""Mass of :func:`bar_matrices`: consistent (with the section's rotary inertia, bending
+``rho I`` and polar ``rho_polar``), consistent without rotary inertia (``"translational"``:
+Nastran's CBAR coupled mass, ``PARAM,COUPMASS,1``), or Nastran's lumped CBAR/CROD (``"bar"``:
 translations only) or CBEAM (``"beam"``: translations and the torsional term)."""
 
 
@@ -540,12 +542,14 @@ def _skew_batch(w) -> np.ndarray:
 def _bar_mass(L, mu, rp, A, I1, I2, Phi1, Phi2, mass) -> np.ndarray:
     """Local mass (E, 12, 12) of uniform bars (:func:`bar_matrices`' ``mass``)."""
     n = len(L)
-    if mass == "consistent":
+    if mass in ("consistent", "translational"):
         rod = np.array([[2.0, 1.0], [1.0, 2.0]]) / 6.0
-        rho = np.divide(mu, A, out=np.zeros(n), where=A > 0)
-        return _scatter((mu * L)[:, None, None] * rod, (rp * L)[:, None, None] * rod,
-                        planar_bending_mass(L, mu, rho * I1, Phi1),
-                        planar_bending_mass(L, mu, rho * I2, Phi2))
+        # (translational: MSC's CBAR coupled mass; its modes of MSC's PT145 stick model within
+        # 2.7e-7 of the f06, 2.6e-4 apart with the rotary terms)
+        rho = np.divide(mu, A, out=np.zeros(n), where=A > 0) * (mass == "consistent")
+        return _scatter((mu * L)[:, None, None] * rod, (rp * L * (mass == "consistent"))[
+            :, None, None] * rod, planar_bending_mass(L, mu, rho * I1, Phi1),
+            planar_bending_mass(L, mu, rho * I2, Phi2))
     if mass in ("bar", "beam"):
         node = np.zeros((n, 6))
         node[:, :3] = 0.5 * (mu * L)[:, None]
@@ -573,7 +577,8 @@ def bar_matrices(X1, X2, *, E, G, A, I1, I2, J, mass_per_length, rho_polar, orie
     offset_a, offset_b : (E, 3) offsets ``W`` from the grids to the element ends (basic).
     released : (E, 12) bool, the pin flags: element-frame DOFs released at end A (0-5) and
         end B (6-11).
-    mass : ``"consistent"``, ``"bar"`` or ``"beam"`` (see :data:`LUMPINGS`).
+    mass : ``"consistent"``, ``"translational"``, ``"bar"`` or ``"beam"`` (see
+        :data:`LUMPINGS`).
     taper : dict, optional
         Sections that vary along the elements (a tapered PBEAM): the points ``xi`` and weights
         ``w`` of :func:`station_quadrature` and (E, Q) arrays ``A, I1, I2, J, mu, rp, As1,
