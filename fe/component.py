@@ -15,12 +15,13 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
+from scipy.sparse.linalg import splu
 
 from .assemble import absolute, assemble_coo
 
@@ -236,6 +237,51 @@ class Component:
         J = (P.T @ Mrr @ P)[3:, 3:]
         out.update({"mass": float(m), "center": c, "inertia": 0.5 * (J + J.T), "Mrr": Mrr})
         return out
+
+
+def static_condensation(comp: Component, keep: np.ndarray, what: str) -> Component:
+    """``comp`` condensed statically (Guyan) onto its independent DOFs ``keep`` (the a-set):
+    the others (the o-set) follow them as the static response to the kept ones,
+
+        x_o = -K_oo^-1 K_oa x_a,   G = [I; -K_oo^-1 K_oa],   K' = G^T K G,   M' = G^T M G,
+
+    as Nastran reduces a model with ASET/OMIT entries before its eigensolve. The kept DOFs
+    stay raw slots (:attr:`Component.dofs`), the omitted ones become dependent ones whose rows
+    of ``T`` carry ``G`` (``T' = T G``), so rigid-body motions, mass properties and mode
+    shapes at every GRID follow (a rigid motion is a static response: ``K R = 0``). ``what``
+    names the sets in an error (``K_oo`` singular: an omitted mechanism or free part).
+    """
+    keep = np.unique(np.asarray(keep, np.int64))
+    n = comp.n
+    omit = np.setdiff1d(np.arange(n), keep)
+    if not len(omit):
+        return comp
+    K, M = comp.K.tocsr(), comp.M.tocsr()
+    Koo = K[omit][:, omit].tocsc()
+    Koa = K[omit][:, keep].toarray()
+    try:
+        lu = splu(Koo)
+        pivots = np.abs(lu.U.diagonal())
+        # (a pivot at round-off of the largest: a mechanism among the omitted DOFs)
+        X = lu.solve(Koa) if pivots.min() > 1e-14 * pivots.max() else None
+    except RuntimeError:  # (SuperLU: "Factor is exactly singular")
+        X = None
+    if X is None or not np.all(np.isfinite(X)):
+        raise ModelError(f"{comp.source}: {what}: the stiffness of the DOFs left out of the "
+                         f"analysis set (the o-set, {len(omit)} DOFs) is singular: a mechanism "
+                         "or a part that no kept DOF restrains; put a DOF of it in the a-set")
+    G = np.zeros((n, len(keep)))
+    G[keep, np.arange(len(keep))] = 1.0
+    G[omit] = -X
+    Kd, Md = G.T @ (K @ G), G.T @ (M @ G)
+    raw = np.flatnonzero(comp.dofs.ravel() >= 0)[np.argsort(comp.dofs.ravel()[
+        comp.dofs.ravel() >= 0])]  # the raw slot of each independent DOF
+    dofs = -np.ones(comp.dofs.size, np.int64)
+    dofs[raw[keep]] = np.arange(len(keep))
+    T = sp.csr_matrix(comp.T @ G)
+    T.eliminate_zeros()
+    return replace(comp, K=sp.csr_matrix(0.5 * (Kd + Kd.T)), M=sp.csr_matrix(0.5 * (Md + Md.T)),
+                   dofs=dofs.reshape(comp.dofs.shape), T=T, notes=dict(comp.notes))
 
 
 def directional_mass(Mrr) -> tuple[np.ndarray, np.ndarray]:

@@ -96,6 +96,7 @@ from .component import (
     ModelError,
     is_file,
     rigid_motion,
+    static_condensation,
 )
 from .elements.frame import bar_matrices, rod_matrices, station_quadrature
 from .elements.laminate import (
@@ -121,7 +122,7 @@ SUPPORTED_CARDS = ELEMENT_CARDS | DAMPER_CARDS | DAMPER_PROPERTIES | {"PBUSH1D"}
     "GRID", "GRDSET", "CORD1R", "CORD1C", "CORD1S", "CORD2R", "CORD2C", "CORD2S", "PBAR", "PBARL",
     "PBEAM", "PBEAML", "PROD", "PTUBE", "PSHELL", "PSOLID", "PELAS", "PBUSH", "MAT1", "CONM1",
     "CONM2", "CMASS1", "CMASS2", "PMASS", "RBE1", "RBE2", "RBE3", "RBAR", "RBAR1", "RROD", "SPC", "SPC1",
-    "SPCADD", "MPC", "MPCADD", "PARAM", "ENDDATA", "DMIG"}
+    "SPCADD", "MPC", "MPCADD", "PARAM", "ENDDATA", "DMIG", "ASET", "ASET1", "OMIT", "OMIT1"}
 # cards with no part in the stiffness or mass of a modal model
 NO_EFFECT_CARDS = {
     "EIGRL", "EIGR", "EIGB", "EIGC", "FORCE", "FORCE1", "FORCE2", "MOMENT", "MOMENT1", "MOMENT2",
@@ -574,6 +575,7 @@ def read_deck_component(path, spec: dict | None = None, source: str | None = Non
     deck.check_mass(comp)
     deck.check_singular(comp)
     deck.report_autospc(comp, builder)
+    comp = deck.analysis_set(comp, builder)
     comp.notes["nastran"] = deck.report
     if not deck.consistent:  # Nastran's lumping leaves rotations without mass, by design
         comp.notes["massless_dofs"] = "Nastran lumped mass"
@@ -2840,6 +2842,57 @@ class _Deck:
                         f"mass ({shown}{more}{why}): K - lambda M is singular for every lambda, so "
                         "the modes are undefined (Nastran stops here too); constrain them (SPC, "
                         "GRID PS) or leave AUTOSPC at YES")
+
+    def analysis_set(self, comp: Component, builder: ComponentBuilder) -> Component:
+        """Nastran's a-set: the DOFs of ASET/ASET1 (else every free DOF but those of OMIT/
+        OMIT1), the rest condensed statically onto them (Guyan, :func:`static_condensation`),
+        as Nastran reduces before its eigensolve: its modes are the a-set's. A connection's
+        DOFs are kept too (a superelement's exterior DOFs are in its a-set); a DOF AUTOSPC
+        removed is left out; a fixed or dependent one is an error, as Nastran's."""
+        asets, omits = list(self.m.asets), list(self.m.omits)
+        if not asets and not omits:
+            return comp
+        removed = {int(s) for s in builder.autospc_removed}
+
+        def listed(cards) -> dict:
+            out = {}
+            for card in cards:
+                pairs = [(g, card.components) for g in card.node_ids] if card.type.endswith(
+                    "1") else list(zip(card.node_ids, card.components, strict=True))
+                for g, comps in pairs:
+                    item = f"{card.type} (GRID {g})"
+                    node = self.node(g, item)
+                    digits = self.digits(node, comps, item)
+                    turned = not np.allclose(self.Lam[node], np.eye(3), atol=1e-12)
+                    if turned and any(0 < sum(blk <= d < blk + 3 for d in digits) < 3
+                                      for blk in (0, 3)):
+                        raise self.fail(item, f"components {comps} of a GRID whose CD frame is "
+                                        "turned: only all three translations (123) or "
+                                        "rotations (456) of such a GRID can be in a set here")
+                    for d in digits:
+                        i = int(comp.dofs[node, d])
+                        if i >= 0:
+                            out.setdefault(i, item)
+                        elif 6 * node + d not in removed:
+                            raise self.fail(item, f"component {d + 1} of GRID {g} is fixed "
+                                            "(SPC, PS) or dependent (a rigid element or MPC): "
+                                            "it cannot be in the a-set or o-set too")
+            return out
+
+        a, o = listed(asets), listed(omits)
+        both = sorted(set(a) & set(o))
+        if both:
+            raise self.fail(o[both[0]], f"a DOF of {a[both[0]]} is omitted here too")
+        keep = set(a) if asets else set(range(comp.n)) - set(o)
+        boundary = set()
+        for c in comp.connections.values():
+            boundary |= {int(i) for i in comp.dofs[c.node] if i >= 0}
+        self.report["analysis_set"] = {
+            "cards": sorted({c.type for c in asets + omits}), "a_set_dofs": len(keep | boundary),
+            "o_set_dofs": comp.n - len(keep | boundary),
+            "connection_dofs_added": len(boundary - keep)}
+        return static_condensation(comp, np.array(sorted(keep | boundary), np.int64),
+                                   " and ".join(self.report["analysis_set"]["cards"]))
 
     def report_autospc(self, comp: Component, builder: ComponentBuilder) -> None:
         """GRIDs without a DOF in the model, and AUTOSPC's removals, in the report."""

@@ -1996,3 +1996,83 @@ def test_a_fluid_grid_is_named_as_one(tmp_path):
     with pytest.raises(fe.ModelError, match=r"GRID 2: CD = -1: a fluid GRID"):
         read_component(deck(tmp_path, cantilever(n=2).replace("GRID,2,,0.5,0.,0.",
                                                               "GRID,2,,0.5,0.,0.,-1")))
+
+
+# -- the analysis set: ASET/ASET1, OMIT/OMIT1 (Guyan reduction, as Nastran's) ------------------
+def _guyan(K, M, a):
+    """Dense static condensation onto the DOFs ``a``: the reference."""
+    K, M = K.toarray(), M.toarray()
+    o = np.setdiff1d(np.arange(len(K)), a)
+    G = np.zeros((len(K), len(a)))
+    G[a, np.arange(len(a))] = 1.0
+    G[o] = -np.linalg.solve(K[np.ix_(o, o)], K[np.ix_(o, a)])
+    return G.T @ K @ G, G.T @ M @ G
+
+
+def test_aset_reduces_the_deck_to_its_analysis_set_as_nastran_does(tmp_path, capsys):
+    """With ASET1 Nastran's modes are those of the model condensed statically onto the a-set
+    (Guyan): the same here as a dense condensation of the full model's K and M (MSC's HA145E
+    plate wing: its 15 modes on 37 DOFs identical to a hand reduction); OMIT1 of the rest gives
+    the same; mass properties and rigid-body motions are kept exactly (a free beam)."""
+    import scipy.linalg as sla
+
+    free = cantilever(n=8, extra="PARAM,COUPMASS,1", card="CBEAM",
+                      prop="PBEAM,1,1,1.e-4,2.e-9,3.e-9,,4.e-9\n,,,,,,,,\n,0.,0.").replace(
+        "SPC1,1,123456,1\n", "")
+    full = read_component(deck(tmp_path, free, case="", name="full.bdf"))
+    grids = [1, 3, 5, 7, 9]
+    a = np.sort(np.concatenate([full.dofs[full.node_of_id(g)] for g in grids]))
+    Kr, Mr = _guyan(full.K, full.M, a)
+    sigma = -1e3  # (shift-inverted: K is singular, free-free)
+    theta = sla.eigh(Mr, Kr - sigma * Mr, eigvals_only=True)[::-1]
+    w2 = sigma + 1.0 / theta[theta > 1e-12 * theta.max()]
+    ref = np.sqrt(np.clip(w2, 0, None)) / (2 * np.pi)
+    reduced = read_component(deck(tmp_path, free + "\nASET1,123456,1,3,5,7,9", case="",
+                                  name="aset.bdf"))
+    assert reduced.n == len(a) == 30
+    assert reduced.notes["nastran"]["analysis_set"]["o_set_dofs"] == full.n - 30
+    got = modes(reduced.K, reduced.M, 16)
+    assert got.n_rigid == 6
+    np.testing.assert_allclose(got.frequencies_hz[6:], ref[6:16], rtol=1e-9)
+    for k in ("mass", "center"):
+        np.testing.assert_allclose(reduced.mass_properties()[k], full.mass_properties()[k],
+                                   rtol=1e-12)
+    np.testing.assert_allclose(reduced.mass_properties()["inertia"],
+                               full.mass_properties()["inertia"], rtol=1e-10, atol=1e-14)
+    omit = read_component(deck(tmp_path, free + "\nOMIT1,123456,2,4,6,8", case="",
+                               name="omit.bdf"))
+    np.testing.assert_allclose(modes(omit.K, omit.M, 16).frequencies_hz[6:],
+                               got.frequencies_hz[6:], rtol=1e-10)
+    # a mode shape at an omitted GRID is the static response to the kept ones (T = T G)
+    u = (reduced.T @ got.Phi[:, 6]).reshape(-1, 6)
+    assert np.abs(u[reduced.node_of_id(2)]).max() > 0
+    code = main(["modes", str(tmp_path / "aset.bdf"), "--count", "8", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["dofs"] == 30 and out["nastran"]["analysis_set"]["a_set_dofs"] == 30
+
+
+def test_analysis_set_errors_name_the_card(tmp_path):
+    """A fixed DOF in the a-set, a DOF in both sets, an omitted mechanism: errors as
+    Nastran's, naming the card and GRID."""
+    clamped = cantilever(n=4)
+    with pytest.raises(fe.ModelError, match=r"ASET1 \(GRID 1\): component 1 of GRID 1 is fixed"):
+        read_component(deck(tmp_path, clamped + "\nASET1,1,1,3", name="a.bdf"))
+    with pytest.raises(fe.ModelError, match=r"OMIT1 \(GRID 3\): a DOF of ASET1 \(GRID 3\) is "
+                                            r"omitted here too"):
+        read_component(deck(tmp_path, clamped + "\nASET1,3,3,5\nOMIT1,3,3", name="b.bdf"))
+    free = clamped.replace("SPC1,1,123456,1\n", "")
+    with pytest.raises(fe.ModelError, match=r"ASET1: the stiffness of the DOFs left out of the "
+                                            r"analysis set .* is singular"):
+        read_component(deck(tmp_path, free + "\nASET1,3,3,5", case="", name="c.bdf"))
+
+
+def test_a_connection_of_a_component_with_an_aset_stays_in_its_analysis_set(tmp_path):
+    """A superelement's exterior DOFs are in its a-set: a component file's connection GRID
+    keeps its six DOFs (so a joint ties them, not their static interpolation)."""
+    free = cantilever(n=4).replace("SPC1,1,123456,1\n", "") + "\nASET1,123456,1,3"
+    deck(tmp_path, free, case="", name="arm.bdf")
+    toml = tmp_path / "arm.toml"
+    toml.write_text('nastran = "arm.bdf"\n[[connection]]\nname = "tip"\ngrid = 5\n')
+    comp = read_component(toml)
+    assert comp.n == 18 and comp.notes["nastran"]["analysis_set"]["connection_dofs_added"] == 6
+    assert np.all(comp.dofs[comp.node_of_id(5)] >= 0)
