@@ -183,6 +183,7 @@ import os
 import re
 import tempfile
 import tomllib
+import warnings
 from pathlib import Path
 
 import meshio
@@ -379,11 +380,36 @@ def read_mesh(name: str, base_dir, source: str = "<code>") -> meshio.Mesh:
         text = re.sub(r"\S*epa-\w+\.inp", path.name, str(e))  # (not the temporary copy)
         raise ModelError(f"{source}: cannot read mesh file {name!r}: {type(e).__name__}: {text}"
                          f"{_where_in_text(path, e)}{_binary_hint(path)}") from None
+    if path.suffix.lower() in (".bdf", ".nas", ".dat", ".fem", ".blk", ".bulk"):
+        _check_bdf_frames(path, what)
     mesh.epa_file = name
     if np.size(mesh.points) == 0:
         raise ModelError(f"{what} has no points: not a mesh meshio can read"
                          f"{_as_format(path)}{_binary_hint(path)}")
     return mesh
+
+
+def _check_bdf_frames(path: Path, what: str) -> None:
+    """A Nastran deck read as a mesh: meshio takes every GRID's numbers as basic coordinates,
+    so a GRID placed in a coordinate system (CP, or GRDSET's) is an error; its positions are
+    known to the deck reader, ``nastran = "..."`` (a cylindrical panel became a flat plate,
+    mass +15%, exit 0: fuzz round 9). A deck pyNastran cannot read is left to meshio."""
+    from .nastran import read_deck
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            model = read_deck(path)
+    except ModelError:
+        return
+    grdset = getattr(getattr(model, "grdset", None), "cp", 0) or 0
+    for nid, node in sorted(model.nodes.items()):
+        cp = node.cp if node.cp not in (None, 0) else grdset
+        if cp:
+            raise ModelError(f"{what}: GRID {nid} is placed in coordinate system CP = {cp}, "
+                             "which meshio, which reads the mesh, ignores (it takes the numbers "
+                             f"as basic): read the deck as a Nastran component, nastran = "
+                             f"\"{path.name}\", or give the GRIDs in basic")
 
 
 def _where_in_text(path: Path, e: Exception) -> str:
@@ -579,7 +605,19 @@ def _check_inp_layout(text: str, what: str) -> None:
                          "places the elements of all but the last on the wrong nodes; give every "
                          "node in one *NODE block")
     for i, ln in lines:
-        _check_inp_data(rows, i, *_abaqus_keyword(ln.strip()), what)
+        kw, params = _abaqus_keyword(ln.strip())
+        # meshio reads node coordinates as rectangular, in the part's own axes: a cylindrical
+        # panel (SYSTEM=C) became a flat plate and an instance kept its part's place (a
+        # connection there was a 5.3 m rigid spider), exit 0 (fuzz round 9)
+        if kw == "NODE" and params.get("SYSTEM", "R").upper() not in ("R", ""):
+            raise ModelError(f"{what}: *NODE, SYSTEM={params['SYSTEM']} (line {i}): meshio, "
+                             "which reads the mesh, takes the coordinates as rectangular: give "
+                             "them in rectangular coordinates (SYSTEM=R)")
+        if kw in ("PART", "INSTANCE", "ASSEMBLY"):
+            raise ModelError(f"{what}: *{kw} (line {i}): meshio, which reads the mesh, ignores "
+                             "the instances' placement (each part stays in its own coordinates)"
+                             ": write the input file flat (no *PART/*ASSEMBLY)")
+        _check_inp_data(rows, i, kw, params, what)
 
 
 # beams meshio reads as something else: B33 (2 nodes, cubic) as a 3-node line, which took the

@@ -486,7 +486,10 @@ def _check_component(meta_path, path, name: str, info: ComponentInfo,
     if not k:
         return
     Mr = y.T @ rc.M @ y
-    w = np.linalg.eigvalsh(0.5 * (Mr + Mr.T))
+    # (scaled to a unit diagonal: a translation's mass is kg, a rotation's kg m^2, and in
+    # um-kg-s the test refused a folder epa reduce had just written)
+    d = np.sqrt(np.maximum(np.abs(np.diag(Mr)), 1e-300))
+    w = np.linalg.eigvalsh(0.5 * (Mr + Mr.T) / np.outer(d, d))
     if not w[0] > 1e-10 * w[-1]:
         raise ModelError(f"{path}: rigid: its {k} rigid motions are not independent (their mass "
                          f"y^T M y is singular, eigenvalues {w[0]:.3g} .. {w[-1]:.3g})")
@@ -498,7 +501,10 @@ def _check_component(meta_path, path, name: str, info: ComponentInfo,
                          f"{strain:.3g}, the component's highest {top:.3g})")
     if k == 6:
         for cn, U in rc.conn.items():
-            sv = np.linalg.svd(U @ y, compute_uv=False)
+            # (rows and columns to unit norm: a translation's units are not a rotation's)
+            A = U @ y / np.maximum(np.linalg.norm(y, axis=0), 1e-300)
+            A = A / np.maximum(np.linalg.norm(A, axis=1), 1e-300)[:, None]
+            sv = np.linalg.svd(A, compute_uv=False)
             if not sv[-1] > 1e-10 * max(sv[0], 1e-300):
                 raise ModelError(f"{path}: conn_{cn}: the connection row does not move with "
                                  "the component's rigid motions (rank "

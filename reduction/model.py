@@ -518,7 +518,15 @@ def exact_rigid_modes(topology, components: dict, mats: Reassembled) -> np.ndarr
     Y = sla.block_diag(*blocks)
     D = mats.D if mats.D is not None else \
         constraint_matrix(topology, mats.config, _ReducedRows(components), dense=True)[0]
-    N = sla.null_space(D @ Y, rcond=1e-10) if D.shape[0] else np.eye(Y.shape[1])
+    # columns (a translation, kg^1/2; a rotation, kg^1/2 m) and rows (a joint's forces and
+    # moments) to unit norm first: the null space is the same, its relative tolerance then
+    # independent of the units (in um-kg-s two flexible modes were counted rigid)
+    Y = Y / np.maximum(np.linalg.norm(Y, axis=0), 1e-300)
+    if D.shape[0]:
+        Ds = D / np.maximum(np.linalg.norm(D, axis=1), 1e-300)[:, None]
+        N = sla.null_space(Ds @ Y, rcond=1e-10)
+    else:
+        N = np.eye(Y.shape[1])
     Z = mats.P.T @ (Y @ N)
     Mz = Z.T @ mats.M @ Z
     L = np.linalg.cholesky(0.5 * (Mz + Mz.T))

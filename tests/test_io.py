@@ -521,3 +521,39 @@ def test_unclaimed_cells_in_two_sets_are_counted_once(tmp_path):
     assert f"{n_quads + 2} mesh cells have no element block" in str(e.value)
     assert "2 triangle cells in set 'dish'" in str(e.value)
     assert "2 triangle cells in set 'tris'" in str(e.value)
+
+
+def test_a_mesh_file_whose_nodes_meshio_would_misplace_is_an_error(tmp_path):
+    """meshio takes every node's numbers as rectangular coordinates in one frame: a Nastran
+    GRID in a cylindrical CP, an Abaqus ``*NODE, SYSTEM=C`` or a ``*PART``/``*INSTANCE``
+    assembly read through ``mesh =`` became a flat plate, or a part left at its own place
+    (mass +15%, first mode -13%, exit 0: fuzz round 9). Errors naming the file and the item;
+    the same GRIDs in basic are read."""
+    import fe
+
+    grids = [(1, 1.0, 0.0, 0.0), (2, 1.0, 10.0, 0.0), (3, 1.0, 10.0, 1.0), (4, 1.0, 0.0, 1.0)]
+    for name, cp in (("cyl.bdf", 1), ("flat.bdf", 0)):
+        lines = ["BEGIN BULK", "CORD2C,1,,0.,0.,0.,0.,0.,1.", ",1.,0.,0."]
+        lines += [f"GRID,{g},{cp},{a},{b},{c}" for g, a, b, c in grids]
+        lines += ["CQUAD4,1,1,1,2,3,4", "ENDDATA"]
+        (tmp_path / name).write_text("\n".join(lines) + "\n")
+        (tmp_path / f"{name}.toml").write_text(
+            f'name = "panel"\nmesh = "{name}"\n[materials.al]\nE = 7e10\nnu = 0.3\n'
+            'rho = 2700\n[[shell]]\ncells = "PID1"\nmaterial = "al"\nthickness = 0.002\n')
+    with pytest.raises(fe.ModelError, match=r"cyl.bdf.*GRID 1 is placed in coordinate system "
+                                            r"CP = 1, which meshio.* nastran = \"cyl.bdf\""):
+        read_component(tmp_path / "cyl.bdf.toml")
+    assert read_component(tmp_path / "flat.bdf.toml").n > 0
+    nodes = "*NODE, NSET=ALL{}\n1, 0., 0., 0.\n2, 1., 0., 0.\n3, 1., 1., 0.\n4, 0., 1., 0.\n"
+    quad = "*ELEMENT, TYPE=S4, ELSET=p\n1, 1, 2, 3, 4\n"
+    for name, text, msg in (
+            ("cyl.inp", nodes.format(", SYSTEM=C") + quad, r"\*NODE, SYSTEM=C \(line 1\)"),
+            ("inst.inp", "*PART, NAME=P\n" + nodes.format("") + quad + "*END PART\n"
+             "*ASSEMBLY, NAME=A\n*INSTANCE, NAME=P-1, PART=P\n0., 0., 5.\n*END INSTANCE\n"
+             "*END ASSEMBLY\n", r"\*PART \(line 1\): meshio.*write the input file flat")):
+        (tmp_path / name).write_text(text)
+        (tmp_path / f"{name}.toml").write_text(
+            f'name = "panel"\nmesh = "{name}"\n[materials.al]\nE = 7e10\nnu = 0.3\n'
+            'rho = 2700\n[[shell]]\ncells = "p"\nmaterial = "al"\nthickness = 0.002\n')
+        with pytest.raises(fe.ModelError, match=msg):
+            read_component(tmp_path / f"{name}.toml")
