@@ -610,9 +610,9 @@ def _check_inp_layout(text: str, what: str) -> None:
         # panel (SYSTEM=C) became a flat plate and an instance kept its part's place (a
         # connection there was a 5.3 m rigid spider), exit 0 (fuzz round 9)
         if kw == "NODE" and params.get("SYSTEM", "R").upper() not in ("R", ""):
-            raise ModelError(f"{what}: *NODE, SYSTEM={params['SYSTEM']} (line {i}): meshio, "
-                             "which reads the mesh, takes the coordinates as rectangular: give "
-                             "them in rectangular coordinates (SYSTEM=R)")
+            raise ModelError(f"{what}: *NODE (line {i}): SYSTEM={params['SYSTEM']}: only "
+                             "rectangular node coordinates (SYSTEM=R) are read (meshio, which "
+                             "reads the mesh, would take these as rectangular)")
         if kw in ("PART", "INSTANCE", "ASSEMBLY"):
             raise ModelError(f"{what}: *{kw} (line {i}): meshio, which reads the mesh, ignores "
                              "the instances' placement (each part stays in its own coordinates)"

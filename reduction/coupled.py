@@ -191,6 +191,13 @@ class CoupledFactor(Factor):
         at = np.minimum(np.searchsorted(masters, J), len(masters) - 1)
         self._from = np.where(masters[at] == J, at, -1)
         self.nnz_factor = sum(f.nnz_factor or 0 for f in parts.factors) or None
+        # one step of iterative refinement on the assembled operator after each solve, where
+        # the coupling lost digits: a stiff block (1e10) hinged to a soft arm, the joint's
+        # Schur complement of its rigid motions ~1/|sigma| cancelling, left solves 100 times
+        # above their round-off floor and the Lanczos residuals at 1e-5 (fuzz round 9); a
+        # sweep turns it on for a configuration whose modes miss their tolerance
+        self.refine = False
+        self._K, self._M = asm.K, asm.M
 
     def _rhs(self, c: int, b: np.ndarray) -> np.ndarray:
         """Component ``c``'s part of ``f~`` (its slave rows zero)."""
@@ -208,7 +215,16 @@ class CoupledFactor(Factor):
 
     def _solve(self, b):
         b = np.asfortranarray(b, dtype=float)
-        return self._couple(self.parts.map(self._component, b), b.shape[1])
+        x = self._couple(self.parts.map(self._component, b), b.shape[1])
+        if self.refine:
+            r = self._residual(b, x)
+            x = np.asfortranarray(x + self._couple(self.parts.map(self._component, r),
+                                                   b.shape[1]))
+        return x
+
+    def _residual(self, b: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """``b - (K - sigma M) x`` on the assembled system."""
+        return np.asfortranarray(b - (self._K @ x - self.sigma * (self._M @ x)))
 
     def _couple(self, W: list, k: int) -> np.ndarray:
         """``x = (w - Z lambda)[masters]`` from the components' solves ``W`` (module text)."""
@@ -282,8 +298,23 @@ def solve_together(factors: list[CoupledFactor], B: list[np.ndarray]) -> list[np
         return parts.factors[c].solve(np.asfortranarray(F))
 
     W = parts.map(component, None)
-    return [f._couple([w[:, widths[i]:widths[i + 1]] for w in W], B[i].shape[1])
-            for i, f in enumerate(factors)]
+    X = [f._couple([w[:, widths[i]:widths[i + 1]] for w in W], B[i].shape[1])
+         for i, f in enumerate(factors)]
+    # (the refinement of CoupledFactor._solve, for the factors that ask for it: together too)
+    again = [i for i, f in enumerate(factors) if f.refine]
+    if again:
+        plain = [factors[i] for i in again]
+        refine = [f.refine for f in plain]
+        try:
+            for f in plain:
+                f.refine = False
+            dX = solve_together(plain, [factors[i]._residual(B[i], X[i]) for i in again])
+        finally:
+            for f, on in zip(plain, refine, strict=True):
+                f.refine = on
+        for i, dx in zip(again, dX, strict=True):
+            X[i] = np.asfortranarray(X[i] + dx)
+    return X
 
 
 def joint_dofs(system: System) -> np.ndarray:

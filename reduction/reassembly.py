@@ -64,8 +64,28 @@ def reduce_component(system: System, name: str, V: np.ndarray) -> ReducedCompone
         for t in sig.terms:
             if t.component == name:
                 rows[(t.node, t.slot)] = np.asarray(comp.dof_rows(t.node, [t.slot]) @ V).ravel()
-    return ReducedComponent(name, 0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T), conn, rows, V, node_names,
-                            _rigid_coefficients(comp, V, MV))
+    y = _rigid_coefficients(comp, V, MV)
+    return ReducedComponent(name, 0.5 * (Mr + Mr.T), _without_rigid_energy(Kr, y), conn, rows,
+                            V, node_names, y)
+
+
+def _without_rigid_energy(Kr: np.ndarray, y: np.ndarray | None) -> np.ndarray:
+    """``Kr = V^T K V`` without the round-off strain energy of the rigid motions ``V y = R``
+    it holds: ``Kr y = V^T K R = 0`` exactly, so ``Kr`` becomes ``P Kr P`` with ``P`` the
+    projector off ``span y`` (``V^T M V = I``: orthogonal in the reduced coordinates), and 0
+    where the basis is its rigid motions alone. A stiff block's Craig-Bampton basis of its
+    six constraint modes (its rigid motions) had ``Kr`` of pure round-off, -4.5e-6 .. 1.6e-6
+    against entries of 1e10, which a saved model's checks rightly refuse (indefinite; rigid
+    motions with strain energy: fuzz round 9)."""
+    Kr = 0.5 * (Kr + Kr.T)
+    if y is None or not y.shape[1]:
+        return Kr
+    if y.shape[1] >= len(Kr):
+        return np.zeros_like(Kr)
+    Q = np.linalg.qr(y)[0]
+    KQ = Kr @ Q
+    Kr = Kr - KQ @ Q.T - Q @ KQ.T + Q @ (Q.T @ KQ) @ Q.T
+    return 0.5 * (Kr + Kr.T)
 
 
 def _rigid_coefficients(comp, V, MV) -> np.ndarray | None:

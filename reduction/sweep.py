@@ -683,6 +683,14 @@ class Sweep:
                 asked = f" [reduction] modes = {s.modes}:" if s.modes is not None else ""
                 raise ModelError(f"{self.system.source}:{asked} {e}") from None
             except eigen.ModeAccuracyError as e:
+                if "start" not in kw and isinstance(factor, coupled.CoupledFactor) and \
+                        not factor.refine:
+                    # (the components' coupled solve lost digits here: once more with each
+                    # solve refined on the assembled operator, this configuration only, so
+                    # a distributed sweep gives the same bits)
+                    factor.refine = True
+                    scale_check = False
+                    continue
                 if "start" not in kw:
                     raise ModelError(f"{self.system.source}: at "
                                      f"{describe_configuration(asm.config)}: {e}") from None

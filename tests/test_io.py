@@ -547,7 +547,7 @@ def test_a_mesh_file_whose_nodes_meshio_would_misplace_is_an_error(tmp_path):
     nodes = "*NODE, NSET=ALL{}\n1, 0., 0., 0.\n2, 1., 0., 0.\n3, 1., 1., 0.\n4, 0., 1., 0.\n"
     quad = "*ELEMENT, TYPE=S4, ELSET=p\n1, 1, 2, 3, 4\n"
     for name, text, msg in (
-            ("cyl.inp", nodes.format(", SYSTEM=C") + quad, r"\*NODE, SYSTEM=C \(line 1\)"),
+            ("cyl.inp", nodes.format(", SYSTEM=C") + quad, r"\*NODE \(line 1\): SYSTEM=C: only rectangular"),
             ("inst.inp", "*PART, NAME=P\n" + nodes.format("") + quad + "*END PART\n"
              "*ASSEMBLY, NAME=A\n*INSTANCE, NAME=P-1, PART=P\n0., 0., 5.\n*END INSTANCE\n"
              "*END ASSEMBLY\n", r"\*PART \(line 1\): meshio.*write the input file flat")):

@@ -94,3 +94,49 @@ def test_a_folder_in_um_kg_s_reads_back_and_evaluates_as_in_m_kg_s(runs, capsys)
         got[k] = json.loads(capsys.readouterr().out)
     fa, fb = (np.asarray(got[k]["methods"]["epa-system"]["frequencies_hz"]) for k in ("m", "um"))
     np.testing.assert_allclose(fb[:12], fa[:12], rtol=1e-6, atol=1e-9)
+
+
+def test_a_craig_bampton_basis_of_rigid_motions_is_saved_without_round_off_stiffness(
+        tmp_path, capsys):
+    """A stiff block whose CB basis is its six constraint modes (no fixed-interface mode in
+    the band): its reduced K was pure round-off (-4.5e-6 .. 1.6e-6 against entries of 1e10),
+    and `epa evaluate` refused the folder `epa reduce` had just written, every method with
+    it (fuzz round 9). The round-off is cleared: K = 0, the arm's modes as the full order's."""
+    d = tmp_path / "model"
+    d.mkdir()
+    n = (9, 7, 5)
+    g = np.stack(np.meshgrid(*[np.linspace(0, s, k) for s, k in zip((0.4, 0.3, 0.2), n,
+                                                                     strict=True)],
+                             indexing="ij"), -1).reshape(-1, 3)
+    at = lambda i, j, k: (i * n[1] + j) * n[2] + k  # noqa: E731
+    hexes = np.array([[at(i, j, k), at(i + 1, j, k), at(i + 1, j + 1, k), at(i, j + 1, k),
+                       at(i, j, k + 1), at(i + 1, j, k + 1), at(i + 1, j + 1, k + 1),
+                       at(i, j + 1, k + 1)]
+                      for i in range(n[0] - 1) for j in range(n[1] - 1) for k in range(n[2] - 1)])
+    meshio.write(d / "block.inp", meshio.Mesh(g, [("hexahedron", hexes)],
+                                              cell_sets={"v": [np.arange(len(hexes))]},
+                                              point_sets={"face": np.flatnonzero(g[:, 0] > 0.399)}))
+    arm = np.array([0.4, 0.15, 0.1]) + np.outer(np.linspace(0, 1.0, 13), [0.0, 1.0, 0.0])
+    meshio.write(d / "arm.inp", meshio.Mesh(arm, [("line", np.c_[np.arange(12), np.arange(1, 13)])],
+                                            cell_sets={"b": [np.arange(12)]}))
+    (d / "block.toml").write_text(
+        'name = "block"\nmesh = "block.inp"\n[materials.al]\nE = 7e10\nnu = 0.3\nrho = 2700\n'
+        '[[solid]]\ncells = "v"\nmaterial = "al"\n[[connection]]\nname = "j"\n'
+        'point = [0.4, 0.15, 0.1]\nnodes = "face"\n')
+    (d / "arm.toml").write_text(
+        'name = "arm"\nmesh = "arm.inp"\n[materials.st]\nE = 2.1e11\nnu = 0.3\nrho = 7850\n'
+        '[[beam]]\ncells = "b"\nmaterial = "st"\nA = 2e-4\nIy = 2e-9\nIz = 6e-9\nJ = 4e-9\n'
+        '[[mass]]\nnode = 12\nmass = 1.0\n[[connection]]\nname = "r"\npoint = [0.4, 0.15, 0.1]\n')
+    (d / "system.toml").write_text(
+        'name = "blk"\ncomponents = { block = "block.toml", arm = "arm.toml" }\n[[joint]]\n'
+        'name = "h"\na = "block.j"\nb = "arm.r"\naxis = [0, 0.3, 1]\narticulation = "q"\n'
+        'release = ["rz"]\n[[input]]\nname = "g"\nloads = [{ at = "arm.node:12", dof = "uz", '
+        'value = 1.0 }]\n[[output]]\nname = "b"\nat = "arm.node:12"\ndof = "uy"\n'
+        '[configurations]\nq = [0, 90]\nevaluate = [37]\n[response]\nband_hz = [0.0, 60.0]\n'
+        '[reduction]\ncount = 3\nmethods = ["cb"]\n')
+    out = tmp_path / "out"
+    assert main(["reduce", str(d / "system.toml"), "--out", str(out), "--no-plots"]) == 0
+    z = np.load(out / "reduced" / "cb" / "block.npz")
+    assert z["K"].shape == (6, 6) and not np.any(z["K"])
+    capsys.readouterr()
+    assert main(["evaluate", str(out), "--at", "q=37", "--json"]) == 0, capsys.readouterr().err
