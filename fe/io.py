@@ -1421,6 +1421,8 @@ class _Build(_Blocks):
                 if k in block:
                     props[k] = str(block[k])
             self.check_section(label, props)
+            if "orientation" not in props:
+                self.default_orientation_mix(b, conn, label, props)
             try:
                 add_beams(b, conn, E=mat["E"], rho=mat["rho"], nu=mat.get("nu"), G=mat.get("G"),
                           what=label, **props)
@@ -1428,6 +1430,29 @@ class _Build(_Blocks):
                 if str(e).startswith(src):
                     raise
                 raise ModelError(f"{src}: {label}: {e}") from None
+
+    def default_orientation_mix(self, b, conn, label, props) -> None:
+        """A warning where a block's default orientation differs between its elements: ``v`` =
+        global z, but global y within 2.6 deg of z, so a curved member that passes the
+        vertical turns its section by 90 deg there (a ring in the x-z plane: two elements
+        turned, its mode pairs split, a frequency 8.9% off, without a word: fuzz round 9).
+        Only where the section is not the same both ways (Iy != Iz, or Ay != Az)."""
+        conn = np.asarray(conn)
+        if conn.ndim != 2 or conn.shape[1] != 2 or not len(conn) or \
+                not np.all((conn >= 0) & (conn < len(b.nodes))):
+            return  # (add_beams names the fault)
+        if props["Iy"] == props["Iz"] and props.get("Ay") == props.get("Az"):
+            return
+        d = b.nodes[conn[:, 1]] - b.nodes[conn[:, 0]]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            vertical = np.abs(d[:, 2]) > 0.999 * np.linalg.norm(d, axis=1)
+        if vertical.any() and not vertical.all():
+            self.unit_warnings.append(
+                f"{self.src}: {label}: without orientation, {int(vertical.sum())} of its "
+                f"{len(conn)} elements lie within 2.6 deg of global z and take v = global y, "
+                "the others v = global z: a member that turns through the vertical has its "
+                "section (Iy != Iz) turned by 90 deg there; give orientation (one vector, or "
+                "one per element)")
 
     def check_lengths(self, label, lengths: dict) -> None:
         """A shell's thickness (a layup's total) or offset more than

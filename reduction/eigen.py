@@ -692,7 +692,7 @@ def _rayleigh_ritz(K, M, X, MX=None):
     return w, tall(X, S), tall(KX, S), tall(MX, S)
 
 
-def energy_ratio(K, X, KX=None, Kabs=None) -> np.ndarray:
+def energy_ratio(K, X, KX=None, Kabs=None, k_norm=None) -> np.ndarray:
     """``rho_i = |x_i^T K x_i| / (|x_i|^T |K| |x_i|)`` for the columns of ``X`` (module docstring).
 
     Invariant under a diagonal scaling of the DOFs; about ``eps`` for a rigid-body motion, and
@@ -704,7 +704,14 @@ def energy_ratio(K, X, KX=None, Kabs=None) -> np.ndarray:
     KX = spmm(K, X) if KX is None else KX
     num = np.abs(np.einsum("ij,ij->j", X, KX))
     den = np.einsum("ij,ij->j", np.abs(X), spmm(Kabs, np.abs(X)))
-    return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
+    # a motion whose |x|^T |K| |x| is round-off of ||K|| ||x||^2 strains nothing: 0/0 for a
+    # rigid component swinging on its hinge alone (its DOFs have no stiffness), where the
+    # eigenvector's round-off elsewhere made the ratio O(1), a "flexible" 0 Hz mode, and the
+    # statics then factorised the singular K (fuzz round 9)
+    if k_norm is None:  # (||K||_inf, from the caller where it has it)
+        k_norm = float(Kabs.sum(axis=1).max()) if K.nnz else 0.0
+    unstrained = den <= 16 * np.finfo(float).eps * k_norm * np.einsum("ij,ij->j", X, X)
+    return np.where((den > 0) & ~unstrained, num / np.where(den > 0, den, 1.0), 0.0)
 
 
 def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=None,
@@ -750,12 +757,13 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=
                 X -= tall(D, MD.T @ X)
         w, X, KX, MX = _rayleigh_ritz(K, M, X, MX if not steps else None)
     Kabs = absolute(K)
+    k_norm = max(float(Kabs.sum(axis=1).max()) if K.nnz else 0.0, 1e-300)
     parts = [(X, KX, MX, w)]
     if r:  # (the measures block by block: no copies of K X and M X)
         parts.insert(0, (D, spmm(K, D), MD, np.zeros(r)))
         w, X = np.concatenate([np.zeros(r), w]), np.hstack([D, X])
     rho, kx_raw, xn, rw = (np.concatenate(v) for v in zip(
-        *[_column_measures(K, Kabs, *part) for part in parts], strict=True))
+        *[_column_measures(K, Kabs, *part, k_norm=k_norm) for part in parts], strict=True))
     rigid = rho <= rigid_tol
     rigid[:r] = True
     order = np.argsort(~rigid, kind="stable")  # rigid first, each group ascending
@@ -765,7 +773,6 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=
     n_rigid = int(rigid.sum())
     w[:n_rigid] = 0.0
     # flexible: ||K x - w M x|| / ||K x||; rigid: ||K x|| / (||K|| ||x||)
-    k_norm = max(float(Kabs.sum(axis=1).max()) if K.nnz else 0.0, 1e-300)
     kx = np.maximum(kx_raw, 1e-300)
     res = rw / kx
     res[:n_rigid] = kx_raw[:n_rigid] / np.maximum(k_norm * xn[:n_rigid], 1e-300)
@@ -775,13 +782,14 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=
     return w, X, n_rigid, res, floor, rho
 
 
-def _column_measures(K, Kabs, X, KX, MX, w) -> tuple:
+def _column_measures(K, Kabs, X, KX, MX, w, k_norm=None) -> tuple:
     """Per column of ``X``: the energy ratio, ``||K x||``, ``||x||`` and ``||K x - w M x||``
     (one n x k temporary: 400 MB for 50 modes at 1e6 DOFs, where ``np.linalg.norm`` and the
     difference wrote four)."""
     R = MX * w
     np.subtract(KX, R, out=R)
-    return (energy_ratio(K, X, KX, Kabs), _column_norms(KX), _column_norms(X), _column_norms(R))
+    return (energy_ratio(K, X, KX, Kabs, k_norm), _column_norms(KX), _column_norms(X),
+            _column_norms(R))
 
 
 def _identity(order: np.ndarray) -> bool:

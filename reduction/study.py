@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fe import ModelError
+
 from . import compare as cmp
 from . import eigen, statics
 from .compare import Comparison
@@ -127,6 +129,12 @@ def run_studies(system: System, variants: list[dict | None], progress=None,
                          "(overrides, or None for the system's own settings)")
     settings = [settings_of(system, o) for o in variants]
     _check_shared(system, settings)
+    if all(getattr(c, "rigid", False) for c in system.components.values()):
+        # (two [rigid] bodies on a hinge: "the stiffness ... is not positive definite: a
+        # zero-energy motion that is none of its rigid-body motions", fuzz round 9)
+        raise ModelError(f"{system.source}: every component is rigid ([rigid]): the system "
+                         "has rigid-body and mechanism modes only, no flexible one, and there "
+                         "is nothing to reduce (epa modes lists them)")
     nr = system.expected_rigid()
     if settings[0].modes is not None and nr is not None and settings[0].modes <= nr:
         # (the selection then said count, threshold and band leave nothing)
@@ -170,8 +178,6 @@ def configurations_of(system: System) -> tuple[list[dict], list[dict]]:
     evaluate ones; a system with articulation parameters needs design configurations."""
     designs = system.design_configurations()
     if not designs and system.parameters:
-        from fe import ModelError
-
         raise ModelError(f"{system.source}: [configurations]: no design configurations for the "
                          f"articulation parameter(s) {', '.join(system.parameters)}")
     keys = {configuration_key(c) for c in designs}

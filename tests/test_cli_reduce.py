@@ -540,3 +540,27 @@ def test_a_spring_between_grids_apart_is_warned_where_it_costs_the_gains_exactne
     err = capsys.readouterr().err
     assert re.search(r"epa: warning: .*link2.bdf: component 'link2': its stiffness resists a "
                      r"rigid rotation .*not rotation-invariant", err), err
+
+
+def test_a_system_of_rigid_bodies_only_has_nothing_to_reduce(tmp_path, capsys):
+    """Two [rigid] bodies on a hinge: 7 rigid-body and mechanism modes, no flexible one.
+    `epa reduce` said the stiffness had 'a zero-energy motion that is none of its rigid-body
+    motions or joint mechanisms' (fuzz round 9); `epa modes` lists the modes."""
+    body = ('name = "{n}"\n[rigid]\nmass = {m}\ninertia = [{i}, {j}, {k}, 0.0, 0.0, 0.0]\n'
+            'center = [{c}, 0.0, 0.0]\n[[connection]]\nname = "j"\npoint = [1.0, 0.0, 0.0]\n')
+    (tmp_path / "a.toml").write_text(body.format(n="a", m=10.0, i=1.0, j=2.0, k=3.0, c=0.0))
+    (tmp_path / "b.toml").write_text(body.format(n="b", m=2.0, i=0.1, j=0.2, k=0.3, c=1.5))
+    system = tmp_path / "system.toml"
+    system.write_text(
+        'name = "rr"\ncomponents = { a = "a.toml", b = "b.toml" }\n[[joint]]\na = "a.j"\n'
+        'b = "b.j"\naxis = [0, 0, 1]\narticulation = "q"\nrelease = ["rz"]\n[[input]]\n'
+        'name = "t"\nloads = [{ at = "a.j", dof = "rz", value = 1.0 }, { at = "b.j", dof = '
+        '"rz", value = -1.0 }]\n[[output]]\nname = "w"\nat = "b.j"\ndof = "rz"\n'
+        '[configurations]\nq = [0, 90]\n[response]\nband_hz = [0.0, 10.0]\n')
+    assert main(["reduce", str(system), "--out", str(tmp_path / "o"), "--no-plots"]) == 2
+    err = capsys.readouterr().err
+    assert f"epa: error: {system}: every component is rigid ([rigid]): the system has " \
+           "rigid-body and mechanism modes only" in err, err
+    assert not (tmp_path / "o").exists()
+    assert main(["modes", str(system), "--at", "q=30", "--count", "7"]) == 0
+    assert "rigid-body modes: 7" in capsys.readouterr().out

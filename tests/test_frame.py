@@ -391,3 +391,22 @@ def test_local_axes_follow_the_cbar_convention():
     np.testing.assert_allclose(Lam[1], [[0, 0, 1], [0, 1, 0], [-1, 0, 0]], atol=1e-15)  # v = y
     np.testing.assert_allclose(np.einsum("eij,ekj->eik", Lam, Lam), np.broadcast_to(np.eye(3), (3, 3, 3)),
                                atol=1e-15)
+
+
+def test_a_massless_beam_carries_a_tip_mass_at_the_spring_mass_frequency():
+    """rho = 0 (a massless link, as the material table allows) was refused ('rho must be
+    finite and > 0'); a cantilever of it with a tip mass m vibrates at sqrt(3 E I / L^3 / m)."""
+    from fe.elements.lumped import add_mass
+    from reduction.eigen import modes
+
+    E, L, I, m = 2.1e11, 1.0, 3e-9, 2.0
+    b = fe.ComponentBuilder("link", np.c_[np.linspace(0, L, 5), np.zeros(5), np.zeros(5)])
+    add_beams(b, np.c_[np.arange(4), np.arange(1, 5)], E=E, rho=0.0, A=1e-4, Iy=I, Iz=I, J=2e-9,
+              nu=0.3, orientation=[0, 0, 1], theory="euler-bernoulli")
+    add_mass(b, 4, m, inertia=[1e-6, 1e-6, 1e-6, 0.0, 0.0, 0.0])
+    b.fix([0], range(6))
+    c = b.build()
+    f = modes(c.K, c.M, 2).frequencies_hz
+    np.testing.assert_allclose(f[0], np.sqrt(3 * E * I / L**3 / m) / (2 * np.pi), rtol=1e-5)
+    with pytest.raises(fe.ModelError, match=r"rho must be finite and >= 0, got -1.0"):
+        add_beams(b, np.c_[[0], [1]], E=E, rho=-1.0, A=1e-4, Iy=I, Iz=I, J=2e-9, nu=0.3)

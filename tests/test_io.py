@@ -557,3 +557,26 @@ def test_a_mesh_file_whose_nodes_meshio_would_misplace_is_an_error(tmp_path):
             'rho = 2700\n[[shell]]\ncells = "p"\nmaterial = "al"\nthickness = 0.002\n')
         with pytest.raises(fe.ModelError, match=msg):
             read_component(tmp_path / f"{name}.toml")
+
+
+def test_a_default_beam_orientation_that_flips_along_a_member_is_a_warning(tmp_path):
+    """Without ``orientation`` v is global z, but global y within 2.6 deg of z: a ring in the
+    x-z plane had two elements' sections turned by 90 deg (its mode pairs split, a frequency
+    8.9% off, without a word: fuzz round 9). A warning where a block mixes the two and its
+    section is not the same both ways; none for a round section or a given orientation."""
+    t = np.linspace(0, 2 * np.pi, 101)[:-1]
+    pts = np.c_[np.cos(t), np.zeros_like(t), np.sin(t)]
+    meshio.write(tmp_path / "ring.inp", meshio.Mesh(
+        pts, [("line", np.c_[np.arange(100), (np.arange(100) + 1) % 100])],
+        cell_sets={"b": [np.arange(100)]}))
+    head = ('mesh = "ring.inp"\n[materials.st]\nE = 2.1e11\nnu = 0.3\nrho = 7850\n[[beam]]\n'
+            'cells = "b"\nmaterial = "st"\nA = 1e-4\nJ = 2e-9\n')
+    cases = {"flat": ("Iy = 3e-9\nIz = 8e-10\n", True),
+             "round": ("Iy = 3e-9\nIz = 3e-9\n", False),
+             "given": ("Iy = 3e-9\nIz = 8e-10\norientation = [0, 1, 0]\n", False)}
+    for name, (section, warned) in cases.items():
+        (tmp_path / f"{name}.toml").write_text(head + section)
+        notes = read_component(tmp_path / f"{name}.toml").notes.get("warnings", [])
+        said = [w for w in notes if re.search(r"without orientation, 4 of its 100 elements "
+                                               r"lie within 2.6 deg of global z", w)]
+        assert bool(said) == warned, (name, notes)

@@ -551,3 +551,58 @@ def test_a_grid_flag_that_is_not_a_boolean_is_an_error(tmp_path):
     with pytest.raises(fe.ModelError, match=r"\[configurations\]: grid must be true or false, "
                                             r"got 'no'"):
         dataclasses.replace(system, grid="no")
+
+
+def test_a_rigid_payload_on_the_hinge_of_a_clamped_mast_is_one_mechanism_mode(tmp_path,
+                                                                             capsys):
+    """A [rigid] body hinged to a clamped beam: its swing is the one mechanism mode, the
+    flexible modes and the pseudo-static gain those of the assembled pencil (dense, by hand).
+    Its energy ratio was 0/0 (no DOF of it has stiffness), the round-off elsewhere made it a
+    "flexible" 0 Hz mode, and both `epa modes` and `epa reduce` then factorised the singular
+    K (exit 2, misleading errors; fuzz round 9)."""
+    import json
+
+    import meshio
+
+    from reduction.cli import main
+    from reduction.io import read_system
+    from reduction.system import assemble
+
+    x = np.linspace(0.0, 1.0, 9)
+    meshio.write(tmp_path / "base.inp", meshio.Mesh(
+        np.c_[x, 0 * x, 0 * x], [("line", np.c_[np.arange(8), np.arange(1, 9)])],
+        cell_sets={"b": [np.arange(8)]}, point_sets={"root": np.array([0])}))
+    (tmp_path / "base.toml").write_text(
+        'name = "base"\nmesh = "base.inp"\n[materials.st]\nE = 2.1e11\nnu = 0.3\nrho = 7850\n'
+        '[[beam]]\ncells = "b"\nmaterial = "st"\nA = 1e-4\nIy = 8e-10\nIz = 3e-9\nJ = 2e-9\n'
+        '[[support]]\nnodes = "root"\n[[connection]]\nname = "tip"\npoint = [1, 0, 0]\n')
+    (tmp_path / "arm.toml").write_text(
+        'name = "arm"\n[rigid]\nmass = 0.5\ninertia = [0.01, 0.02, 0.03, 0.0, 0.0, 0.0]\n'
+        'center = [1.0, 1.0, 0.0]\n[[connection]]\nname = "root"\npoint = [1.0, 0.0, 0.0]\n'
+        '[[connection]]\nname = "tip"\npoint = [1.0, 1.0, 0.0]\n')
+    system = tmp_path / "system.toml"
+    system.write_text(
+        'name = "stand"\ncomponents = { base = "base.toml", arm = "arm.toml" }\n[[joint]]\n'
+        'name = "hinge"\na = "base.tip"\nb = "arm.root"\naxis = [0, 0, 1]\narticulation = "q"\n'
+        'release = ["rz"]\n[[input]]\nname = "f"\nloads = [{ at = "arm.tip", dof = "uz", '
+        'value = 1.0 }]\n[[output]]\nname = "z"\nat = "arm.tip"\ndof = "uz"\n'
+        '[configurations]\nq = [0, 60]\n[response]\nband_hz = [0.0, 20.0]\n'
+        '[reduction]\ncount = 3\n')
+    code = main(["modes", str(system), "--at", "q=30", "--count", "8", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    got = json.loads(out)
+    assert got["rigid_body_modes"] == 1
+    s = read_system(system)
+    asm = assemble(s[0] if isinstance(s, tuple) else s, {"q": 30.0})
+    K, M = asm.K.toarray(), asm.M.toarray()
+    w2 = sla.eigh(K, M, eigvals_only=True)
+    np.testing.assert_allclose(got["frequencies_hz"][1:], np.sqrt(w2[1:8]) / (2 * np.pi),
+                               rtol=1e-8)
+    # the static response off the mechanism (M-orthogonal to it): K^+ on its complement
+    w, V = sla.eigh(K, M)
+    flex = V[:, 1:]
+    u = flex @ ((flex.T @ asm.G.toarray()[:, 0]) / w[1:])
+    np.testing.assert_allclose(got["pseudo_static_gain"]["z"]["f"],
+                               (asm.H.toarray() @ u)[0], rtol=1e-8)
+    assert main(["reduce", str(system), "--out", str(tmp_path / "o"), "--no-plots"]) == 0

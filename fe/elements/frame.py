@@ -246,19 +246,21 @@ def _fail(builder: ComponentBuilder, what: str, message: str) -> ModelError:
     return ModelError(f"{builder.source}: component {builder.name!r}: {what}: {message}")
 
 
-def _check_positive(builder, what, name, value, n) -> np.ndarray:
-    """``value`` as (n,) floats, every entry finite and > 0; else a ModelError quoting it."""
+def _check_positive(builder, what, name, value, n, zero: bool = False) -> np.ndarray:
+    """``value`` as (n,) floats, every entry finite and > 0 (``zero``: >= 0); else a
+    ModelError quoting it."""
     try:
         arr = np.broadcast_to(np.asarray(value, float), (n,))
     except (TypeError, ValueError):
         shape = np.shape(value)
         raise _fail(builder, what, f"{name} must be a number or one value per element ({n}), "
                     f"got {value!r} (shape {shape})") from None
-    bad = ~(np.isfinite(arr) & (arr > 0))
+    bad = ~(np.isfinite(arr) & ((arr >= 0) if zero else (arr > 0)))
     if np.any(bad):
         e = int(np.flatnonzero(bad)[0])
         where = "" if np.ndim(value) == 0 else f" (element {e})"
-        raise _fail(builder, what, f"{name} must be finite and > 0, got {float(arr[e])}{where}")
+        raise _fail(builder, what, f"{name} must be finite and {'>=' if zero else '>'} 0, got "
+                    f"{float(arr[e])}{where}")
     return arr
 
 
@@ -331,7 +333,8 @@ def add_beams(builder: ComponentBuilder, conn, *, E, rho, A, Iy, Iz, J, nu=None,
         raise _fail(builder, what, f"theory must be 'timoshenko' or 'euler-bernoulli', got {theory!r}")
     if mass not in MASSES:
         raise _fail(builder, what, f"mass must be 'consistent' or 'lumped', got {mass!r}")
-    vals = {name: _check_positive(builder, what, name, v, n)
+    # (rho = 0: a massless link, as the material table allows: "rho >= 0; > 0 for solids")
+    vals = {name: _check_positive(builder, what, name, v, n, zero=name == "rho")
             for name, v in (("E", E), ("rho", rho), ("A", A), ("Iy", Iy), ("Iz", Iz), ("J", J))}
     shear = {name: None if v is None else _check_positive(builder, what, name, v, n)
              for name, v in (("Ay", Ay), ("Az", Az))}
