@@ -548,6 +548,8 @@ class ComponentBuilder:
         K.sum_duplicates()
         M.sum_duplicates()
         K, M, T, index = K.tocsr(), M.tocsr(), T.tocsr(), index
+        if len(rows):
+            K = self._without_round_off(K, K_raw, T)
         self.autospc_removed = np.zeros(0, np.int64)
         self.autospc_removed_mass = np.zeros(0)
         self._check_diagonals(K, M, index, scales)
@@ -694,6 +696,28 @@ class ComponentBuilder:
     never a negative stiffness. A genuine stiffness, however small beside the node's others
     (a 1e-2 N m/rad hinge beside 1e12 N/m, the rotations of a 40 nm wire in metres), is the
     size of its own terms: kept, as Nastran's ratio within the 3x3 block keeps it."""
+
+    @staticmethod
+    def _without_round_off(K, K_raw, T):
+        """``K = T^T K_raw T`` with the rows and columns of DOFs whose diagonal is round-off
+        of its terms (``|K_ii| <= 64 eps diag(|T|^T |K_raw| |T|)_i``; their other entries are
+        smaller still, ``|K_ij| <= sqrt(K_ii K_jj)``) set to zero. Looked at only where the
+        largest diagonal is below 1e-8 of the raw one's (constraints made nearly all of the
+        model rigid): a free plate whose every node a spider ties to one point is a rigid
+        body, and its K of round-off gave a 'negative stiffness' error (fuzz round 9)."""
+        d = np.abs(K.diagonal())
+        top = float(np.abs(K_raw.diagonal()).max(initial=0.0))
+        if not len(d) or d.max() > 1e-8 * top:
+            return K
+        Ta = abs(T)
+        scale = np.asarray((absolute(K_raw) @ Ta).multiply(Ta).sum(axis=0)).ravel()
+        noise = d <= 64 * np.finfo(float).eps * scale
+        if not noise.any():
+            return K
+        keep = sp.diags((~noise).astype(float))
+        K = (keep @ K @ keep).tocsr()
+        K.eliminate_zeros()
+        return K
 
     def _term_scales(self, A_raw, A, T, index):
         """The size of the terms each diagonal of ``A = T^T A_raw T`` sums, ``diag |T|^T

@@ -905,13 +905,18 @@ def mesh_points(mesh: meshio.Mesh, source: str = "<code>") -> np.ndarray:
     return P
 
 
+_DIM_NAMES = {0: "point", 1: "curve", 2: "surface", 3: "volume"}
+
+
 def cell_sets(mesh: meshio.Mesh) -> dict[str, list[tuple[str, np.ndarray]]]:
     """Named cell sets of ``mesh``: name -> list of (cell type, connectivity) pieces.
 
     From ``mesh.cell_sets`` (not meshio's internal ``gmsh:`` ones), Gmsh physical groups
     (``gmsh:physical`` with names from ``field_data``: ``{name: [tag, dim]}``) and Nastran
     property ids (``nastran:ref`` as ``PID<n>``). A cell named twice (meshio's Gmsh 4 reader gives
-    both ``cell_sets`` and ``gmsh:physical``) is counted once.
+    both ``cell_sets`` and ``gmsh:physical``) is counted once. An unnamed physical group is its
+    tag (``"1"``), or ``"surface:1"``, ``"curve:1"``, ... where unnamed groups of two dimensions
+    share the tag.
     """
     found: dict[str, dict[int, list]] = {}
 
@@ -926,10 +931,24 @@ def cell_sets(mesh: meshio.Mesh) -> dict[str, list[tuple[str, np.ndarray]]]:
     data = mesh.cell_data or {}
     names = {(int(v[0]), int(v[1])): str(k) for k, v in (mesh.field_data or {}).items()
              if np.size(v) >= 2}
-    for k, tags in enumerate(data.get("gmsh:physical", [])[: len(mesh.cells)]):
+    physical = data.get("gmsh:physical", [])[: len(mesh.cells)]
+    # an unnamed group is named by its tag; Gmsh numbers each dimension's groups on their own,
+    # so a tag of unnamed groups in two dimensions names each as "surface:1", "curve:1" (a
+    # Physical Surface(1) and a Physical Curve(1) were merged into one set "1": fuzz round 9)
+    dims_of: dict[int, set] = {}
+    for k, tags in enumerate(physical):
         dim = _CELL_DIM.get(mesh.cells[k].type, -1)
         for tag in np.unique(tags):
-            add(names.get((int(tag), dim), str(int(tag))), k, np.flatnonzero(tags == tag))
+            if (int(tag), dim) not in names:
+                dims_of.setdefault(int(tag), set()).add(dim)
+    for k, tags in enumerate(physical):
+        dim = _CELL_DIM.get(mesh.cells[k].type, -1)
+        for tag in np.unique(tags):
+            name = names.get((int(tag), dim))
+            if name is None:
+                name = str(int(tag)) if len(dims_of[int(tag)]) == 1 else \
+                    f"{_DIM_NAMES.get(dim, f'dim{dim}')}:{int(tag)}"
+            add(name, k, np.flatnonzero(tags == tag))
     for k, pids in enumerate(data.get("nastran:ref", [])[: len(mesh.cells)]):
         for pid in np.unique(pids):
             add(f"PID{int(pid)}", k, np.flatnonzero(pids == pid))

@@ -580,3 +580,45 @@ def test_a_default_beam_orientation_that_flips_along_a_member_is_a_warning(tmp_p
         said = [w for w in notes if re.search(r"without orientation, 4 of its 100 elements "
                                                r"lie within 2.6 deg of global z", w)]
         assert bool(said) == warned, (name, notes)
+
+
+def test_a_mesh_tied_whole_to_one_spider_is_a_rigid_body(tmp_path):
+    """A free shell plate whose every node a spider ties to one point is a rigid body: six
+    rigid-body modes, its mass and inertia the plate's. Its K, round-off of the eliminated
+    constraints, gave 'the stiffness is not positive semidefinite' (fuzz round 9)."""
+    from reduction.eigen import modes
+
+    x, y = np.meshgrid(np.linspace(0, 1, 6), np.linspace(0, 0.6, 4), indexing="ij")
+    pts = np.c_[x.ravel(), y.ravel(), np.zeros(x.size)]
+    at = lambda i, j: 4 * i + j  # noqa: E731
+    quads = np.array([[at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]
+                      for i in range(5) for j in range(3)])
+    meshio.write(tmp_path / "p.inp", meshio.Mesh(pts, [("quad", quads)],
+                                               cell_sets={"p": [np.arange(len(quads))]},
+                                               point_sets={"p": np.arange(len(pts))}))
+    (tmp_path / "p.toml").write_text(
+        'mesh = "p.inp"\n[materials.al]\nE = 7e10\nnu = 0.33\nrho = 2700\n[[shell]]\n'
+        'cells = "p"\nmaterial = "al"\nthickness = 0.002\n[[spider]]\npoint = [0.5, 0.3, 0.0]\n'
+        'nodes = "p"\n')
+    comp = read_component(tmp_path / "p.toml")
+    md = modes(comp.K, comp.M, 6)
+    assert md.n_rigid == 6
+    mp = comp.mass_properties()
+    assert mp["mass"] == pytest.approx(2700 * 0.002 * 0.6, rel=1e-12)
+    np.testing.assert_allclose(mp["center"], [0.5, 0.3, 0.0], atol=1e-12)
+
+
+def test_unnamed_gmsh_groups_of_one_tag_in_two_dimensions_stay_apart():
+    """Gmsh numbers each dimension's physical groups on its own: an unnamed Physical
+    Surface(1) and Physical Curve(1) were merged into one set "1" (the shell on it then
+    refused its line cells, and neither group could be named: fuzz round 9). They are
+    "surface:1" and "curve:1"; a tag of one dimension only keeps its plain name."""
+    pts = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]])
+    mesh = meshio.Mesh(pts, [("quad", np.array([[0, 1, 2, 3]])),
+                             ("line", np.array([[0, 1], [1, 2]]))],
+                       cell_data={"gmsh:physical": [np.array([1]), np.array([1, 2])],
+                                  "gmsh:geometrical": [np.array([1]), np.array([1, 2])]})
+    sets = fe.io.cell_sets(mesh)
+    assert set(sets) == {"surface:1", "curve:1", "2"}
+    assert [t for t, _ in sets["surface:1"]] == ["quad"]
+    assert len(sets["curve:1"][0][1]) == 1 and len(sets["2"][0][1]) == 1
