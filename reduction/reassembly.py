@@ -144,7 +144,11 @@ def reassemble(system: System, reduced: dict[str, ReducedComponent], config: dic
     D, _, off = constraint_matrix(system, config, _ReducedRows(reduced), dense=True)
     j = D.shape[1]
     if D.shape[0]:
-        _, s, Vt = sla.svd(D, full_matrices=True)
+        # (rows to unit norm, the null space the same: a joint's translation rows are in
+        # lengths, its rotation rows in radians, and in um-kg-s the rank decision dropped a
+        # constraint's direction: kept modes 1.8e-7 off at the design angles)
+        Ds = D / np.maximum(np.linalg.norm(D, axis=1), 1e-300)[:, None]
+        _, s, Vt = sla.svd(Ds, full_matrices=True)
         rank = int(np.sum(s > rtol * max(s[0], 1e-300)))
         P = Vt[rank:].T
     else:

@@ -586,16 +586,10 @@ def test_a_mesh_tied_whole_to_one_spider_is_a_rigid_body(tmp_path):
     """A free shell plate whose every node a spider ties to one point is a rigid body: six
     rigid-body modes, its mass and inertia the plate's. Its K, round-off of the eliminated
     constraints, gave 'the stiffness is not positive semidefinite' (fuzz round 9)."""
+    from fe.meshes import plate
     from reduction.eigen import modes
 
-    x, y = np.meshgrid(np.linspace(0, 1, 6), np.linspace(0, 0.6, 4), indexing="ij")
-    pts = np.c_[x.ravel(), y.ravel(), np.zeros(x.size)]
-    at = lambda i, j: 4 * i + j  # noqa: E731
-    quads = np.array([[at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]
-                      for i in range(5) for j in range(3)])
-    meshio.write(tmp_path / "p.inp", meshio.Mesh(pts, [("quad", quads)],
-                                               cell_sets={"p": [np.arange(len(quads))]},
-                                               point_sets={"p": np.arange(len(pts))}))
+    meshio.write(tmp_path / "p.inp", plate(1.0, 0.6, 5, 3, name="p"))  # (nodes "p": its cells')
     (tmp_path / "p.toml").write_text(
         'mesh = "p.inp"\n[materials.al]\nE = 7e10\nnu = 0.33\nrho = 2700\n[[shell]]\n'
         'cells = "p"\nmaterial = "al"\nthickness = 0.002\n[[spider]]\npoint = [0.5, 0.3, 0.0]\n'
