@@ -64,9 +64,10 @@ def reduce_component(system: System, name: str, V: np.ndarray) -> ReducedCompone
         for t in sig.terms:
             if t.component == name:
                 rows[(t.node, t.slot)] = np.asarray(comp.dof_rows(t.node, [t.slot]) @ V).ravel()
-    y = _rigid_coefficients(comp, V, MV)
-    return ReducedComponent(name, 0.5 * (Mr + Mr.T), _without_rigid_energy(Kr, y), conn, rows,
-                            V, node_names, y)
+    y, exact = _rigid_coefficients(comp, V, MV)
+    return ReducedComponent(name, 0.5 * (Mr + Mr.T),
+                            _without_rigid_energy(Kr, y if exact else None), conn, rows, V,
+                            node_names, y)
 
 
 def _without_rigid_energy(Kr: np.ndarray, y: np.ndarray | None) -> np.ndarray:
@@ -88,16 +89,20 @@ def _without_rigid_energy(Kr: np.ndarray, y: np.ndarray | None) -> np.ndarray:
     return 0.5 * (Kr + Kr.T)
 
 
-def _rigid_coefficients(comp, V, MV) -> np.ndarray | None:
+def _rigid_coefficients(comp, V, MV) -> tuple[np.ndarray | None, bool]:
     """``y = V^T M R`` (``V^T M V = I``: the coefficients of the rigid motions ``R``), if ``V``
-    holds them: only then are they rigid-body modes of the reduced model.
+    holds them: only then are they rigid-body modes of the reduced model; and whether ``V``
+    holds them to round-off (``||V y - R||_M <= 1e-10 ||R||_M``, column by column, which no
+    choice of units changes), as :func:`_without_rigid_energy` needs: the test on ``y`` is in
+    lengths, and in um-kg-s it passed a basis that holds them to 1e-2 um only, whose strain
+    energy the projection then took out (kept modes 1.8e-7 low).
 
     ``R``: the six rigid-body vectors of a free component; of a supported one, the rigid motions
     its supports allow (:func:`reduction.system.supported_rigid_motions`: none when it is held
     fast, the rotations about a pin, ...), orthonormal columns.
     """
     if comp.bodies != 1:
-        return None
+        return None, False
     if comp.supported:
         R = supported_rigid_motions(comp)
         tol = 1e-8 * max(float(np.abs(R).max()), 1e-300) if R.shape[1] else 0.0
@@ -105,7 +110,15 @@ def _rigid_coefficients(comp, V, MV) -> np.ndarray | None:
         R = comp.rigid_body_vectors(comp.nodes.mean(axis=0))
         tol = 1e-8 * max(float(np.abs(comp.nodes).max()), 1.0)
     y = MV.T @ R
-    return y if not R.shape[1] or np.abs(V @ y - R).max() <= tol else None
+    if not R.shape[1]:
+        return y, True
+    E = V @ y - R
+    if np.abs(E).max() > tol:
+        return None, False
+    ME, MR = comp.M @ E, comp.M @ R
+    err = np.einsum("ij,ij->j", E, ME)
+    size = np.einsum("ij,ij->j", R, MR)
+    return y, bool(np.all(np.abs(err) <= 1e-20 * np.maximum(size, 1e-300)))
 
 
 @dataclass

@@ -73,17 +73,10 @@ def test_reduced_models_count_the_same_rigid_modes_in_any_length_unit(runs):
         for method, ra in a["methods"].items():
             rb = b["methods"][method]
             assert ra["rigid_body_modes"] == rb["rigid_body_modes"] == 7, method
-            if method in ("pa", "epa-component"):  # (kept modes exact, as the eigensolver)
-                assert max(ra["kept_max_rel_error"], rb["kept_max_rel_error"]) < 1e-7, method
-
-
-@pytest.mark.xfail(strict=True, reason="open: in um-kg-s the EP&A system-level model's kept "
-                   "modes are 1.6e-7 off at the design angles (3e-10 in m-kg-s; P&A and "
-                   "component-level EP&A exact in both); cause not found yet")
-def test_epa_system_keeps_its_modes_exact_in_any_length_unit(runs):
-    um = json.loads((runs["um"] / "summary.json").read_text())["results"]
-    assert max(r["methods"]["epa-system"]["kept_max_rel_error"] for r in um if r["design"]) \
-        < 1e-7
+            if method != "cb" and a["design"]:  # (kept modes exact, as the eigensolver)
+                # (in um-kg-s a test of the rigid motions in lengths took a basis that held
+                # them to 1e-2 um for exact, and EP&A-system's kept modes came out 1.8e-7 low)
+                assert max(ra["kept_max_rel_error"], rb["kept_max_rel_error"]) < 1e-8, method
 
 
 def test_a_folder_in_um_kg_s_reads_back_and_evaluates_as_in_m_kg_s(runs, capsys):
