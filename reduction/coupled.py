@@ -304,14 +304,13 @@ def solve_together(factors: list[CoupledFactor], B: list[np.ndarray]) -> list[np
     again = [i for i, f in enumerate(factors) if f.refine]
     if again:
         plain = [factors[i] for i in again]
-        refine = [f.refine for f in plain]
+        for f in plain:  # (the corrections' own solves unrefined: one step)
+            f.refine = False
         try:
-            for f in plain:
-                f.refine = False
             dX = solve_together(plain, [factors[i]._residual(B[i], X[i]) for i in again])
         finally:
-            for f, on in zip(plain, refine, strict=True):
-                f.refine = on
+            for f in plain:
+                f.refine = True
         for i, dx in zip(again, dX, strict=True):
             X[i] = np.asfortranarray(X[i] + dx)
     return X

@@ -90,13 +90,9 @@ def test_a_folder_in_um_kg_s_reads_back_and_evaluates_as_in_m_kg_s(runs, capsys)
     np.testing.assert_allclose(fb[:12], fa[:12], rtol=1e-6, atol=1e-9)
 
 
-def test_a_craig_bampton_basis_of_rigid_motions_is_saved_without_round_off_stiffness(
-        tmp_path, capsys):
-    """A stiff block whose CB basis is its six constraint modes (no fixed-interface mode in
-    the band): its reduced K was pure round-off (-4.5e-6 .. 1.6e-6 against entries of 1e10),
-    and `epa evaluate` refused the folder `epa reduce` had just written, every method with
-    it (fuzz round 9). The round-off is cleared: K = 0, the arm's modes as the full order's."""
-    d = tmp_path / "model"
+def _block_and_arm(d):
+    """A stiff aluminium block (hexahedra) hinged by a spider on one face to a steel beam arm
+    with a tip mass; CB only."""
     d.mkdir()
     n = (9, 7, 5)
     g = np.stack(np.meshgrid(*[np.linspace(0, s, k) for s, k in zip((0.4, 0.3, 0.2), n,
@@ -128,9 +124,44 @@ def test_a_craig_bampton_basis_of_rigid_motions_is_saved_without_round_off_stiff
         'value = 1.0 }]\n[[output]]\nname = "b"\nat = "arm.node:12"\ndof = "uy"\n'
         '[configurations]\nq = [0, 90]\nevaluate = [37]\n[response]\nband_hz = [0.0, 60.0]\n'
         '[reduction]\ncount = 3\nmethods = ["cb"]\n')
+    return d / "system.toml"
+
+
+def test_a_craig_bampton_basis_of_rigid_motions_is_saved_without_round_off_stiffness(
+        tmp_path, capsys):
+    """A stiff block whose CB basis is its six constraint modes (no fixed-interface mode in
+    the band): its reduced K was pure round-off (-4.5e-6 .. 1.6e-6 against entries of 1e10),
+    and `epa evaluate` refused the folder `epa reduce` had just written, every method with
+    it (fuzz round 9). The round-off is cleared: K = 0, the arm's modes as the full order's."""
+    system = _block_and_arm(tmp_path / "model")
     out = tmp_path / "out"
-    assert main(["reduce", str(d / "system.toml"), "--out", str(out), "--no-plots"]) == 0
+    assert main(["reduce", str(system), "--out", str(out), "--no-plots"]) == 0
     z = np.load(out / "reduced" / "cb" / "block.npz")
     assert z["K"].shape == (6, 6) and not np.any(z["K"])
     capsys.readouterr()
     assert main(["evaluate", str(out), "--at", "q=37", "--json"]) == 0, capsys.readouterr().err
+
+
+def test_the_coupled_solve_refined_once_reaches_its_round_off_floor(tmp_path):
+    """The components' coupled solve of the stiff block hinged to the arm, at a 1 Hz shift:
+    its residual ||b - A x|| was 100 times the round-off floor eps || |A| |x| || (the joint's
+    Schur complement of the components' rigid motions cancels); one step of iterative
+    refinement on the assembled operator brings it to the floor."""
+    from reduction.coupled import CoupledFactor, component_factors
+    from reduction.io import read_system
+    from reduction.system import assemble
+
+    s = read_system(_block_and_arm(tmp_path / "model"))
+    system = s[0] if isinstance(s, tuple) else s
+    asm = assemble(system, {"q": 0.0})
+    sigma = -(2 * np.pi) ** 2
+    f = CoupledFactor(component_factors(system, sigma), asm)
+    A = (asm.K - sigma * asm.M).tocsr()
+    b = asm.M @ np.random.default_rng(0).standard_normal((asm.n, 4))
+    ratio = {}
+    for refine in (False, True):
+        f.refine = refine
+        x = f.solve(b)
+        floor = np.finfo(float).eps * np.linalg.norm(abs(A) @ np.abs(x))
+        ratio[refine] = np.linalg.norm(b - A @ x) / floor
+    assert ratio[False] > 10 and ratio[True] < 3, ratio
