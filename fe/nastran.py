@@ -2871,12 +2871,15 @@ class _Deck:
                                         "rotations (456) of such a GRID can be in a set here")
                     for d in digits:
                         i = int(comp.dofs[node, d])
+                        taken = self.taken.get((int(node), int(d)))
                         if i >= 0:
                             out.setdefault(i, item)
-                        elif 6 * node + d not in removed:
-                            raise self.fail(item, f"component {d + 1} of GRID {g} is fixed "
-                                            "(SPC, PS) or dependent (a rigid element or MPC): "
-                                            "it cannot be in the a-set or o-set too")
+                        elif taken is not None and 6 * node + d not in removed:
+                            raise self.fail(item, f"component {d + 1} of GRID {g} is "
+                                            f"{'fixed' if taken[1] else 'dependent'} in "
+                                            f"{taken[0]}: it cannot be in the a-set or o-set "
+                                            "too")
+                        # (else not in the model: AUTOSPC took it, or no element touches it)
             return out
 
         a, o = listed(asets), listed(omits)
@@ -2884,6 +2887,10 @@ class _Deck:
         if both:
             raise self.fail(o[both[0]], f"a DOF of {a[both[0]]} is omitted here too")
         keep = set(a) if asets else set(range(comp.n)) - set(o)
+        if not keep and not comp.connections:
+            raise self.fail(" and ".join(sorted({c.type for c in asets + omits})),
+                            "the analysis set is empty: every free DOF is omitted (or no DOF "
+                            "of an ASET is in the model)")
         boundary = set()
         for c in comp.connections.values():
             boundary |= {int(i) for i in comp.dofs[c.node] if i >= 0}

@@ -2064,6 +2064,12 @@ def test_analysis_set_errors_name_the_card(tmp_path):
     with pytest.raises(fe.ModelError, match=r"ASET1: the stiffness of the DOFs left out of the "
                                             r"analysis set .* is singular"):
         read_component(deck(tmp_path, free + "\nASET1,3,3,5", case="", name="c.bdf"))
+    with pytest.raises(fe.ModelError, match=r"OMIT1: the analysis set is empty"):
+        read_component(deck(tmp_path, clamped + "\nOMIT1,123456,2,THRU,5", name="d.bdf"))
+    # a GRID no element touches is not in the model (AUTOSPC's): its DOFs are no part of a set
+    idle = read_component(deck(tmp_path, clamped + "\nGRID,9,,5.,0.,0.\nASET1,123456,9\n"
+                                                   "ASET1,3,5", name="e.bdf"))
+    assert idle.n == 1
 
 
 def test_a_connection_of_a_component_with_an_aset_stays_in_its_analysis_set(tmp_path):
