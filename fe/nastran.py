@@ -577,8 +577,11 @@ def read_deck_component(path, spec: dict | None = None, source: str | None = Non
     deck.report_autospc(comp, builder)
     comp = deck.analysis_set(comp, builder)
     comp.notes["nastran"] = deck.report
-    if not deck.consistent:  # Nastran's lumping leaves rotations without mass, by design
-        comp.notes["massless_dofs"] = "Nastran lumped mass"
+    # Nastran's mass leaves DOFs without mass, by design: its lumping every bar rotation, its
+    # coupled mass a CBAR's and a CROD's torsion (a system of a COUPMASS CBAR deck was refused:
+    # "5 DOF(s) have no mass")
+    comp.notes["massless_dofs"] = "Nastran lumped mass" if not deck.consistent else \
+        "Nastran coupled mass (no torsional inertia on CBAR, CROD, CONROD, CTUBE)"
     # (each once: a MAT1's was given once per element that uses it, 42 times in one deck)
     comp.notes.setdefault("warnings", []).extend(dict.fromkeys(deck.warnings))
     if deck.grdpnt is not None:

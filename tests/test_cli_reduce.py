@@ -564,3 +564,21 @@ def test_a_system_of_rigid_bodies_only_has_nothing_to_reduce(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
     assert main(["modes", str(system), "--at", "q=30", "--count", "7"]) == 0
     assert "rigid-body modes: 7" in capsys.readouterr().out
+
+
+def test_a_coupled_mass_cbar_deck_with_an_aset_reduces_in_a_system(tmp_path, capsys):
+    """link2 as a CBAR deck with PARAM,COUPMASS,1 (Nastran's CBAR coupled mass: no torsional
+    inertia) and an ASET1 (condensed onto GRIDs 3, 5, 7 and its connections): the system was
+    refused ('5 DOF(s) have no mass'), as a lumped deck's is not. Its component-level EP&A model
+    has the full order's 8 rigid-body modes; evaluate and the VTU export read it back."""
+    path = _arm_with_a_deck_link2(tmp_path, ["PARAM,COUPMASS,1", "ASET1,123456,3,5,7"])
+    out = tmp_path / "o"
+    assert main(["reduce", str(path), "--out", str(out), "--no-plots"]) == 0, \
+        capsys.readouterr().err
+    results = json.loads((out / "summary.json").read_text())["results"]
+    assert all(r["methods"]["epa-component"]["rigid_body_modes"] == 8 for r in results)
+    assert all(r["methods"]["epa-component"]["kept_max_rel_error"] < 1e-8 for r in results
+               if r["design"])
+    assert main(["evaluate", str(out), "--at", "shoulder=10,elbow=20"]) == 0
+    assert main(["export", str(out), "--at", "shoulder=10,elbow=20", "--method",
+                 "epa-component", "--format", "vtu", "--out", str(tmp_path / "m.vtu")]) == 0
