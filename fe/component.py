@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -256,6 +257,17 @@ def static_condensation(comp: Component, keep: np.ndarray, what: str) -> Compone
     omit = np.setdiff1d(np.arange(n), keep)
     if not len(omit):
         return comp
+    # G (n x a) and T G (6 N x a) are dense, and CSR's copy of T G twice that: a large deck
+    # with a large a-set is an error before the work, not the kernel's kill
+    need = 8.0 * len(keep) * (2 * n + 3 * comp.T.shape[0])
+    try:
+        have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        have = None
+    if have is not None and need > have:
+        raise ModelError(f"{comp.source}: {what}: the condensation onto {len(keep)} a-set DOFs "
+                         f"of a {n}-DOF model needs about {need / 2**30:.0f} GiB of dense "
+                         f"arrays; this machine has {have / 2**30:.0f} GiB: a smaller a-set")
     K, M = comp.K.tocsr(), comp.M.tocsr()
     Koo = K[omit][:, omit].tocsc()
     Koa = K[omit][:, keep].toarray()

@@ -2066,6 +2066,15 @@ def test_analysis_set_errors_name_the_card(tmp_path):
         read_component(deck(tmp_path, free + "\nASET1,3,3,5", case="", name="c.bdf"))
     with pytest.raises(fe.ModelError, match=r"OMIT1: the analysis set is empty"):
         read_component(deck(tmp_path, clamped + "\nOMIT1,123456,2,THRU,5", name="d.bdf"))
+    import os
+
+    sysconf = os.sysconf  # (a machine of 4 KiB: the dense condensation cannot fit)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(os, "sysconf", lambda name: 1 if name == "SC_PHYS_PAGES"
+                   else 4096 if name == "SC_PAGE_SIZE" else sysconf(name))
+        with pytest.raises(fe.ModelError, match=r"ASET1: the condensation onto 12 a-set DOFs "
+                                                r"of a \d+-DOF model needs about"):
+            read_component(deck(tmp_path, clamped + "\nASET1,123456,3,5", name="f.bdf"))
     # a GRID no element touches is not in the model (AUTOSPC's): its DOFs are no part of a set
     idle = read_component(deck(tmp_path, clamped + "\nGRID,9,,5.,0.,0.\nASET1,123456,9\n"
                                                    "ASET1,3,5", name="e.bdf"))
