@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -25,6 +24,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from .assemble import absolute, assemble_coo
+from .resources import memory_limit
 
 DOF_NAMES = ("ux", "uy", "uz", "rx", "ry", "rz")
 
@@ -260,14 +260,11 @@ def static_condensation(comp: Component, keep: np.ndarray, what: str) -> Compone
     # G (n x a) and T G (6 N x a) are dense, and CSR's copy of T G twice that: a large deck
     # with a large a-set is an error before the work, not the kernel's kill
     need = 8.0 * len(keep) * (2 * n + 3 * comp.T.shape[0])
-    try:
-        have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):
-        have = None
+    have, limit = memory_limit()
     if have is not None and need > have:
         raise ModelError(f"{comp.source}: {what}: the condensation onto {len(keep)} a-set DOFs "
                          f"of a {n}-DOF model needs about {need / 2**30:.0f} GiB of dense "
-                         f"arrays; this machine has {have / 2**30:.0f} GiB: a smaller a-set")
+                         f"arrays; {limit} {have / 2**30:.0f} GiB: a smaller a-set")
     K, M = comp.K.tocsr(), comp.M.tocsr()
     Koo = K[omit][:, omit].tocsc()
     Koa = K[omit][:, keep].toarray()
@@ -286,8 +283,9 @@ def static_condensation(comp: Component, keep: np.ndarray, what: str) -> Compone
     G[keep, np.arange(len(keep))] = 1.0
     G[omit] = -X
     Kd, Md = G.T @ (K @ G), G.T @ (M @ G)
-    raw = np.flatnonzero(comp.dofs.ravel() >= 0)[np.argsort(comp.dofs.ravel()[
-        comp.dofs.ravel() >= 0])]  # the raw slot of each independent DOF
+    flat = comp.dofs.ravel()
+    raw = np.empty(n, np.int64)  # the raw slot of each independent DOF
+    raw[flat[flat >= 0]] = np.flatnonzero(flat >= 0)
     dofs = -np.ones(comp.dofs.size, np.int64)
     dofs[raw[keep]] = np.arange(len(keep))
     T = sp.csr_matrix(comp.T @ G)
@@ -721,9 +719,7 @@ class ComponentBuilder:
         top = float(np.abs(K_raw.diagonal()).max(initial=0.0))
         if not len(d) or d.max() > 1e-8 * top:
             return K
-        Ta = abs(T)
-        scale = np.asarray((absolute(K_raw) @ Ta).multiply(Ta).sum(axis=0)).ravel()
-        noise = d <= 64 * np.finfo(float).eps * scale
+        noise = d <= 64 * np.finfo(float).eps * _product_scales(K_raw, T)
         if not noise.any():
             return K
         keep = sp.diags((~noise).astype(float))
@@ -744,8 +740,7 @@ class ComponentBuilder:
         np.maximum.at(node_top, raw // 6, np.abs(d))
         cand = np.flatnonzero((d < 0) | (np.abs(d) <= 1e-6 * node_top[raw // 6]))
         if len(cand):
-            Ta = abs(T[:, cand])
-            out[cand] = np.asarray((absolute(A_raw) @ Ta).multiply(Ta).sum(axis=0)).ravel()
+            out[cand] = _product_scales(A_raw, T[:, cand])
         return out
 
     def _block_top(self, d, raw):
@@ -846,6 +841,13 @@ class ComponentBuilder:
         index[live_raw] = where[index[live_raw]]
         K, M = (E.T @ K @ E).tocsr(), (E.T @ M @ E).tocsr()
         return 0.5 * (K + K.T), 0.5 * (M + M.T), (T @ E).tocsr(), index
+
+
+def _product_scales(A_raw, T) -> np.ndarray:
+    """``diag(|T|^T |A_raw| |T|)``: the size of the terms each diagonal of ``T^T A_raw T``
+    sums, the scale of its round-off."""
+    Ta = abs(T)
+    return np.asarray((absolute(A_raw) @ Ta).multiply(Ta).sum(axis=0)).ravel()
 
 
 def _first_repeat(a: np.ndarray) -> int:

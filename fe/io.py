@@ -1462,9 +1462,9 @@ class _Build(_Blocks):
             return  # (add_beams names the fault)
         if props["Iy"] == props["Iz"] and props.get("Ay") == props.get("Az"):
             return
-        d = b.nodes[conn[:, 1]] - b.nodes[conn[:, 0]]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            vertical = np.abs(d[:, 2]) > 0.999 * np.linalg.norm(d, axis=1)
+        from .elements.frame import near_vertical
+
+        vertical = near_vertical(b.nodes[conn[:, 1]] - b.nodes[conn[:, 0]])
         if vertical.any() and not vertical.all():
             self.unit_warnings.append(
                 f"{self.src}: {label}: without orientation, {int(vertical.sum())} of its "

@@ -2257,7 +2257,7 @@ class _Deck:
             E = lam[ks]
             Fb = F[[blk + k for k in ks]]
             base = 6 * node + blk
-            if np.allclose(lam, np.eye(3), atol=1e-12) or len(ks) == 3:
+            if not self.turned(node) or len(ks) == 3:
                 coef = np.linalg.solve(E, np.eye(len(ks))) if len(ks) == 3 else np.eye(len(ks))
                 dep = base + (np.arange(3) if len(ks) == 3 else np.array(ks))
                 if len(rhs) == 0:
@@ -2274,6 +2274,11 @@ class _Deck:
             ind = np.concatenate([rhs, base + np.array(Ii)])
             self.b.constrain(base + np.array(D), np.tile(ind, (len(D), 1)), coef, what,
                              support=len(rhs) == 0)
+
+    def turned(self, node: int) -> bool:
+        """Whether ``node``'s CD frame is turned from basic (its components are then
+        combinations of the basic slots)."""
+        return not np.allclose(self.Lam[node], np.eye(3), atol=1e-12)
 
     def digits(self, node: int, comps, what: str) -> list[int]:
         """The 0-based components of Nastran's digits ``comps`` (an error where none is given)."""
@@ -2866,8 +2871,7 @@ class _Deck:
                     item = f"{card.type} (GRID {g})"
                     node = self.node(g, item)
                     digits = self.digits(node, comps, item)
-                    turned = not np.allclose(self.Lam[node], np.eye(3), atol=1e-12)
-                    if turned and any(0 < sum(blk <= d < blk + 3 for d in digits) < 3
+                    if self.turned(node) and any(0 < sum(blk <= d < blk + 3 for d in digits) < 3
                                       for blk in (0, 3)):
                         raise self.fail(item, f"components {comps} of a GRID whose CD frame is "
                                         "turned: only all three translations (123) or "

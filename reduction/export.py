@@ -52,7 +52,7 @@ from .model import (
     file_hashes,
     sha256_of,
 )
-from .reassembly import ReducedComponent, dof_label
+from .reassembly import ReducedComponent, dof_label, unit_columns, unit_rows
 from .settings import METHODS
 from .system import Joint, Signal, Term, safe_name
 
@@ -502,9 +502,7 @@ def _check_component(meta_path, path, name: str, info: ComponentInfo,
     if k == 6:
         for cn, U in rc.conn.items():
             # (rows and columns to unit norm: a translation's units are not a rotation's)
-            A = U @ y / np.maximum(np.linalg.norm(y, axis=0), 1e-300)
-            A = A / np.maximum(np.linalg.norm(A, axis=1), 1e-300)[:, None]
-            sv = np.linalg.svd(A, compute_uv=False)
+            sv = np.linalg.svd(unit_rows(U @ unit_columns(y)), compute_uv=False)
             if not sv[-1] > 1e-10 * max(sv[0], 1e-300):
                 raise ModelError(f"{path}: conn_{cn}: the connection row does not move with "
                                  "the component's rigid motions (rank "

@@ -30,7 +30,14 @@ from fe import ModelError
 
 from . import response, statics
 from .damping import Damping
-from .reassembly import Reassembled, ReducedComponent, _ReducedRows, reassemble
+from .reassembly import (
+    Reassembled,
+    ReducedComponent,
+    _ReducedRows,
+    reassemble,
+    unit_columns,
+    unit_rows,
+)
 from .settings import MAX_HZ, complete_configuration
 from .system import Joint, Signal, configurations, constraint_matrix, joint_angles
 
@@ -521,12 +528,8 @@ def exact_rigid_modes(topology, components: dict, mats: Reassembled) -> np.ndarr
     # columns (a translation, kg^1/2; a rotation, kg^1/2 m) and rows (a joint's forces and
     # moments) to unit norm first: the null space is the same, its relative tolerance then
     # independent of the units (in um-kg-s two flexible modes were counted rigid)
-    Y = Y / np.maximum(np.linalg.norm(Y, axis=0), 1e-300)
-    if D.shape[0]:
-        Ds = D / np.maximum(np.linalg.norm(D, axis=1), 1e-300)[:, None]
-        N = sla.null_space(Ds @ Y, rcond=1e-10)
-    else:
-        N = np.eye(Y.shape[1])
+    Y = unit_columns(Y)
+    N = sla.null_space(unit_rows(D) @ Y, rcond=1e-10) if D.shape[0] else np.eye(Y.shape[1])
     Z = mats.P.T @ (Y @ N)
     Mz = Z.T @ mats.M @ Z
     L = np.linalg.cholesky(0.5 * (Mz + Mz.T))

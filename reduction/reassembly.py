@@ -50,6 +50,19 @@ class ReducedComponent:
         return self.M.shape[0]
 
 
+def unit_rows(A: np.ndarray) -> np.ndarray:
+    """``A`` with each row scaled to unit norm (a zero row kept): the same null space, and a
+    relative rank tolerance that no choice of units changes (a joint's translation rows are in
+    lengths, its rotation rows in radians)."""
+    return A / np.maximum(np.linalg.norm(A, axis=1), 1e-300)[:, None]
+
+
+def unit_columns(A: np.ndarray) -> np.ndarray:
+    """``A`` with each column scaled to unit norm (a zero column kept): :func:`unit_rows` for
+    the columns (a rigid motion's translation in kg^1/2, its rotation in kg^1/2 m)."""
+    return A / np.maximum(np.linalg.norm(A, axis=0), 1e-300)
+
+
 def reduce_component(system: System, name: str, V: np.ndarray) -> ReducedComponent:
     """Project component ``name`` on basis ``V`` and keep the rows joints and signals need."""
     comp = system.components[name]
@@ -160,8 +173,7 @@ def reassemble(system: System, reduced: dict[str, ReducedComponent], config: dic
         # (rows to unit norm, the null space the same: a joint's translation rows are in
         # lengths, its rotation rows in radians, and in um-kg-s the rank decision dropped a
         # constraint's direction: kept modes 1.8e-7 off at the design angles)
-        Ds = D / np.maximum(np.linalg.norm(D, axis=1), 1e-300)[:, None]
-        _, s, Vt = sla.svd(Ds, full_matrices=True)
+        _, s, Vt = sla.svd(unit_rows(D), full_matrices=True)
         rank = int(np.sum(s > rtol * max(s[0], 1e-300)))
         P = Vt[rank:].T
     else:

@@ -418,7 +418,7 @@ def test_a_container_limit_and_ulimit_v_bound_the_memory(tmp_path, monkeypatch):
     ancestor (v1 and v2 layouts, their "no limit" values ignored)."""
     import resource
 
-    from reduction import factor
+    from fe import resources
 
     v1, v2 = tmp_path / "v1", tmp_path / "v2"
     (v1 / "memory" / "jobs" / "42").mkdir(parents=True)
@@ -427,22 +427,22 @@ def test_a_container_limit_and_ulimit_v_bound_the_memory(tmp_path, monkeypatch):
     (v1 / "memory" / "memory.limit_in_bytes").write_text("9223372036854771712\n")
     table = tmp_path / "cgroup"
     table.write_text("5:devices:/\n4:memory:/jobs/42\n0::/\n")
-    assert factor._cgroup_limit(v1, table) == 3 * 2**30
+    assert resources._cgroup_limit(v1, table) == 3 * 2**30
     (v2 / "pod" / "c1").mkdir(parents=True)
     (v2 / "pod" / "c1" / "memory.max").write_text("max\n")
     (v2 / "pod" / "memory.max").write_text(f"{2**31}\n")
     table.write_text("0::/pod/c1\n")
-    assert factor._cgroup_limit(v2, table) == 2**31
+    assert resources._cgroup_limit(v2, table) == 2**31
     table.write_text("0::/\n")
-    assert factor._cgroup_limit(v2, table) is None
-    assert factor._cgroup_limit(v2, tmp_path / "none") is None
+    assert resources._cgroup_limit(v2, table) is None
+    assert resources._cgroup_limit(v2, tmp_path / "none") is None
 
-    monkeypatch.setattr(factor, "_cgroup_limit", lambda: 2**33)
+    monkeypatch.setattr(resources, "_cgroup_limit", lambda: 2**33)
     monkeypatch.setattr(resource, "getrlimit", lambda which: (2**40, resource.RLIM_INFINITY))
-    have, what = factor.memory_limit()
-    assert have == min(2**33, factor.physical_memory()) and what
+    have, what = resources.memory_limit()
+    assert have == min(2**33, resources.physical_memory()) and what
     monkeypatch.setattr(resource, "getrlimit", lambda which: (2**31, resource.RLIM_INFINITY))
-    have, what = factor.memory_limit()
+    have, what = resources.memory_limit()
     assert have < 2**31 and what == "this process's address-space limit (ulimit -v) leaves"
 
 

@@ -38,6 +38,14 @@ _BEND_XZ = np.array([2, 4, 8, 10])  # w1, theta_y1, w2, theta_y2  (theta_y = -dw
 _SIGN_XZ = np.array([1.0, -1.0, 1.0, -1.0])  # maps (w, -dw/dx) onto the planar (v, dv/dx) form
 
 
+def near_vertical(d) -> np.ndarray:
+    """Element directions ``d`` (E, 3) within about 2.6 deg of global z (``|x . e_z| >
+    0.999``): those whose default orientation vector is global y, not z (:func:`local_axes`)."""
+    d = np.atleast_2d(np.asarray(d, float))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.abs(d[:, 2]) > 0.999 * np.linalg.norm(d, axis=1)
+
+
 def local_axes(X1, X2, orientation=None) -> tuple[np.ndarray, np.ndarray]:
     """Element frames ``Lambda`` (E, 3, 3) (rows: local x, y, z in global axes) and lengths (E,).
 
@@ -58,7 +66,7 @@ def local_axes(X1, X2, orientation=None) -> tuple[np.ndarray, np.ndarray]:
         raise ModelError(f"element {e} has zero length (both nodes at {X1[e].tolist()})")
     x = d / L[:, None]
     if orientation is None:
-        v = np.where(np.abs(x[:, 2:3]) > 0.999, [0.0, 1.0, 0.0], [0.0, 0.0, 1.0])
+        v = np.where(near_vertical(x)[:, None], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0])
     else:
         v = np.broadcast_to(np.asarray(orientation, float), x.shape)
     vn = np.linalg.norm(v, axis=1)
