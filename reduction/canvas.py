@@ -420,33 +420,42 @@ def _start_helper(folder: Path, wait: bool = False) -> subprocess.Popen:
     root = str(Path(__file__).resolve().parents[1])
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(
         [root, *filter(None, [os.environ.get("PYTHONPATH")])])}
-    return subprocess.Popen([sys.executable, "-m", "reduction.canvas", str(folder)], env=env,
+    return subprocess.Popen([sys.executable, "-m", "reduction.canvas", str(folder),
+                             str(os.getpid())], env=env,
                             stdin=subprocess.PIPE if wait else subprocess.DEVNULL,
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
 
 
-def _draw_claimed(canvas: BodeCanvas, jobs: list[tuple], order, folder: Path) -> dict:
-    """``{index: path}``: the figures drawn in ``order`` up to the first one claimed already."""
+def _draw_claimed(canvas: BodeCanvas, jobs: list[tuple], order, folder: Path,
+                  parent: int | None = None) -> dict:
+    """``{index: path}``: the figures drawn in ``order`` up to the first one claimed already
+    (or, ``parent`` given, up to the death of that process: a helper whose run was killed
+    went on drawing into the run's staged folder, which it so recreated after the next run
+    had removed it as abandoned)."""
     drawn = {}
     for i in order:
+        if parent is not None and os.getppid() != parent:
+            break
         if not _claim(folder, i):
             break
         drawn[i] = canvas.draw(*jobs[i])
     return drawn
 
 
-def _help(folder: Path, canvas: BodeCanvas) -> dict:
-    """The helper's part: from the last figure back, each one it can claim; ``{index: path}``
-    (none when no series came: a :class:`Helper` stopped unused)."""
+def _help(folder: Path, canvas: BodeCanvas, parent: int | None = None) -> dict:
+    """The helper's part: from the last figure back, each one it can claim while its
+    ``parent`` lives; ``{index: path}`` (none when no series came: a :class:`Helper` stopped
+    unused, or its run killed: its closed stdin looks like the signal to start)."""
     path = folder / "jobs.pickle"
-    if not path.exists():
+    if not path.exists() or (parent is not None and os.getppid() != parent):
         return {}
     jobs = pickle.loads(path.read_bytes())
-    return _draw_claimed(canvas, jobs, range(len(jobs) - 1, -1, -1), folder)
+    return _draw_claimed(canvas, jobs, range(len(jobs) - 1, -1, -1), folder, parent)
 
 
 if __name__ == "__main__":  # the helper of BodeSeries
+    _parent = int(sys.argv[2])  # (this run's process: drawing stops with it)
     with closing(BodeCanvas()) as _canvas:  # (matplotlib loaded before its series comes)
         sys.stdin.read()  # a helper started ahead (Helper) waits here for its series
-        _drawn = _help(Path(sys.argv[1]), _canvas)
+        _drawn = _help(Path(sys.argv[1]), _canvas, _parent)
     sys.stdout.buffer.write(pickle.dumps(_drawn))

@@ -522,3 +522,18 @@ def test_matplotlib_reads_its_style_files_before_the_preload_thread_starts():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip() == "True"
+
+
+def test_a_plot_helper_whose_run_died_draws_nothing(tmp_path):
+    """A killed run's plot helper (a process of its own) read its closed stdin as the signal to
+    start and drew into the run's staged folder, recreating it after the next run had removed
+    it as abandoned (the killed-run test, once in a clean-clone CI). It stops with its run."""
+    import pickle
+
+    from reduction import canvas
+
+    (tmp_path / "jobs.pickle").write_bytes(pickle.dumps([("never drawn",)]))
+    dead = -1  # (no process's parent)
+    assert canvas._help(tmp_path, None, dead) == {}
+    assert canvas._draw_claimed(None, [("never drawn",)], [0], tmp_path, dead) == {}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["jobs.pickle"]  # nothing claimed
