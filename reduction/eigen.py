@@ -67,7 +67,7 @@ import scipy.sparse.linalg as spla
 
 from fe import ModelError
 
-from .factor import Factor, absolute, factorize, memory_limit, spmm, tall
+from .factor import Factor, absolute, factorize, memory_limit, spmm, tall, tall_update
 
 # Block Lanczos' default tolerance: about the round-off floor of the shift-inverted residual as
 # a solve measures it. On the 100k-DOF benchmark cylinder the returned (refined) modes'
@@ -384,7 +384,7 @@ def _log(verbose: bool, msg: str) -> None:
 
 
 def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passes: int = 2,
-                      MX=None, with_mx: bool = False):
+                      MX=None, with_mx: bool = False, out=None, work=None):
     """``M``-orthonormalise the columns of ``X`` (SVQB, ``passes`` times): ``X = Q R``,
     ``Q^T M Q = I``. The second pass is not skipped even when the carried ``M X`` says the block
     is orthonormal already: that test sees the carried product, not ``M`` itself, and skipping
@@ -395,6 +395,11 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
     replaced by random vectors made ``M``-orthogonal to ``basis`` and ``Q`` (their row of ``R``
     is zero): a block Krylov space that has found an invariant subspace goes on in a fresh
     direction.
+
+    ``out`` (``Q``, ``M Q``) and ``work`` (two more) are F-ordered buffers of ``X``'s shape for
+    the products, where the passes would otherwise write into fresh memory: faulting its pages
+    in made the 1e6 x 16 products 4-10x slower inside the Lanczos run (0.1-0.25 s against
+    0.025 s, 6 s of the 1e6 benchmark).
     """
     p = X.shape[1]
     R = np.eye(p)
@@ -402,7 +407,7 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
         MX = spmm(M, X)
     if p == 0:
         return (X, R, MX) if with_mx else (X, R)
-    for _ in range(passes):
+    for k in range(passes):
         G = X.T @ MX
         G = 0.5 * (G + G.T)
         d = np.sqrt(np.maximum(np.diag(G), 1e-300))
@@ -413,8 +418,11 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
         S = (V / np.sqrt(w)) / d[:, None]
         Rk = (np.sqrt(w)[:, None] * V.T) * d[None, :]
         Rk[bad] = 0.0
-        X = tall(X, S)
-        MX = tall(MX, S)
+        last = k == passes - 1
+        bufs = out if last and out is not None else work if k == 0 and not last and \
+            work is not None else (None, None)
+        X = tall(X, S, out=bufs[0])
+        MX = tall(MX, S, out=bufs[1])
         R = Rk @ R
         if np.any(bad):
             rng = rng or np.random.default_rng(12345)
@@ -475,8 +483,12 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
     X0 = factor.solve(spmm(M, _start_block(n, p, seed) if start is None else start))
     if L:  # one solve: start in the range of OP, M-orthogonal to the locked vectors
         X0 -= locked @ (locked.T @ spmm(M, X0))
-    Q[:, L:L + p], _, MQj = _m_orthonormalize(X0, M, rng=rng, with_mx=True,
-                                              basis=Q[:, :L] if L else None)
+    # M Q_j of the last three blocks and the orthonormalisation's scratch: buffers written in
+    # place, step after step (fresh n x p products faulted their pages in each time)
+    ring = [np.empty((n, p), order="F") for _ in range(3)]
+    work = (np.empty((n, p), order="F"), np.empty((n, p), order="F"))
+    _, _, MQj = _m_orthonormalize(X0, M, rng=rng, with_mx=True, basis=Q[:, :L] if L else None,
+                                  out=(Q[:, L:L + p], ring[0]), work=work)
     MQprev = None
     theta_locked = np.zeros(0) if theta_locked is None else np.asarray(theta_locked, float)
     m = L           # columns of Q whose OP image is in H
@@ -495,23 +507,24 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
         # the three-term recurrence: h = Q_l^T M W = (M Q_l)^T W from the carried M Q_l, and
         # M W once, after it (one product with M and two n x p updates fewer a step)
         h = MQj.T @ W if MQprev is None else np.vstack([MQprev.T @ W, MQj.T @ W])
-        W -= tall(Ql, h)
+        tall_update(W, Ql, h)
         MW = spmm(M, W)
         coef[lo:] = h
         basis = Q[:, :m + p]
         for _ in range(2):  # full reorthogonalisation, repeated only if it removed much
             before = _column_norms(W)
             h = basis.T @ MW
-            W -= tall(basis, h)
+            tall_update(W, basis, h)
             coef += h
             MW = spmm(M, W)
             if np.all(_column_norms(W) > 0.5 * before):
                 break
-        Wq, R, MWq = _m_orthonormalize(W, M, rng=rng, basis=basis, MX=MW, with_mx=True)
+        free = next(b for b in ring if b is not MQj and b is not MQprev)
+        _, R, MWq = _m_orthonormalize(W, M, rng=rng, basis=basis, MX=MW, with_mx=True,
+                                      out=(Q[:, m + p:m + 2 * p], free), work=work)
         coef[:L] = 0.0  # locked vectors are out of the projected problem
         H[:m + p, m:m + p] = coef
         H[m + p:m + 2 * p, m:m + p] = R
-        Q[:, m + p:m + 2 * p] = Wq
         MQprev, MQj = MQj, MWq
         m += p
         if m < count + p and m + p <= max_basis:
@@ -527,7 +540,9 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
         stats = dict(solves=solves, block_solves=block_solves, basis=m, restarts=restarts,
                      converged=L + int(ok.sum()), solve_s=t_solve)
         if ok.all() or (m + p > max_basis and restarts >= max_restarts):
-            X = np.hstack([Q[:, :L], tall(Q[:, L:m], S[:, :want])])
+            X = np.empty((n, L + want), order="F")
+            X[:, :L] = Q[:, :L]
+            tall(Q[:, L:m], S[:, :want], out=X[:, L:])
             return np.concatenate([theta_locked, theta[:want]]), X, stats
         if m + p <= max_basis:
             continue
@@ -703,7 +718,9 @@ def energy_ratio(K, X, KX=None, Kabs=None, k_norm=None) -> np.ndarray:
         Kabs = absolute(K)
     KX = spmm(K, X) if KX is None else KX
     num = np.abs(np.einsum("ij,ij->j", X, KX))
-    den = np.einsum("ij,ij->j", np.abs(X), spmm(Kabs, np.abs(X)))
+    Xa = np.abs(X)  # (once: 450 MB for 56 modes at 1e6 DOFs)
+    den = np.einsum("ij,ij->j", Xa, spmm(Kabs, Xa))
+    del Xa
     # a motion whose |x|^T |K| |x| is round-off of ||K|| ||x||^2 strains nothing: 0/0 for a
     # rigid component swinging on its hinge alone (its DOFs have no stiffness), where the
     # eigenvector's round-off elsewhere made the ratio O(1), a "flexible" 0 Hz mode, and the

@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.linalg.blas import dgemm as _dgemm
 
 from fe.assemble import absolute  # noqa: F401  (reduction's modules take it from here)
 from fe.resources import memory_limit, physical_memory  # noqa: F401  (likewise)
@@ -830,7 +831,7 @@ def _mkl_spmm(A, X: np.ndarray) -> np.ndarray:
     return Y[:, 0] if vector else Y
 
 
-def tall(A: np.ndarray, S: np.ndarray) -> np.ndarray:
+def tall(A: np.ndarray, S: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``A S`` for a tall dense ``A`` and a small ``S``, F-ordered when ``A`` is.
 
     Numpy writes a C-ordered product and takes a slower kernel for an F-ordered ``A`` (the
@@ -841,9 +842,30 @@ def tall(A: np.ndarray, S: np.ndarray) -> np.ndarray:
     240 x 56).
     """
     S = np.ascontiguousarray(S)
+    if out is not None:  # (into a buffer of the caller's: no fresh pages to fault in)
+        if A.flags.f_contiguous and out.flags.f_contiguous and not A.flags.c_contiguous:
+            np.matmul(S.T, A.T, out=out.T)
+        else:
+            np.matmul(A, S, out=out)
+        return out
     if A.flags.f_contiguous and not A.flags.c_contiguous:
         return (S.T @ A.T).T
     return A @ S
+
+
+def tall_update(C: np.ndarray, A: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """``C -= A S`` in place (``C``, ``A`` tall and F-ordered): one BLAS ``dgemm`` with
+    ``beta = 1``, where ``C -= tall(A, S)`` writes the product to fresh memory and then reads it
+    again. Other layouts take that way."""
+    if (C.flags.f_contiguous and A.flags.f_contiguous and C.dtype == A.dtype == np.float64
+            and np.isrealobj(S) and C.shape[1] and A.shape[1]):
+        res = _dgemm(-1.0, A, np.asfortranarray(S), 1.0, C, overwrite_c=True)
+        if res is C or np.shares_memory(res, C):
+            return C
+        C[...] = res  # (not expected: f2py copied C)
+        return C
+    C -= tall(A, S)
+    return C
 
 
 def factorize(A, backend: str = "auto", spd: bool = True) -> Factor:

@@ -417,6 +417,31 @@ def test_tall_product_equals_matmul_for_every_layout(order):
             assert R.flags.f_contiguous
 
 
+@pytest.mark.parametrize("order", ["C", "F"])
+def test_tall_into_a_buffer_and_in_place_update_equal_matmul(order):
+    """``tall(A, S, out=B)`` writes ``A S`` into ``B`` (and returns it); ``tall_update(C, A, S)``
+    leaves ``C - A S`` in ``C`` itself: for F-ordered column slices of a Krylov basis (one BLAS
+    call with ``beta = 1``), C-ordered blocks and a reversed ``S``."""
+    rng = np.random.default_rng(5)
+    Q = np.asarray(rng.standard_normal((700, 30)), order=order)
+    S = np.linalg.eigh(np.cov(rng.standard_normal((12, 40))))[1]
+    for A in (Q[:, 3:15], np.asarray(rng.standard_normal((700, 12)), order=order)):
+        for Sk in (S, S[:, ::-1], S[:, :5]):
+            ref = np.einsum("ik,kj->ij", A, Sk)
+            buf = np.empty(ref.shape, order=order)
+            assert fac.tall(A, Sk, out=buf) is buf
+            assert np.max(np.abs(buf - ref)) <= 1e-13 * np.max(np.abs(ref))
+            C0 = np.asarray(rng.standard_normal(ref.shape), order=order)
+            C = C0.copy(order="K")
+            assert fac.tall_update(C, A, Sk) is C
+            assert np.max(np.abs(C - (C0 - ref))) <= 1e-13 * np.max(np.abs(ref))
+    # a block of the basis updated in place, the basis' other columns untouched
+    Qc = Q.copy(order="K")
+    fac.tall_update(Qc[:, 20:25], Q[:, :12], S[:, :5])
+    assert np.array_equal(Qc[:, :20], Q[:, :20]) and np.array_equal(Qc[:, 25:], Q[:, 25:])
+    assert np.allclose(Qc[:, 20:25], Q[:, 20:25] - Q[:, :12] @ S[:, :5], rtol=0, atol=1e-12)
+
+
 @pytest.mark.parametrize("fmt", ["csr", "csc", "coo"])
 def test_spmm_of_a_few_touched_rows_equals_the_full_product(fmt):
     """An output's or a joint's matrix touches a few rows of a tall block: ``spmm`` multiplies

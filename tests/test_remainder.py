@@ -19,6 +19,16 @@ from reduction.system import assemble, rigid_modes
 from reduction.warmstart import ComponentModeStart
 
 
+def _same_frequencies(a, b, rel: float = 1e-10) -> bool:
+    """The flexible ``omega^2`` of two solves agree to ``rel``, or to a mode's own round-off
+    floor ``eps / rho`` where that is larger: ``rho`` is the energy ratio
+    (:func:`reduction.eigen.energy_ratio`), and the first flexible mode of this craft, a wobble
+    on its stiff joints, has ``eps / rho = 3.4e-9`` (two exact solves differed by 1.06e-10
+    there when the BLAS changed)."""
+    floor = np.finfo(float).eps / np.minimum(a.energy_ratio[8:], b.energy_ratio[8:])
+    return bool(np.all(np.abs(a.omega2[8:] / b.omega2[8:] - 1) <= np.maximum(rel, floor)))
+
+
 @pytest.fixture(scope="module")
 def craft():
     return spacecraft(30)  # rotor 726 DOFs: its synthesis basis is modes + attachments
@@ -138,7 +148,7 @@ def test_synthesis_start_is_close_and_the_warm_solve_equals_lanczos_and_arpack(c
     assert warm.method == "subspace" and warm.info["converged"]
     assert warm.info["block_solves"] == 1 < ref.info["block_solves"]
     for other in (ref, arp):
-        assert np.abs(warm.omega2[8:] / other.omega2[8:] - 1).max() < 1e-10
+        assert _same_frequencies(warm, other)
     assert warm.residuals[8:].max() < 1e-7
     parts.free()
 
@@ -164,7 +174,7 @@ def test_the_synthesis_lifts_m_x_exactly_and_the_warm_solve_takes_it(craft):
     assert lifted.method == "subspace" and lifted.info["block_solves"] == 1
     # both within the warm solve's accuracy of block Lanczos (the previous test's 1e-10)
     for warm in (own, lifted):
-        assert np.abs(warm.omega2[8:] / ref.omega2[8:] - 1).max() < 1e-10
+        assert _same_frequencies(warm, ref)
     assert lifted.residuals[8:].max() < 1e-7
     # the returned M X is a true product: M-orthonormal modes to round-off
     PMP = lifted.Phi.T @ (asm.M @ lifted.Phi)
@@ -199,7 +209,7 @@ def test_the_synthesis_is_shift_inverted_from_the_components_solves(craft):
         lanczos = eigen.modes(asm.K, asm.M, 28, expected_rigid=8, factor=f, method="lanczos")
         assert warm.method == "subspace" and warm.info["start_solved"]
         assert warm.info["solves"] == 0 and warm.info["block_solves"] == 1
-        assert np.abs(warm.omega2[8:] / lanczos.omega2[8:] - 1).max() < 1e-10
+        assert _same_frequencies(warm, lanczos)
         assert warm.residuals[8:].max() < 1e-7
         # a first block that is not A^-1 M X fails the start's own residual test: the
         # iterations solve on and reach the same modes
@@ -207,7 +217,7 @@ def test_the_synthesis_is_shift_inverted_from_the_components_solves(craft):
         noisy = Y[:, 8:] * (1 + 1e-4 * rng.standard_normal(Y[:, 8:].shape))
         md = eigen.modes(asm.K, asm.M, 28, start_op=lambda T, Y=noisy: Y @ T, **kw)
         assert md.info["solves"] > 0 and md.info["block_solves"] > 1
-        assert np.abs(md.omega2[8:] / lanczos.omega2[8:] - 1).max() < 1e-10
+        assert _same_frequencies(md, lanczos)
     # another sweep's factors: not this basis's components, no first block
     other = coupled.component_factors(craft, sigma)
     assert not start.inverts(other.at(asm)) and start.inverted(other.at(asm), q, MX) is None
