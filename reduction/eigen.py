@@ -447,6 +447,12 @@ def _start_block(n: int, p: int, seed: int = 0) -> np.ndarray:
 
 
 # -- block Lanczos ------------------------------------------------------------------------------------
+def _solve_into(factor, B: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``factor.solve(B)``, into ``out`` where the factor takes one (:class:`Factor`; a
+    sweep's coupled factor writes its own)."""
+    return factor.solve(B, out=out) if isinstance(factor, Factor) else factor.solve(B)
+
+
 def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max_basis: int,
                    max_restarts: int, verbose: bool, seed: int = 0, start=None, locked=None,
                    theta_locked=None):
@@ -487,6 +493,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
     # place, step after step (fresh n x p products faulted their pages in each time)
     ring = [np.empty((n, p), order="F") for _ in range(3)]
     work = (np.empty((n, p), order="F"), np.empty((n, p), order="F"))
+    Wbuf, MWbuf = np.empty((n, p), order="F"), np.empty((n, p), order="F")
     _, _, MQj = _m_orthonormalize(X0, M, rng=rng, with_mx=True, basis=Q[:, :L] if L else None,
                                   out=(Q[:, L:L + p], ring[0]), work=work)
     MQprev = None
@@ -497,7 +504,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
     t_solve = 0.0
     while True:
         t = time.perf_counter()
-        W = factor.solve(MQj)
+        W = _solve_into(factor, MQj, Wbuf)
         t_solve += time.perf_counter() - t
         solves += p
         block_solves += 1
@@ -508,7 +515,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
         # M W once, after it (one product with M and two n x p updates fewer a step)
         h = MQj.T @ W if MQprev is None else np.vstack([MQprev.T @ W, MQj.T @ W])
         tall_update(W, Ql, h)
-        MW = spmm(M, W)
+        MW = spmm(M, W, out=MWbuf)
         coef[lo:] = h
         basis = Q[:, :m + p]
         for _ in range(2):  # full reorthogonalisation, repeated only if it removed much
@@ -516,7 +523,7 @@ def _block_lanczos(factor: Factor, M, count: int, *, block: int, tol: float, max
             h = basis.T @ MW
             tall_update(W, basis, h)
             coef += h
-            MW = spmm(M, W)
+            MW = spmm(M, W, out=MWbuf)
             if np.all(_column_norms(W) > 0.5 * before):
                 break
         free = next(b for b in ring if b is not MQj and b is not MQprev)

@@ -338,8 +338,14 @@ class Factor:
         self.nnz_factor: int | None = None
         self._lock = threading.Lock()
 
-    def solve(self, b) -> np.ndarray:
-        """``x = A^{-1} b`` for ``b`` of shape ``(n,)`` or ``(n, k)`` (one block solve)."""
+    def solve(self, b, out: np.ndarray | None = None) -> np.ndarray:
+        """``x = A^{-1} b`` for ``b`` of shape ``(n,)`` or ``(n, k)`` (one block solve).
+
+        ``out``: an F-ordered array of ``b``'s shape to write ``x`` into (and return), where
+        a caller solves again and again (a Krylov method: fresh pages for each solve's result
+        cost about as much as a tenth of the solve at 1e6 DOFs here); PARDISO solves into it,
+        the other backends copy into it.
+        """
         b = np.asarray(b, dtype=float)
         if b.shape[0] != self.n or b.ndim > 2:
             raise ValueError(f"right-hand side of shape {b.shape}, should be ({self.n},) or "
@@ -347,16 +353,30 @@ class Factor:
         if b.ndim == 2 and b.shape[1] == 0:
             return np.zeros_like(b)
         B = b[:, None] if b.ndim == 1 else b
+        if out is not None:
+            if out.shape != b.shape or out.dtype != np.float64:
+                raise ValueError(f"out of shape {out.shape} and type {out.dtype} for a "
+                                 f"right-hand side of shape {b.shape}")
+            given, out = out, (out[:, None] if out.ndim == 1 else out)
         if self.exclusive:
             # one solve at a time: PARDISO's solve phase works in the handle's own buffers, and
             # two threads solving through one handle at once corrupt each other's columns
             # (measured: 12 of 60 concurrent pairs wrong, by up to O(1)); solves through
             # different factors still run side by side
             with self._lock:
-                X = self._solve(B)
+                X = self._solve_into(B, out)
         else:
-            X = self._solve(B)
+            X = self._solve_into(B, out)
+        if out is not None:
+            return given
         return X[:, 0] if b.ndim == 1 else X
+
+    def _solve_into(self, b: np.ndarray, out: np.ndarray | None) -> np.ndarray:
+        X = self._solve(b)
+        if out is None:
+            return X
+        out[...] = X
+        return out
 
     def _solve(self, b: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -682,17 +702,26 @@ class PardisoFactor(Factor):
         iparm[34] = 1       # 0-based indices
         return iparm
 
-    def _solve(self, b):
-        b = np.array(b, dtype=np.float64, order="F")  # a copy: PARDISO may write to b
+    def _solve_into(self, b, out):
+        return self._solve(b, out)
+
+    def _solve(self, b, out=None):
+        # (iparm[5] = 0: PARDISO leaves b as it is, so an F-ordered b is passed as it is; a
+        # copy of a 1e6 x 16 block into fresh pages was 0.14 s a solve here)
+        b = np.asarray(b, dtype=np.float64, order="F")
         # (np.empty: numpy asks for huge pages where np.zeros takes calloc's 4 KiB ones, 5x slower
         # to first touch; PARDISO writes every entry of x)
-        x = np.empty_like(b, order="F")
+        x = out if out is not None and out.flags.f_contiguous and not np.shares_memory(out, b) \
+            else np.empty_like(b, order="F")
         with mkl_local_threads(self.solve_threads):
             err = _pardiso_call(self._pt, self._mtype, 33, self.n, self._a, self._ia, self._ja,
                                 self._iparm, nrhs=b.shape[1], b=b, x=x, perm=self._perm)
         if err:
             raise FactorizationError(f"PARDISO solve failed: error {err}, "
                                      f"{_PARDISO_ERRORS.get(err, 'unknown error')}")
+        if out is not None and x is not out:
+            out[...] = x
+            return out
         return x
 
     def free(self) -> None:
@@ -757,7 +786,7 @@ def spmm_backend(backend: str = "auto") -> str:
     return name
 
 
-def spmm(A, X, backend: str = "auto") -> np.ndarray:
+def spmm(A, X, backend: str = "auto", out: np.ndarray | None = None) -> np.ndarray:
     """``Y = A X`` for a sparse ``A`` (m, n) and a dense ``X`` (n,) or (n, k), real or complex.
 
     MKL's ``mkl_sparse_d_mm`` on scipy's own CSR (or CSC, as the transpose of a CSR) arrays where
@@ -767,19 +796,23 @@ def spmm(A, X, backend: str = "auto") -> np.ndarray:
     few (a sensor's or a joint's: ``A[:, J] X[J]``). A dense ``A``: ``A @ X``. ``Y`` is C-ordered
     for a C-ordered ``X`` and F-ordered for an F-ordered one; a complex ``X`` is one product of
     ``[Re X, Im X]``.
+
+    ``out``: a real array of ``Y``'s shape to write ``Y`` into (and return), for a caller that
+    multiplies again and again (MKL writes into it when its order is ``X``'s; else a copy).
     """
     X = np.asarray(X)
+    if out is not None:
+        Y = spmm(A, X, backend) if not _fits(out, A, X, backend) else _mkl_spmm(A, X, out)
+        if Y is not out:
+            out[...] = Y
+        return out
     if np.iscomplexobj(X):
         m = X.shape[-1] if X.ndim == 2 else 1
         Y = spmm(A, np.hstack([X.real, X.imag]) if X.ndim == 2
                  else np.column_stack([X.real, X.imag]), backend)
         Z = Y[:, :m] + 1j * Y[:, m:]
         return Z if X.ndim == 2 else Z[:, 0]
-    use_mkl = (sp.issparse(A) and A.format in ("csr", "csc") and A.nnz >= SPMM_FROM
-               and A.dtype == np.float64 and X.dtype == np.float64 and X.ndim in (1, 2)
-               and A.indices.dtype == A.indptr.dtype and A.indices.dtype in (np.int32, np.int64)
-               and spmm_backend(backend) == "mkl")
-    if not use_mkl:
+    if not _spmm_on_mkl(A, X, backend):
         if not sp.issparse(A):
             return np.asarray(A @ X)
         if X.ndim == 2 and A.nnz * 8 < X.shape[0]:
@@ -793,7 +826,23 @@ def spmm(A, X, backend: str = "auto") -> np.ndarray:
     return _mkl_spmm(A, X)
 
 
-def _mkl_spmm(A, X: np.ndarray) -> np.ndarray:
+def _fits(out: np.ndarray, A, X: np.ndarray, backend: str) -> bool:
+    """``out`` can take MKL's product ``A X`` as it is (see :func:`spmm`)."""
+    return (_spmm_on_mkl(A, X, backend) and X.ndim == 2 and out.shape == (A.shape[0], X.shape[1])
+            and out.dtype == np.float64
+            and (out.flags.c_contiguous if X.flags.c_contiguous else
+                 out.flags.f_contiguous and X.flags.f_contiguous)
+            and not np.shares_memory(out, X))
+
+
+def _spmm_on_mkl(A, X: np.ndarray, backend: str) -> bool:
+    return (sp.issparse(A) and A.format in ("csr", "csc") and A.nnz >= SPMM_FROM
+            and A.dtype == np.float64 and X.dtype == np.float64 and X.ndim in (1, 2)
+            and A.indices.dtype == A.indptr.dtype and A.indices.dtype in (np.int32, np.int64)
+            and spmm_backend(backend) == "mkl")
+
+
+def _mkl_spmm(A, X: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     api = _SPARSE_API[A.indices.dtype.type]
     vector = X.ndim == 1
     X = X[:, None] if vector else X
@@ -806,7 +855,7 @@ def _mkl_spmm(A, X: np.ndarray) -> np.ndarray:
     if X.shape[0] != A.shape[1]:
         raise ValueError(f"dimension mismatch: {A.shape} times {X.shape}")
     row_major = X.flags.c_contiguous
-    Y = np.empty((m, k), order="C" if row_major else "F")
+    Y = np.empty((m, k), order="C" if row_major else "F") if out is None else out
     if m == 0 or k == 0:
         Y[...] = 0.0
         return Y[:, 0] if vector else Y

@@ -417,6 +417,42 @@ def test_tall_product_equals_matmul_for_every_layout(order):
             assert R.flags.f_contiguous
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_solve_into_a_buffer_equals_the_solve_and_leaves_the_right_hand_side(pencil, backend):
+    """``solve(B, out=X)`` writes ``A^-1 B`` into ``X`` and returns it, bit for bit the
+    solve's own result; ``B`` is left as it was (PARDISO is handed an F-ordered ``B`` without
+    a copy), for blocks and vectors, and a buffer of the wrong shape is refused."""
+    K, M = pencil
+    A = (K + 1e3 * M).tocsr()
+    f = factorize(A, backend=backend)
+    rng = np.random.default_rng(6)
+    for B in (np.asfortranarray(rng.standard_normal((A.shape[0], 5))),
+              np.ascontiguousarray(rng.standard_normal((A.shape[0], 3))),
+              rng.standard_normal(A.shape[0])):
+        B0 = B.copy()
+        X = f.solve(B)
+        out = np.empty(B.shape, order="F")
+        assert f.solve(B, out=out) is out
+        assert np.array_equal(out, X) and np.array_equal(B, B0)
+        assert np.abs(A @ out - B).max() <= 1e-8 * np.abs(B).max()
+    with pytest.raises(ValueError, match="out of shape"):
+        f.solve(np.ones((A.shape[0], 2)), out=np.empty((A.shape[0], 3), order="F"))
+
+
+@pytest.mark.parametrize("order", ["C", "F"])
+def test_a_product_into_a_buffer_equals_the_product(pencil, order):
+    """``spmm(A, X, out=Y)`` is ``A X`` in ``Y`` (MKL writes into a buffer of ``X``'s order,
+    any other buffer takes a copy), the same bits as ``spmm(A, X)``."""
+    K, _ = pencil
+    rng = np.random.default_rng(7)
+    X = np.asarray(rng.standard_normal((K.shape[0], 6)), order=order)
+    for out_order in ("C", "F"):
+        out = np.empty(X.shape, order=out_order)
+        assert fac.spmm(K, X, out=out) is out
+        assert np.array_equal(out, fac.spmm(K, X))
+        assert np.abs(out - K @ X).max() <= 1e-12 * np.abs(K @ X).max()
+
+
 @pytest.mark.parametrize("order", ["C", "F"])
 def test_tall_into_a_buffer_and_in_place_update_equal_matmul(order):
     """``tall(A, S, out=B)`` writes ``A S`` into ``B`` (and returns it); ``tall_update(C, A, S)``
