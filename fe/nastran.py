@@ -28,8 +28,11 @@ Nastran's conventions kept here
   ``(rho (I1 + I2) + NSI) L / 2`` about its axis; shells ``(rho t + NSM) int N_a dA`` on the
   translations; solids the row sums of the consistent mass (linear cells), its diagonal scaled
   to the cell mass, cell by cell (CHEXA20, CPENTA15, HRZ), and as MSC's CTETRA10 nothing on the corners
-  and a sixth of the cell on each mid-side node. ``PARAM,COUPMASS,1``: consistent mass
-  throughout. A PBEAML's NSM at the stations, its mean over the length; a tapered PBEAM (its
+  and a sixth of the cell on each mid-side node. ``PARAM,COUPMASS,1``: Nastran's coupled
+  mass: CBAR and CBEAM the cubic consistent mass without the section's rotary inertia (CBEAM
+  with its polar term), CROD/CONROD/CTUBE along the axis the mean of the consistent and the
+  lumped mass and across it the lumped (:func:`fe.elements.frame.rod_matrices`), shells and
+  solids the consistent mass. A PBEAML's NSM at the stations, its mean over the length; a tapered PBEAM (its
   stations' sections or NSM differ): every property linear between stations, the stiffness
   the exact flexibility, the lumped mass ``int mu (1 - x/L)`` at A and ``int mu x/L`` at B.
   ``PARAM,WTMASS`` multiplies every mass term.
@@ -1314,8 +1317,9 @@ class _Deck:
                                 f"{'> 0' if k == 'A' else '>= 0'}")
         if np.any(cols["I12"]):
             self.principal_axes(kind, items, cols, v, ends, wa, wb, released)
-        # (Nastran's CBAR has no rotary inertia, lumped or coupled: MSC's PT145 f06)
-        mass = ("translational" if kind == "CBAR" else "consistent") if self.consistent else \
+        # (Nastran's CBAR has no rotary inertia, lumped or coupled: MSC's PT145 f06; a coupled
+        # CBEAM has the cubic shapes without rotary inertia too: NX's cantilever f06)
+        mass = ("translational" if kind == "CBAR" else "coupled") if self.consistent else \
             ("bar" if kind == "CBAR" else "beam")
         args = {"E": cols["E"], "G": cols["G"], "A": cols["A"], "I1": cols["I1"],
                 "I2": cols["I2"], "J": cols["J"], "mass_per_length": cols["mu"],
@@ -1387,7 +1391,7 @@ class _Deck:
         try:
             Ke, Me = rod_matrices(self.X[ends[:, 0]], self.X[ends[:, 1]], E=E, G=G, A=A, J=J,
                                   mass_per_length=mu,
-                                  mass="consistent" if self.consistent else "bar")
+                                  mass="coupled" if self.consistent else "bar")
         except ModelError as err:  # 'element 0 has zero length': the index, not the card
             raise self.fail(f"{kind} {_eid_of(err, items)}",
                             re.sub(r"element \d+", "the element", str(err))) from None

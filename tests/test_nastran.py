@@ -54,11 +54,17 @@ def hand_bar(n, L, A, Iy, Iz, J, mass, Ay=None, Az=None, theory="euler-bernoulli
     if mass == "consistent":
         add_beams(b, conn, E=E, rho=RHO, G=G, A=A, Iy=Iy, Iz=Iz, J=J, orientation=[0, 0, 1],
                   theory=theory, Ay=Ay, Az=Az)
-    elif mass == "translational":  # the consistent mass of a section without rotary inertia
+    elif mass in ("translational", "coupled"):
+        # the cubic consistent mass of a section without rotary inertia (Nastran's coupled
+        # CBAR); "coupled" adds the consistent polar term rho (Iy + Iz) (a coupled CBEAM)
         Ke, _ = frame_matrices(X[conn[:, 0]], X[conn[:, 1]], E=E, G=G, rho=RHO, A=A, Iy=Iy,
                                Iz=Iz, J=J, orientation=[0, 0, 1], theory=theory, Ay=Ay, Az=Az)
         _, Me = frame_matrices(X[conn[:, 0]], X[conn[:, 1]], E=E, G=G, rho=RHO, A=A, Iy=1e-300,
-                               Iz=1e-300, J=1e-300, orientation=[0, 0, 1], theory=theory)
+                               Iz=1e-300, J=1e-300, orientation=[0, 0, 1],
+                               theory="euler-bernoulli")
+        if mass == "coupled":  # (the bar runs along basic x: its axis is DOF 3 of each end)
+            polar = RHO * (Iy + Iz) * (L / n) / 6.0 * np.array([[2.0, 1.0], [1.0, 2.0]])
+            Me[:, np.array([3, 9])[:, None], np.array([3, 9])] += polar
         b.add_elements(element_dofs(conn), Ke, Me)
     else:  # Nastran's lumping built by hand: rho A L / 2 on the translations of each end
         Ke, _ = frame_matrices(X[conn[:, 0]], X[conn[:, 1]], E=E, G=G, rho=RHO, A=A, Iy=Iy,
@@ -86,19 +92,91 @@ def test_cbar_deck_matches_hand_built_lumped_euler_bernoulli_model(tmp_path):
 
 def test_coupmass_gives_the_consistent_mass_and_mass_key_overrides_it(tmp_path):
     """PARAM,COUPMASS,1: a CBAR's consistent mass without rotary inertia, as MSC's CBAR coupled
-    mass (test_cbar_coupled_mass_is_msc_s_on_its_pt145_stick_model); a CBEAM's with it."""
+    mass (test_cbar_coupled_mass_is_msc_s_on_its_pt145_stick_model); a CBEAM's the same with
+    its polar term (test_coupled_cbeam_mass_is_nx_s_on_a_shear_flexible_cantilever)."""
     p = deck(tmp_path, cantilever(extra="PARAM,COUPMASS,1"))
     ref = hand_bar(10, 1.0, 1e-4, Iy=3e-9, Iz=2e-9, J=4e-9, mass="translational")
     # (the root's rotations and the torsion carry no mass: count the modes below the massless)
     np.testing.assert_allclose(freqs(read_component(p), 8), freqs(ref, 8), rtol=1e-9)
     beam = deck(tmp_path, cantilever(prop="PBEAM,1,1,1.e-4,2.e-9,3.e-9,,4.e-9\n,,,,,,,,\n,0.,0.",
                                      card="CBEAM", extra="PARAM,COUPMASS,1"), name="beam.bdf")
-    ref = hand_bar(10, 1.0, 1e-4, Iy=3e-9, Iz=2e-9, J=4e-9, mass="consistent")
+    ref = hand_bar(10, 1.0, 1e-4, Iy=3e-9, Iz=2e-9, J=4e-9, mass="coupled")
     np.testing.assert_allclose(freqs(read_component(beam), 8), freqs(ref, 8), rtol=1e-9)
     toml = tmp_path / "c.toml"
     toml.write_text('nastran = "m.bdf"\nmass = "lumped"\n')
     lumped = hand_bar(10, 1.0, 1e-4, Iy=3e-9, Iz=2e-9, J=4e-9, mass="lumped")
     np.testing.assert_allclose(freqs(read_component(toml), 8), freqs(lumped, 8), rtol=1e-9)
+
+
+# NX 12's f06 of a ten-CBEAM cantilever with PARAM,COUPMASS,1 (CoFE's verification decks):
+# PBEAM K1 = K2 = 1 (shear-flexible), only bending in the x-y plane free (GRDSET PS 1345)
+NX_COUPLED_CBEAM_HZ = [349.2018, 2113.786, 5631.811, 10373.48, 16050.24, 22424.80, 29276.72,
+                       36251.47, 42621.21, 47126.61]
+
+
+def test_coupled_cbeam_mass_is_nx_s_on_a_shear_flexible_cantilever(tmp_path):
+    """Nastran's coupled CBEAM mass is the cubic (Euler-Bernoulli) consistent mass without the
+    section's rotary inertia, whatever the shear flexibility of the stiffness: NX's ten modes to
+    its f06's 7 digits (with the Timoshenko shapes and rotary inertia they were 0.2-7% off). The
+    lumped deck's modes are NX's too, so the stiffness is the same in both."""
+    lines = ["PARAM,COUPMASS,1", "SPC,1,1,123456,0.", "PBEAM,1,1,0.1,0.01,0.01,0.0,0.001,0.",
+             "MAT1,1,2.9E+7,1.1E+7,0.32,7.357E-4", "GRDSET,,,,,,,1345"]
+    lines += [f"GRID,{i + 1},0,{float(i)},0.,0.,0" for i in range(11)]
+    lines += [f"CBEAM,{i + 1},1,{i + 1},{i + 2},0.,1.,0." for i in range(10)]
+    comp = read_component(deck(tmp_path, "\n".join(lines)))
+    assert comp.notes["nastran"]["mass"] == "consistent"
+    np.testing.assert_allclose(freqs(comp, 10), NX_COUPLED_CBEAM_HZ, rtol=2e-6)
+
+
+# MSC 2019's f06 of the ten-bar truss (CoFE's verification decks): CROD + CMASS1, COUPMASS
+TEN_BAR = textwrap.dedent("""\
+    PARAM,AUTOSPC,NO
+    PARAM,COUPMASS,1
+    GRID,5,,0.0,0.0,0.0
+    GRID,3,,360.0,0.0,0.0
+    GRID,1,,720.0,0.0,0.0
+    GRID,6,,0.0,0.0,-360.0
+    GRID,4,,360.0,0.0,-360.0
+    GRID,2,,720.0,0.0,-360.0
+    CROD,1,101,5,3
+    CROD,2,101,3,1
+    CROD,3,101,6,4
+    CROD,4,101,4,2
+    CROD,5,101,3,4
+    CROD,6,101,1,2
+    CROD,7,101,5,4
+    CROD,8,101,6,3
+    CROD,9,101,3,2
+    CROD,10,101,4,1
+    PROD,101,501,9.5318,25000.,0.0
+    PMASS,110,2.588
+    MAT1,501,1.E7,,.33,2.59E-4
+    SPC1,1,123456,5,6
+    SPC1,1,2456,1,2,3,4
+""")
+MSC_TEN_BAR_HZ = [8.949501, 26.95656, 27.25022, 49.93071, 56.88473, 62.99655, 65.08352,
+                  77.12846]
+
+
+def test_coupled_rod_mass_is_msc_s_on_the_ten_bar_truss(tmp_path):
+    """MSC's coupled CROD mass: along the axis the mean of the consistent and the lumped,
+    ``m/12 [[5, 1], [1, 5]]``, across it the lumped ``m/2`` a end. The ten-bar truss' eight
+    modes match the f06's 7 digits (1.3-9.3% high with the consistent mass on every translation,
+    0.06-4.8% with it along the axis only), and its GPWG inertia about the centre of mass too
+    (16.7-21.9% low before). One CONROD fixed at an end: ``omega^2 = 12 EA / (5 m L)``."""
+    masses = [f"CMASS1,{10 + 3 * (g - 1) + c},110,{g},{c}" for g in (1, 2, 3, 4)
+              for c in (1, 2, 3)]
+    comp = read_component(deck(tmp_path, TEN_BAR + "\n".join(masses)))
+    np.testing.assert_allclose(freqs(comp, 8), MSC_TEN_BAR_HZ, rtol=1.5e-6)
+    mp = comp.mass_properties()
+    assert mp["mass"] == pytest.approx(20.71197, rel=1e-6)
+    np.testing.assert_allclose(np.diag(mp["inertia"]), [6.710679e5, 1.783055e6, 1.111987e6],
+                               rtol=1e-6)
+    rod = deck(tmp_path, "PARAM,COUPMASS,1\nMAT1,1,1.e7,,0.3,0.5\nCONROD,1,1,2,1,2.,1.\n"
+                         "GRID,1,,0.,0.,0.\nGRID,2,,1.,0.,0.\nSPC1,1,123456,1\nSPC1,1,23456,2",
+               name="rod.bdf")
+    w = modes(read_component(rod).K, read_component(rod).M, 1).omega2
+    assert w[0] == pytest.approx(12 * 1e7 * 2.0 / (5 * 0.5 * 2.0 * 1.0), rel=1e-12)
 
 
 def test_pbar_shear_factors_give_shear_areas_and_blank_means_none(tmp_path):
@@ -429,10 +507,11 @@ def test_crod_conrod_ctube_are_axial_and_torsion_only(tmp_path):
                                              name=f"r{k}.bdf")), 2))
     np.testing.assert_allclose(out[0], out[1], rtol=1e-12)
     np.testing.assert_allclose(out[0], out[2], rtol=1e-12)
-    # the axial mode of two rods with a tip mass: the exact 2-DOF answer
-    k, m = E * A / 0.5, RHO * A * 0.5 / 6
+    # the axial mode of two rods with a tip mass: the exact 2-DOF answer with MSC's coupled
+    # axial mass m/12 [[5, 1], [1, 5]] (test_coupled_rod_mass_is_msc_s_on_the_ten_bar_truss)
+    k, m = E * A / 0.5, RHO * A * 0.5 / 12
     Kd = k * np.array([[2, -1], [-1, 1]])
-    Md = m * np.array([[4, 1], [1, 2]]) + np.diag([0, 1.5])
+    Md = m * np.array([[10, 1], [1, 5]]) + np.diag([0, 1.5])
     w2 = np.sort(np.linalg.eigvals(np.linalg.solve(Md, Kd)).real)
     assert np.sqrt(w2[0]) / (2 * np.pi) in [pytest.approx(f, rel=1e-9) for f in out[0]]
 

@@ -481,14 +481,17 @@ def _tapered_local(L, E, G, taper: dict, mass: str) -> tuple[np.ndarray, np.ndar
         if mass == "beam":
             node[:, :, 3] = L[:, None] * (w * rp) @ lin
         return K, node.reshape(n, 12)[:, :, None] * np.eye(12)
-    if mass != "consistent":
+    if mass not in ("consistent", "coupled"):
         raise ModelError(f"unknown bar mass {mass!r}: expected one of {', '.join(LUMPINGS)}")
     rod = lambda m: L[:, None, None] * np.einsum("eq,qa,qb->eab", w * m, lin, lin)  # noqa: E731
     rho = np.divide(mu, taper["A"], out=np.zeros_like(mu), where=taper["A"] > 0)
+    if mass == "coupled":  # Nastran's: the cubic shapes, no rotary inertia (_bar_mass)
+        rho = np.zeros_like(mu)
     blocks = []
     for EI, GAs in bends:
         flex = L * (w / EI).sum(1)  # L / EI_mean
-        Phi = 12.0 * L * (w / GAs).sum(1) / (L**2 * flex)
+        Phi = 12.0 * L * (w / GAs).sum(1) / (L**2 * flex) if mass == "consistent" else \
+            np.zeros(n)
         Nv, Nt = bending_shapes(xi, L, Phi)
         rI = rho * EI / E  # rho I at the points
         blocks.append(L[:, None, None] * (
@@ -498,11 +501,13 @@ def _tapered_local(L, E, G, taper: dict, mass: str) -> tuple[np.ndarray, np.ndar
 
 
 # -- bars and beams of a Nastran deck: offsets, pin flags, per-element shear, Nastran lumping ---
-LUMPINGS = ("consistent", "translational", "bar", "beam")
+LUMPINGS = ("consistent", "coupled", "translational", "bar", "beam")
 """Mass of :func:`bar_matrices`: consistent (with the section's rotary inertia, bending
-``rho I`` and polar ``rho_polar``), consistent without rotary inertia (``"translational"``:
-Nastran's CBAR coupled mass, ``PARAM,COUPMASS,1``), or Nastran's lumped CBAR/CROD (``"bar"``:
-translations only) or CBEAM (``"beam"``: translations and the torsional term)."""
+``rho I`` and polar ``rho_polar``), Nastran's coupled mass (``PARAM,COUPMASS,1``) of a CBEAM
+(``"coupled"``: the cubic, Euler-Bernoulli shapes whatever the shear flexibility, no rotary
+inertia of the section, the polar term) or a CBAR (``"translational"``: the same without the
+polar term), or Nastran's lumped CBAR/CROD (``"bar"``: translations only) or CBEAM (``"beam"``:
+translations and the torsional term)."""
 
 
 def _release(K, M, released) -> tuple[np.ndarray, np.ndarray]:
@@ -553,12 +558,17 @@ def _skew_batch(w) -> np.ndarray:
 def _bar_mass(L, mu, rp, A, I1, I2, Phi1, Phi2, mass) -> np.ndarray:
     """Local mass (E, 12, 12) of uniform bars (:func:`bar_matrices`' ``mass``)."""
     n = len(L)
-    if mass in ("consistent", "translational"):
+    if mass in ("consistent", "coupled", "translational"):
         rod = np.array([[2.0, 1.0], [1.0, 2.0]]) / 6.0
         # (translational: MSC's CBAR coupled mass; its modes of MSC's PT145 stick model within
-        # 2.7e-7 of the f06, 2.6e-4 apart with the rotary terms)
-        rho = np.divide(mu, A, out=np.zeros(n), where=A > 0) * (mass == "consistent")
-        return _scatter((mu * L)[:, None, None] * rod, (rp * L * (mass == "consistent"))[
+        # 2.7e-7 of the f06, 2.6e-4 apart with the rotary terms. coupled: NX's CBEAM, whose
+        # ten modes of a shear-flexible cantilever match the cubic shapes without rotary inertia
+        # to 7 digits, and were 0.2-7% off with the Timoshenko shapes and rotary inertia)
+        full = mass == "consistent"
+        rho = np.divide(mu, A, out=np.zeros(n), where=A > 0) * full
+        if not full:
+            Phi1, Phi2 = np.zeros(n), np.zeros(n)
+        return _scatter((mu * L)[:, None, None] * rod, (rp * L * (mass != "translational"))[
             :, None, None] * rod, planar_bending_mass(L, mu, rho * I1, Phi1),
             planar_bending_mass(L, mu, rho * I2, Phi2))
     if mass in ("bar", "beam"):
@@ -588,7 +598,7 @@ def bar_matrices(X1, X2, *, E, G, A, I1, I2, J, mass_per_length, rho_polar, orie
     offset_a, offset_b : (E, 3) offsets ``W`` from the grids to the element ends (basic).
     released : (E, 12) bool, the pin flags: element-frame DOFs released at end A (0-5) and
         end B (6-11).
-    mass : ``"consistent"``, ``"translational"``, ``"bar"`` or ``"beam"`` (see
+    mass : ``"consistent"``, ``"coupled"``, ``"translational"``, ``"bar"`` or ``"beam"`` (see
         :data:`LUMPINGS`).
     taper : dict, optional
         Sections that vary along the elements (a tapered PBEAM): the points ``xi`` and weights
@@ -637,9 +647,12 @@ def rod_matrices(X1, X2, *, E, G, A, J, mass_per_length, mass="consistent"):
     """Global stiffness and mass (E, 12, 12) of Nastran CROD/CONROD/CTUBE elements.
 
     Axial ``E A / L`` and torsion ``G J / L`` only. Mass: consistent ``mu L / 6 [[2, 1], [1, 2]]``
-    on each translation (``"consistent"``), or Nastran's lumped ``mu L / 2`` per end (``"bar"``);
-    no torsional inertia. Both are invariant to the transverse axes, so any ``v`` off the axis
-    serves.
+    on each translation (``"consistent"``); Nastran's coupled mass (``"coupled"``,
+    ``PARAM,COUPMASS,1``): along the axis the mean of the consistent and the lumped,
+    ``mu L / 12 [[5, 1], [1, 5]]``, across it the lumped ``mu L / 2`` per end (MSC's ten-bar
+    truss: its eight modes to the f06's 7 digits, 1.3-9.3% off with the consistent mass); or
+    Nastran's lumped ``mu L / 2`` per end on every translation (``"bar"``). No torsional inertia.
+    Each is invariant to the transverse axes, so any ``v`` off the axis serves.
     """
     X1, X2 = np.atleast_2d(X1).astype(float), np.atleast_2d(X2).astype(float)
     n = len(X1)
@@ -658,6 +671,15 @@ def rod_matrices(X1, X2, *, E, G, A, J, mass_per_length, mass="consistent"):
         for k in range(3):
             idx = np.array([k, 6 + k])
             M[:, idx[:, None], idx] = rod
+    elif mass == "coupled":
+        M = np.zeros((n, 12, 12))
+        M[:, [0, 6], [0, 6]] = 5.0 / 12.0 * (mu * L)[:, None]
+        M[:, [0, 6], [6, 0]] = 1.0 / 12.0 * (mu * L)[:, None]
+        for k in (1, 2, 7, 8):
+            M[:, k, k] = 0.5 * mu * L
+        return _to_global(K, Lam), _to_global(M, Lam)
+    elif mass != "bar":
+        raise ModelError(f"unknown rod mass {mass!r}: expected consistent, coupled or bar")
     else:
         node = np.zeros((n, 6))
         node[:, :3] = 0.5 * (mu * L)[:, None]
