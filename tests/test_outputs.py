@@ -8,6 +8,7 @@ work.
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -84,6 +85,25 @@ def test_a_killed_run_leaves_a_complete_output_and_the_next_cleans_up(arm_file, 
     assert not list(tmp_path.glob(".out.tmp-*")) and not list(tmp_path.glob(".out.old-*"))
     assert json.loads((out / "summary.json").read_bytes())["system"] == \
         json.loads(first)["system"]
+
+
+def test_a_run_killed_in_its_swap_leaves_the_earlier_output_to_the_next(arm_file, tmp_path):
+    """A run killed while it swapped its results in leaves ``.out.old-PID``: the earlier
+    output, renamed (the killed run's folder not yet in its place), or what remains of it
+    while it was being removed. The next run puts a lone one back as ``out`` and removes one
+    that ``out`` has replaced (a killed run's ``.out.old-PID`` had stayed for good)."""
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()  # (its id: no process now)
+    out = tmp_path / "out"
+    assert run_reduce(arm_file, out) == 0
+    old = tmp_path / f".out.old-{dead.pid}"
+    os.replace(out, old)  # killed between the two renames
+    assert run_reduce(arm_file, out, "--methods", "pa") == 0
+    assert not old.exists() and consistent(out)
+    shutil.copytree(out, old)  # killed while removing the earlier output
+    (old / "summary.json").unlink()
+    assert run_reduce(arm_file, out, "--methods", "pa") == 0
+    assert not old.exists() and consistent(out)
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX locks")

@@ -161,6 +161,15 @@ def staged(out: Path):
     # (absolute: '--out .' has no name and no parent of its own, and renaming '.' fails after
     # the whole study, leaving the results in './..tmp-PID')
     out = Path(os.path.abspath(out))
+    for old in out.parent.glob(f".{out.name}.old-*"):
+        # a run killed while it swapped its folder in: between its two renames (no output:
+        # the earlier one goes back) or while it removed the earlier output
+        pid = old.name.rsplit("-", 1)[-1]
+        if pid.isdigit() and not _alive(int(pid)):
+            if not out.exists():
+                with contextlib.suppress(OSError):
+                    os.replace(old, out)
+            shutil.rmtree(old, ignore_errors=True)
     for stale in out.parent.glob(f".{out.name}.tmp-*"):
         if _abandoned(stale):
             shutil.rmtree(stale, ignore_errors=True)
