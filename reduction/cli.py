@@ -666,7 +666,7 @@ def _messages(caught) -> list[str]:
 NOT_A_MODE = 1e-3
 
 
-def _solve(K, M, count, frequency, source: str):
+def _solve(K, M, count, frequency, source: str, rigid_count: int | None = None):
     """``reduction.eigen.modes`` and the warnings to pass on: modes whose residuals the solver
     finds too large, though below :data:`NOT_A_MODE`, are still reported (with a warning); an
     eigensolve that fails or returns no modes (``--frequency 1000`` on a rotor whose modes
@@ -678,7 +678,7 @@ def _solve(K, M, count, frequency, source: str):
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            md = modes(K, M, count, **kw)
+            md = modes(K, M, count, rigid_count=rigid_count, **kw)
         return md, _messages(caught)
     except (ScaleError, ModeMemoryError) as e:
         raise ModelError(f"{source}: {e}") from None
@@ -739,6 +739,18 @@ def _check_rigid_mass(comp, where: str) -> None:
                          "those motions mass (rotary inertia, consistent mass)")
 
 
+def _rigid_count(comp) -> int | None:
+    """How many motions of the one-body ``comp`` its supports leave unstrained (6 when free;
+    :func:`reduction.system.supported_rigid_motions`), for the rigid/flexible split
+    (``eigen.modes(rigid_count=)``); ``None`` for a component of several bodies or a rigid
+    one."""
+    if comp.bodies != 1 or comp.rigid or not comp.K.nnz:
+        return None
+    from .system import supported_rigid_motions
+
+    return int(supported_rigid_motions(comp).shape[1])
+
+
 def _component_modes(args) -> dict:
     from fe.checks import check_component, check_modes
     from fe.io import read_component
@@ -762,7 +774,8 @@ def _component_modes(args) -> dict:
                      "listed")
         count = min(expected, ceiling)
     try:
-        md, solver_warnings = _solve(comp.K, comp.M, count, args.frequency, str(args.model))
+        md, solver_warnings = _solve(comp.K, comp.M, count, args.frequency, str(args.model),
+                                     _rigid_count(comp))
     except ModelError:
         _check_rigid_mass(comp, str(args.model))
         raise

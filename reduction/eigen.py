@@ -739,7 +739,7 @@ def energy_ratio(K, X, KX=None, Kabs=None, k_norm=None) -> np.ndarray:
 
 
 def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=None,
-            deflate=None):
+            deflate=None, rigid_count=None):
     """Sort, refine, Rayleigh-Ritz, split rigid/flexible by the energy ratio.
 
     ``factor="exact"``: ``X`` are the dense path's eigenvectors (:func:`_dense_shift_invert`),
@@ -759,6 +759,9 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=
     would blur them, and a Rayleigh-Ritz step would then mix them with a soft mode beside
     them; the refinement and the Rayleigh-Ritz step act on the other columns, kept
     ``M``-orthogonal to them.
+
+    ``rigid_count``: the number of rigid-body and mechanism modes where it is known exactly
+    (:func:`_known_rigid`).
 
     Returns ``omega2``, ``Phi``, ``n_rigid``, the residuals (see :class:`Modes`), their round-off
     floor and the energy ratios.
@@ -790,6 +793,8 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=
         *[_column_measures(K, Kabs, *part, k_norm=k_norm) for part in parts], strict=True))
     rigid = rho <= rigid_tol
     rigid[:r] = True
+    if rigid_count is not None:
+        rigid = _known_rigid(rigid, rho, rigid_count, r)
     order = np.argsort(~rigid, kind="stable")  # rigid first, each group ascending
     if not _identity(order):
         w, X, rho, kx_raw, xn, rw = (w[order], X[:, order], rho[order], kx_raw[order],
@@ -804,6 +809,36 @@ def _finish(K, M, omega2, X, *, rigid_tol: float, factor, refine_steps: int, MX=
     floor = np.finfo(float).eps * k_norm * xn / kx
     floor[:n_rigid] = 0.0
     return w, X, n_rigid, res, floor, rho
+
+
+ROUND_OFF_RATIO = 64 * np.finfo(float).eps
+"""An energy ratio this small is round-off: the strain energy of a motion that strains
+nothing (:func:`_known_rigid`)."""
+
+
+def _known_rigid(rigid: np.ndarray, rho: np.ndarray, count: int, r: int = 0) -> np.ndarray:
+    """The rigid/flexible split when the supports' and joints' kinematics say that exactly
+    ``count`` motions strain nothing: beyond the ``count`` of smallest energy ratio (the ``r``
+    deflated exact ones first), a mode is rigid only where its ratio is round-off
+    (:data:`ROUND_OFF_RATIO`), however far below ``rigid_tol`` it is.
+
+    A stiff penalty spring (``k`` a million times the elements' stiffness, to make a link
+    rigid) puts its ``|K|`` into every ratio's denominator, ``|phi|^T |K| |phi|``, while it
+    strains nothing itself: a clamped beam's bending modes came out at 4e-13, below the 1e-12
+    limit, and were listed as 0 Hz rigid-body modes (fuzz round 10), their frequencies lost
+    and a system's gains 34-190x too small.
+    """
+    cand = np.flatnonzero(rigid)
+    if len(cand) <= count:
+        return rigid
+    first = np.arange(min(r, count))
+    rest = np.setdiff1d(cand, first)
+    keep = np.concatenate([first, rest[np.argsort(rho[rest], kind="stable")][:count - len(first)]])
+    out = np.zeros_like(rigid)
+    out[keep] = True
+    extra = np.setdiff1d(cand, keep)
+    out[extra] = rho[extra] <= ROUND_OFF_RATIO
+    return out
 
 
 def _column_measures(K, Kabs, X, KX, MX, w, k_norm=None) -> tuple:
@@ -914,7 +949,8 @@ def _reshift(r: dict, method: str, tol: float, rigid_tol: float) -> float | None
 
 def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, residual_tol, block,
               max_basis, max_restarts, refine_steps, near_null, maxiter, seed, verbose,
-              user_shift, start=None, deflate=None, start_m=None, start_op=None) -> dict:
+              user_shift, start=None, deflate=None, start_m=None, start_op=None,
+              rigid_count=None) -> dict:
     """One eigensolve at shift ``sigma`` and its :func:`_finish` (see :func:`modes`)."""
     n = K.shape[0]
     timings: dict[str, float] = {}
@@ -979,7 +1015,8 @@ def _solve_at(K, M, sigma, factor, *, count, method, backend, rigid_tol, tol, re
     refine_with = factor if method != "dense" else "exact"
     omega2, X, n_rigid, res, floor, rho = _finish(
         K, M, omega2, X, rigid_tol=rigid_tol, factor=refine_with, refine_steps=refine_steps,
-        MX=MX, deflate=locked if method in ("subspace", "lanczos") else None)
+        MX=MX, deflate=locked if method in ("subspace", "lanczos") else None,
+        rigid_count=rigid_count)
     timings["refine"] = time.perf_counter() - t
     if factor is not None:
         info["finish_solves"] = refine_steps * count
@@ -996,7 +1033,8 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
           near_null: np.ndarray | None = None, maxiter: int = 200, seed: int = 0,
           start: np.ndarray | None = None, deflate: np.ndarray | None = None,
           start_m: np.ndarray | None = None, start_op=None, scale_check: bool = True,
-          split_check: bool = True, verbose: bool = False) -> Modes:
+          split_check: bool = True, rigid_count: int | None = None,
+          verbose: bool = False) -> Modes:
     """The ``count`` lowest modes of ``(K, M)``, rigid-body modes included.
 
     Solves ``K phi = omega^2 M phi`` with ``Phi^T M Phi = I`` by shift-invert on
@@ -1071,6 +1109,11 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
     split_check : bool
         :func:`check_split` on the result (a sweep that may double the count checks the modes
         it keeps, not a solve it redoes).
+    rigid_count : int, optional
+        The number of rigid-body and mechanism modes where the supports' and joints'
+        kinematics know it (default: ``deflate``'s columns, when given): beyond it a mode is
+        rigid only where its energy ratio is round-off (:func:`_known_rigid`: a stiff penalty
+        spring's ``|K|`` put flexible modes below ``rigid_tol``).
     verbose : bool
         Progress on stderr.
 
@@ -1136,6 +1179,9 @@ def modes(K, M, count: int, *, sigma: float | None = None, frequency: float | No
                residual_tol=residual_tol, block=block, max_basis=max_basis,
                max_restarts=max_restarts, refine_steps=refine_steps, near_null=near_null,
                maxiter=maxiter, seed=seed, verbose=verbose, user_shift=user_shift)
+    if rigid_count is None and deflate is not None:
+        rigid_count = deflate.shape[1]
+    run["rigid_count"] = rigid_count
     r = _solve_at(K, M, sigma, factor, **run, start=start, deflate=deflate, start_m=start_m,
                   start_op=start_op)
     method = r["method"]

@@ -677,7 +677,8 @@ class Sweep:
         while True:
             try:
                 md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr, factor=factor,
-                                 sigma=sigma, scale_check=scale_check, split_check=False, **kw)
+                                 sigma=sigma, scale_check=scale_check, split_check=False,
+                                 rigid_count=nr, **kw)
                 break
             except eigen.ModeMemoryError as e:  # (the file and the setting that asked)
                 asked = f" [reduction] modes = {s.modes}:" if s.modes is not None else ""
@@ -704,7 +705,7 @@ class Sweep:
             nmodes = min(2 * nmodes, asm.n - 1)
             md = eigen.modes(asm.K, asm.M, nmodes, expected_rigid=nr, factor=md.factor,
                              sigma=md.sigma, method=kw["method"], deflate=kw["deflate"],
-                             scale_check=False, split_check=False)
+                             scale_check=False, split_check=False, rigid_count=nr)
         if s.modes is not None and md.frequencies_hz[-1] < s.selection_band[1] and \
                 len(md.frequencies_hz) < asm.n and not self._short_warned:
             self._short_warned = True  # (once a sweep: the first configuration says it)

@@ -588,3 +588,85 @@ def test_a_folder_named_as_a_deck_is_an_error_saying_so(tmp_path, capsys):
     (tmp_path / "wing.bdf").mkdir()
     assert main(["modes", str(tmp_path / "wing.bdf")]) == 2
     assert "wing.bdf: Nastran deck is a folder" in capsys.readouterr().err
+
+
+HINGED_LINK = """\
+name = "{name}"
+mesh = "{name}.inp"
+{support}
+[materials.al]
+E = 70e9
+nu = 0.3
+rho = 2700.0
+[[beam]]
+cells = "beam"
+material = "al"
+A = 1e-4
+Iy = 8.333e-10
+Iz = 3.333e-9
+J = 1.25e-9
+orientation = [0.0, 1.0, 0.0]
+[[connection]]
+name = "tip"
+point = [{tip}, 0, 0]
+{spring}"""
+
+
+def _hinged_beams(d, k: float | None):
+    """Two 1 m beams hinged about z at x = 1, the first clamped at x = 0 and, with ``k``, cut
+    at x = 0.5 into two coincident nodes joined by a 6-DOF spring of stiffness ``k``."""
+    d.mkdir()
+    for name, x0, split in (("a", 0.0, k is not None), ("b", 1.0, False)):
+        x = list(np.linspace(x0, x0 + 1.0, 11))
+        cells = [[i, i + 1] for i in range(10)]
+        if split:  # node 6 is a copy of node 5; element 5 starts at it
+            x.insert(6, x[5])
+            cells = [[i, i + 1] for i in range(5)] + [[i, i + 1] for i in range(6, 11)]
+        pts = np.column_stack([x, np.zeros(len(x)), np.zeros(len(x))])
+        mesh = meshio.Mesh(pts, [("line", np.array(cells))])
+        mesh.cell_sets = {"beam": [np.arange(len(cells))]}
+        mesh.write(d / f"{name}.inp")
+        support = 'support = [{ nodes = [0], dofs = "123456" }]' if name == "a" else ""
+        spring = f"[[spring]]\na = 5\nb = 6\nk = [{k}, {k}, {k}, {k}, {k}, {k}]\n" if split else ""
+        (d / f"{name}.toml").write_text(HINGED_LINK.format(
+            name=name, support=support, tip=x0 + 1.0, spring=spring))
+    (d / "b.toml").write_text((d / "b.toml").read_text() + "[[connection]]\nname = \"root\"\n"
+                              "point = [1.0, 0, 0]\n")
+    (d / "system.toml").write_text(textwrap.dedent("""\
+        name = "hinged"
+        [components]
+        a = "a.toml"
+        b = "b.toml"
+        [[joint]]
+        a = "a.tip"
+        b = "b.root"
+        axis = [0, 0, 1]
+        release = ["rz"]
+        articulation = "elbow"
+        [configurations]
+        elbow = [0.0, 45.0]
+        """))
+    return d / "system.toml"
+
+
+def test_a_stiff_spring_link_keeps_a_hinged_systems_modes_flexible(capsys, tmp_path):
+    """A 'rigid' link made of a 1e14 N/m spring (a million times the beam's axial stiffness):
+    the clamped beam's bending modes had energy ratios below the 1e-12 rigid limit, and both
+    `epa modes` runs listed them as 0 Hz rigid-body modes (3 rigid on a system with one hinge;
+    fuzz round 10). The supports' and joints' kinematics fix the count: one mechanism, and
+    the frequencies of the uncut beams to 1e-4 (the spring's round-off, eps / ratio)."""
+    cut = _hinged_beams(tmp_path / "cut", 1e14)
+    ref = _hinged_beams(tmp_path / "ref", None)
+    out = {}
+    for name, f in (("cut", cut), ("ref", ref)):
+        code, text, _ = run(capsys, "modes", str(f), "--at", "elbow=45", "--count", "6",
+                            "--json")
+        assert code == 0
+        out[name] = json.loads(text)
+    assert out["cut"]["rigid_body_modes"] == out["ref"]["rigid_body_modes"] == 1
+    np.testing.assert_allclose(out["cut"]["frequencies_hz"][1:], out["ref"]["frequencies_hz"][1:],
+                               rtol=1e-4)
+    # the clamped half alone, a component: no rigid-body mode
+    code, text, _ = run(capsys, "modes", str(tmp_path / "cut" / "a.toml"), "--count", "3",
+                        "--json")
+    assert code == 0 and json.loads(text)["rigid_body_modes"] == 0

@@ -310,3 +310,51 @@ def test_a_negative_stiffness_is_an_error_not_a_zero_frequency():
     with pytest.raises(ScaleError, match=r"not positive semidefinite: flexible mode 1 has "
                                          r"omega\^2 = -"):
         modes(K.tocsr(), sp.identity(n, format="csr"), 4, on_residual="ignore")
+
+
+def _split_cantilever(k: float | None):
+    """A clamped aluminium cantilever of 12 beam elements, split at its middle into two
+    coincident nodes joined by a 6-DOF spring of stiffness ``k`` (None: not split)."""
+    from fe.elements.frame import add_beams
+    from fe.elements.lumped import add_spring
+
+    x = np.linspace(0.0, 1.0, 13)
+    X = np.column_stack([x, np.zeros(13), np.zeros(13)])
+    if k is not None:
+        X = np.vstack([X, X[6]])  # node 13: the second half's end of the split
+    b = fe.ComponentBuilder("split", X)
+    conn = np.column_stack([np.arange(12), np.arange(1, 13)])
+    if k is not None:
+        conn[6, 0] = 13
+        add_spring(b, 6, 13, [k] * 6)
+    add_beams(b, conn, E=7e10, nu=0.3, rho=2700.0, A=1e-4, Iy=8.3e-10, Iz=3.3e-9, J=1.25e-9,
+              orientation=[0, 1, 0])
+    b.fix([0], range(6))
+    return b.build()
+
+
+@pytest.mark.parametrize("k", [1e14, 1e15])
+def test_a_stiff_penalty_spring_leaves_the_modes_flexible_when_the_rigid_count_is_known(k):
+    """A spring 1e6-1e7 times the beam's axial stiffness (a 'make it rigid' link)
+    puts its ``|K|`` into every energy ratio's denominator while it strains nothing itself: the
+    clamped beam's first bending modes fell below the 1e-12 rigid limit and came out as 0 Hz
+    rigid-body modes (fuzz round 10). With the kinematics' count (none: it is clamped) they are
+    flexible, at the unsplit beam's frequencies to their round-off ``eps / rho``; a motion that
+    strains nothing at all stays rigid whatever the count said."""
+    ref = modes(_split_cantilever(None).K, _split_cantilever(None).M, 6)
+    comp = _split_cantilever(k)
+    md = modes(comp.K, comp.M, 6, rigid_count=0, on_residual="ignore")
+    assert md.n_rigid == 0
+    rho = md.energy_ratio
+    assert rho.min() < 1e-12  # (the case: below the plain split's limit)
+    err = np.abs(md.frequencies_hz / ref.frequencies_hz - 1)
+    assert np.all(err <= np.maximum(1e-6, 100 * np.finfo(float).eps / rho)), err
+    # the count says what is known, not what must be: a free beam's six stay rigid, and a
+    # count of 0 on it keeps them (their ratios are round-off)
+    free = fe.ComponentBuilder("free", comp.nodes)
+    from fe.elements.frame import add_beams
+
+    add_beams(free, np.column_stack([np.arange(12), np.arange(1, 13)]), E=7e10, nu=0.3,
+              rho=2700.0, A=1e-4, Iy=8.3e-10, Iz=3.3e-9, J=1.25e-9, orientation=[0, 1, 0])
+    fb = free.build()
+    assert modes(fb.K, fb.M, 8, rigid_count=0).n_rigid == 6
