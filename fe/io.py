@@ -1280,9 +1280,11 @@ class _Blocks:
         dofs = block.get("dofs", "123456")
         if isinstance(dofs, int) and not isinstance(dofs, bool):
             dofs = str(dofs)
-        if not isinstance(dofs, str) or not dofs.isdigit() or not set(dofs) <= set("123456"):
+        if not isinstance(dofs, str) or not dofs.isdigit() or not set(dofs) <= set("123456") \
+                or len(set(dofs)) != len(dofs):
+            # (each digit once, as Nastran's component fields: "1123" was read as "123")
             raise ModelError(f"{self.src}: {label}: dofs must be Nastran DOF digits such as "
-                             f"\"123456\" or \"123\", got {dofs!r}")
+                             f"\"123456\" or \"123\", each once, got {dofs!r}")
         if np.any(self.tied[nodes]):
             n = int(nodes[self.tied[nodes]][0])
             raise ModelError(f"{self.src}: {label}: node {n} is tied by a spider, its DOFs "

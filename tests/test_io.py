@@ -361,6 +361,8 @@ BAD_CASES = [
      r'rotor\.toml: \[\[support\]\] #1 nodes="rot": the mesh has no node set \'rot\''),
     ("bad-dof-digits", _edit('dofs = "123456"', 'dofs = "127"'), None,
      r'\[\[support\]\] #1 nodes="root": dofs must be Nastran DOF digits'),
+    ("repeated-dof-digits", _edit('dofs = "123456"', 'dofs = "1123"'), None,
+     r'\[\[support\]\] #1 nodes="root": dofs must be Nastran DOF digits .*each once'),
     ("connection-on-solid-node", _append('[[connection]]\nname = "bad"\npoint = [0.1, 0.1, 0.0]\n'),
      None, r'\[\[connection\]\] #3 name="bad": .*translations only.*nodes ='),
     ("duplicate-properties", _append('[[solid]]\ncells = "hub"\nmaterial = "al"\n'), None,
