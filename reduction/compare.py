@@ -159,17 +159,22 @@ def add_responses(c: Comparison, fo: FullOrder, freqs: np.ndarray, band_hz) -> N
     inb = (freqs >= band_hz[0]) & (freqs <= band_hz[1])
     gone = fo.vanishing()
     if fo.frf is not None and inb.any():  # (no point in the band: no measure, not 0.0)
-        num = np.sum(np.abs(c.frf[inb] - fo.frf[inb]) ** 2, axis=0)
-        den = np.sum(np.abs(fo.frf[inb]) ** 2, axis=0)
+        H, Hr = fo.frf[inb], c.frf[inb]
+        # each pair on the scale of its own peak: the squares of a response of 1e-150 (inputs
+        # scaled so) underflowed, and the measure fell from 2.1e-6 to 3.4e-8 (fuzz round 10)
+        s = np.abs(H).max(axis=0)
+        s = np.where(s > 0, s, 1.0)
+        num = np.sum(np.abs((Hr - H) / s) ** 2, axis=0)
+        den = np.sum(np.abs(H / s) ** 2, axis=0)
         # the gains' floor: a pair whose response vanishes by symmetry is measured on the scale
         # of its output and input, not on its round-off
-        floor = inb.sum() * _gain_floor(fo) ** 2 if fo.gain_scale is not None else 0.0
+        floor = inb.sum() * (_gain_floor(fo) / s) ** 2 if fo.gain_scale is not None else 0.0
         if gone.any() and (~gone).any():
             # a pair whose response vanishes by symmetry is measured on the responding pairs'
             # largest FRF (its static bound misses the resonances' round-off: 2e2 was
             # reported for 1e-10 against a full order of 1e-18)
-            peak = float(np.abs(fo.frf[inb][:, ~gone]).max(initial=0.0))
-            floor = np.where(gone, inb.sum() * (GAIN_FLOOR * peak) ** 2, floor)
+            peak = float(np.abs(H[:, ~gone]).max(initial=0.0))
+            floor = np.where(gone, inb.sum() * (GAIN_FLOOR * peak / s) ** 2, floor)
         c.frf_band_rel_rms = np.sqrt(num / np.maximum(np.maximum(den, floor), 1e-300))
     # (the full order's judgement of which pairs vanish, not the reduced system's own:
     # every method is compared on the same pairs)

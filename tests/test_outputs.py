@@ -557,3 +557,23 @@ def test_a_plot_helper_whose_run_died_draws_nothing(tmp_path):
     assert canvas._help(tmp_path, None, dead) == {}
     assert canvas._draw_claimed(None, [("never drawn",)], [0], tmp_path, dead) == {}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["jobs.pickle"]  # nothing claimed
+
+
+def test_the_frf_error_measure_does_not_depend_on_the_inputs_scale(tmp_path):
+    """The in-band FRF error is a relative measure: the arm's elbow torque given in units 1e150
+    times larger gives the same figures, to round-off (its squares had underflowed: 3.4e-8
+    where every other scale gave 2.1e-6, fuzz round 10)."""
+    rel = {}
+    for scale in ("1.0", "1e-150"):
+        f = write_arm(tmp_path / scale, nel=8)
+        text = f.read_text()
+        f.write_text(text.replace("value = 1.0 }", f"value = {scale} }}")
+                     .replace("value = -1.0 }", f"value = -{scale} }}"))
+        assert main(["reduce", str(f), "--out", str(tmp_path / f"out{scale}"), "--no-plots",
+                     "--methods", "pa,epa-system"]) == 0
+        s = json.loads((tmp_path / f"out{scale}" / "summary.json").read_text())
+        rel[scale] = [v for r in s["results"] for m in r["methods"].values()
+                      for pair in m["frf_band_rel_rms"].values() for v in pair.values()]
+    assert len(rel["1.0"]) > 0
+    # (the smallest figures, 4e-10, are the reduced models' round-off: 1e-11 apart)
+    np.testing.assert_allclose(rel["1e-150"], rel["1.0"], rtol=1e-6, atol=1e-10)
