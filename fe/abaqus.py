@@ -657,9 +657,9 @@ def deck_blocks(deck, mesh, path) -> dict:
 
 
 def _beam_material(name: str, mats: dict, extra: dict) -> str:
-    """The material of a ``*BEAM SECTION``: the deck's own, or for ``nu <= 0`` (a blank nu is 0;
-    the beam elements here derive G only from 0 < nu < 0.5) a copy in ``extra`` with
-    ``G = E / (2 (1 + nu))`` instead of nu, the shear modulus Abaqus derives."""
+    """The material of a ``*BEAM SECTION``: the deck's own, or for ``nu <= 0`` (a blank nu is 0)
+    a copy in ``extra`` with ``G = E / (2 (1 + nu))`` instead of nu, the shear modulus Abaqus
+    derives (the beam elements here once took nu only from (0, 0.5); the same G either way)."""
     mat = mats[name]
     if mat["nu"] > 0:
         return name

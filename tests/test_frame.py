@@ -365,7 +365,7 @@ def test_nafems_fv2_pin_ended_double_cross(theory):
 @pytest.mark.parametrize("change, message", [
     ({"A": -1.0}, "A must be finite and > 0, got -1.0"),
     ({"Iy": np.nan}, "Iy must be finite and > 0, got nan"),
-    ({"nu": 0.5}, "nu must satisfy 0 < nu < 0.5, got 0.5"),
+    ({"nu": 0.5}, "nu must satisfy -1 < nu < 0.5, got 0.5"),
     ({"orientation": [1.0, 0.0, 0.0]}, "parallel to element 0"),
     ({"conn": [[0, 1], [1, 1]]}, "element 1 has zero length"),
     ({"conn": [[0, 5]]}, "names node(s) [0, 5], valid 0..2"),
@@ -410,3 +410,23 @@ def test_a_massless_beam_carries_a_tip_mass_at_the_spring_mass_frequency():
     np.testing.assert_allclose(f[0], np.sqrt(3 * E * I / L**3 / m) / (2 * np.pi), rtol=1e-5)
     with pytest.raises(fe.ModelError, match=r"rho must be finite and >= 0, got -1.0"):
         add_beams(b, np.c_[[0], [1]], E=E, rho=-1.0, A=1e-4, Iy=I, Iz=I, J=2e-9, nu=0.3)
+
+
+@pytest.mark.parametrize("nu", [-0.3, 0.0])
+def test_a_beams_nu_takes_an_isotropic_materials_range(nu):
+    """Beams, shells, solids and materials take one range, ``-1 < nu < 0.5`` (auxetic and
+    ``nu = 0`` materials included; beams had refused ``nu <= 0`` and shells ``nu < 0``): a beam
+    with ``nu`` has the modes of the same beam given ``G = E / (2 (1 + nu))``."""
+    from reduction.eigen import modes
+
+    X = np.column_stack([np.linspace(0, 1, 9), np.zeros(9), np.zeros(9)])
+    conn = np.column_stack([np.arange(8), np.arange(1, 9)])
+    f = []
+    for kw in ({"nu": nu}, {"G": 7e10 / (2 * (1 + nu))}):
+        b = fe.ComponentBuilder("b", X)
+        add_beams(b, conn, E=7e10, rho=2700.0, A=1e-4, Iy=1e-9, Iz=2e-9, J=1e-9,
+                  orientation=[0, 0, 1], **kw)
+        b.fix([0], range(6))
+        c = b.build()
+        f.append(modes(c.K, c.M, 6).frequencies_hz)
+    np.testing.assert_array_equal(f[0], f[1])

@@ -326,7 +326,7 @@ def test_bad_thickness_and_material_name_file_item_and_value():
     for kw, text in (({"thickness": 0.0}, "thickness must be > 0, got 0.0"),
                      ({"thickness": -0.1}, "got -0.1"),
                      ({"E": 0.0}, "E must be > 0, got 0.0"),
-                     ({"nu": 0.5}, "nu must be in [0, 0.5), got 0.5"),
+                     ({"nu": 0.5}, "nu must be in (-1, 0.5), got 0.5"),
                      ({"rho": -1.0}, "rho must be >= 0, got -1.0")):
         args = {"thickness": 0.01, **ALU, **kw}
         b = fe.ComponentBuilder("p", m.points, source="panel.toml")

@@ -273,14 +273,16 @@ def _check_positive(builder, what, name, value, n, zero: bool = False) -> np.nda
 
 
 def _shear_modulus(builder, what, E, nu, G, n) -> np.ndarray:
-    """``G`` given, or ``E / (2 (1 + nu))`` with ``0 < nu < 0.5``; both given must agree."""
+    """``G`` given, or ``E / (2 (1 + nu))`` with ``-1 < nu < 0.5`` (as a material's, a solid's
+    and a shell's: the range of an isotropic material, auxetic ones and ``nu = 0`` included);
+    both given must agree."""
     if G is None and nu is None:
         raise _fail(builder, what, "give the shear modulus G or Poisson's ratio nu")
     if nu is not None:
         nuv = np.broadcast_to(np.asarray(nu, float), (n,))
-        bad = ~((nuv > 0) & (nuv < 0.5))
+        bad = ~((nuv > -1) & (nuv < 0.5))
         if np.any(bad):
-            raise _fail(builder, what, f"nu must satisfy 0 < nu < 0.5, got "
+            raise _fail(builder, what, f"nu must satisfy -1 < nu < 0.5, got "
                         f"{float(nuv[int(np.flatnonzero(bad)[0])])}")
         G_nu = E / (2.0 * (1.0 + nuv))
     if G is None:
@@ -331,7 +333,7 @@ def add_beams(builder: ComponentBuilder, conn, *, E, rho, A, Iy, Iz, J, nu=None,
 
     ``G`` or ``nu`` gives the shear modulus (``G = E / (2 (1 + nu))``). Every input is checked
     before any element is added: E, rho, A, Iy, Iz, J (and Ay, Az if given) finite and > 0,
-    ``0 < nu < 0.5``, node indices valid, no zero-length element, ``orientation`` off every
+    ``-1 < nu < 0.5``, node indices valid, no zero-length element, ``orientation`` off every
     element axis. A failure raises :class:`fe.ModelError` naming ``builder.source``, ``what`` (the
     item, e.g. ``"[[beam]] cells='booms'"``), the parameter and its value.
     """

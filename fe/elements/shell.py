@@ -766,8 +766,8 @@ def _check_scalars(src, what, E, nu, rho, t, drilling, n_el) -> None:
                          f"{float(np.ravel(t)[bad[0]])!r}{where}")
     if not (np.isfinite(E) and E > 0):
         raise ModelError(f"{src}: {what}: Young's modulus E must be > 0, got {float(E)!r}")
-    if not (np.isfinite(nu) and 0 <= nu < 0.5):
-        raise ModelError(f"{src}: {what}: Poisson's ratio nu must be in [0, 0.5), got {float(nu)!r}")
+    if not (np.isfinite(nu) and -1 < nu < 0.5):  # (an isotropic material's range, as a solid's)
+        raise ModelError(f"{src}: {what}: Poisson's ratio nu must be in (-1, 0.5), got {float(nu)!r}")
     if not (np.isfinite(rho) and rho >= 0):
         raise ModelError(f"{src}: {what}: density rho must be >= 0, got {float(rho)!r}")
     if drilling is not None and not (np.isfinite(drilling) and drilling > 0):
