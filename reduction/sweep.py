@@ -220,6 +220,7 @@ class Sweep:
         self.start = None  # reduction.warmstart.ComponentModeStart, with the factorisations
         self._scale_checked = False
         self._short_warned = False  # ([reduction] modes short of the selection band: said)
+        self._overdamped_warned = False  # (Rayleigh damping overdamping the band: said)
         self.start_s = 0.0
 
     # -- shared objects ------------------------------------------------------------------------
@@ -771,6 +772,28 @@ class Sweep:
         fo.MX_targets = spmm(self.stacked_mass, fo.X_targets)
         return fo
 
+    def _check_overdamped(self, om: np.ndarray, config) -> None:
+        """A warning, once a sweep, where Rayleigh damping makes a flexible mode in the band
+        overdamped (``zeta = (alpha / omega + beta omega) / 2 > 1``): its resonance is gone from
+        the responses (``rayleigh = [0, 1]`` gave ratios up to 13.7, silently, where a modal
+        ratio of 1 or more is an error)."""
+        s = self.settings
+        if self._overdamped_warned or s.damping.kind != "rayleigh" or not len(om):
+            return
+        f = om / (2 * np.pi)
+        inband = (f >= s.band_hz[0]) & (f <= s.band_hz[1])
+        zeta = s.damping.ratios(om)
+        over = inband & (zeta >= 1.0)
+        if over.any():
+            self._overdamped_warned = True
+            i = int(np.flatnonzero(over)[np.argmax(zeta[over])])
+            warnings.warn(f"{self.system.source}: [response] damping rayleigh = "
+                          f"{list(s.damping.values)}: at {describe_configuration(config)} "
+                          f"{int(over.sum())} flexible mode(s) in the band are overdamped "
+                          f"(zeta >= 1; {f[i]:.4g} Hz: zeta = {zeta[i]:.3g}): their resonances "
+                          "are gone from the responses (C = alpha M + beta K, alpha in 1/s and "
+                          "beta in s)", stacklevel=2)
+
     def _responses(self, fo: FullOrder, t: dict, basis=None, clock=time.perf_counter) -> None:
         """The modal + residual FRF over the settings' grid, and the zeros in the band."""
         s, md, asm = self.settings, fo.modes, fo.asm
@@ -779,6 +802,7 @@ class Sweep:
         R = fo.F_e_G - md.Phi[:, fl] @ ((md.Phi[:, fl].T @ fo.G) / md.omega2[fl][:, None])
         om = np.sqrt(np.clip(md.omega2, 0.0, None))
         om[: md.n_rigid] = 0.0
+        self._check_overdamped(om[fl], fo.asm.config)
         fo.frf = response.modal_frf(s.frf_grid(), md.omega2, md.Phi, fo.G, asm.H,
                                     s.damping.ratios(om), md.n_rigid,
                                     residual=np.asarray(asm.H @ R),

@@ -8,6 +8,7 @@ work.
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -577,3 +578,22 @@ def test_the_frf_error_measure_does_not_depend_on_the_inputs_scale(tmp_path):
     assert len(rel["1.0"]) > 0
     # (the smallest figures, 4e-10, are the reduced models' round-off: 1e-11 apart)
     np.testing.assert_allclose(rel["1e-150"], rel["1.0"], rtol=1e-6, atol=1e-10)
+
+
+def test_rayleigh_damping_that_overdamps_the_band_is_warned_of(tmp_path, capsys):
+    """``rayleigh = [0, 1]`` (beta = 1 s) makes the arm's band modes overdamped, ratios up to
+    ~10, silently (a modal ratio of 1 or more is an error): a warning names the setting, the
+    configuration and the worst mode. The arm's own Rayleigh damping (a few percent) is not
+    warned of."""
+    f = write_arm(tmp_path / "ok", nel=8)
+    assert main(["reduce", str(f), "--out", str(tmp_path / "o1"), "--no-plots", "--methods",
+                 "pa"]) == 0
+    assert "overdamped" not in capsys.readouterr().err
+    f = write_arm(tmp_path / "big", nel=8)
+    f.write_text(f.read_text().replace("rayleigh = [0.01, 2e-5]", "rayleigh = [0, 1]"))
+    assert main(["reduce", str(f), "--out", str(tmp_path / "o2"), "--no-plots", "--methods",
+                 "pa"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("overdamped") == 1
+    assert re.search(r"damping rayleigh = \[0\.0, 1\.0\]: at .* flexible mode\(s\) in the band "
+                     r"are overdamped \(zeta >= 1; .* Hz: zeta = ", err)
