@@ -418,9 +418,11 @@ def _m_orthonormalize(X, M, drop_tol: float = 1e-12, rng=None, basis=None, passe
         S = (V / np.sqrt(w)) / d[:, None]
         Rk = (np.sqrt(w)[:, None] * V.T) * d[None, :]
         Rk[bad] = 0.0
-        last = k == passes - 1
-        bufs = out if last and out is not None else work if k == 0 and not last and \
-            work is not None else (None, None)
+        bufs = (None, None)
+        if k == passes - 1 and out is not None:
+            bufs = out
+        elif k == 0 and work is not None:  # (a first pass that is not the last)
+            bufs = work
         X = tall(X, S, out=bufs[0])
         MX = tall(MX, S, out=bufs[1])
         R = Rk @ R

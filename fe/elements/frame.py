@@ -486,14 +486,12 @@ def _tapered_local(L, E, G, taper: dict, mass: str) -> tuple[np.ndarray, np.ndar
     if mass not in ("consistent", "coupled"):
         raise ModelError(f"unknown bar mass {mass!r}: expected one of {', '.join(LUMPINGS)}")
     rod = lambda m: L[:, None, None] * np.einsum("eq,qa,qb->eab", w * m, lin, lin)  # noqa: E731
-    rho = np.divide(mu, taper["A"], out=np.zeros_like(mu), where=taper["A"] > 0)
-    if mass == "coupled":  # Nastran's: the cubic shapes, no rotary inertia (_bar_mass)
-        rho = np.zeros_like(mu)
+    full = mass == "consistent"  # (coupled: Nastran's cubic shapes, no rotary inertia, _bar_mass)
+    rho = np.divide(mu, taper["A"], out=np.zeros_like(mu), where=taper["A"] > 0) * full
     blocks = []
     for EI, GAs in bends:
         flex = L * (w / EI).sum(1)  # L / EI_mean
-        Phi = 12.0 * L * (w / GAs).sum(1) / (L**2 * flex) if mass == "consistent" else \
-            np.zeros(n)
+        Phi = 12.0 * L * (w / GAs).sum(1) / (L**2 * flex) if full else np.zeros(n)
         Nv, Nt = bending_shapes(xi, L, Phi)
         rI = rho * EI / E  # rho I at the points
         blocks.append(L[:, None, None] * (
@@ -673,18 +671,17 @@ def rod_matrices(X1, X2, *, E, G, A, J, mass_per_length, mass="consistent"):
         for k in range(3):
             idx = np.array([k, 6 + k])
             M[:, idx[:, None], idx] = rod
-    elif mass == "coupled":
+    elif mass == "coupled":  # (in the element frame: axial and transverse terms differ)
         M = np.zeros((n, 12, 12))
         M[:, [0, 6], [0, 6]] = 5.0 / 12.0 * (mu * L)[:, None]
         M[:, [0, 6], [6, 0]] = 1.0 / 12.0 * (mu * L)[:, None]
         for k in (1, 2, 7, 8):
             M[:, k, k] = 0.5 * mu * L
-        return _to_global(K, Lam), _to_global(M, Lam)
-    elif mass != "bar":
-        raise ModelError(f"unknown rod mass {mass!r}: expected consistent, coupled or bar")
-    else:
+        M = _to_global(M, Lam)
+    elif mass == "bar":
         node = np.zeros((n, 6))
         node[:, :3] = 0.5 * (mu * L)[:, None]
         M = np.concatenate([node, node], axis=1)[:, :, None] * np.eye(12)
-        return _to_global(K, Lam), M
+    else:
+        raise ModelError(f"unknown rod mass {mass!r}: expected consistent, coupled or bar")
     return _to_global(K, Lam), M

@@ -164,8 +164,8 @@ def staged(out: Path):
     for old in out.parent.glob(f".{out.name}.old-*"):
         # a run killed while it swapped its folder in: between its two renames (no output:
         # the earlier one goes back) or while it removed the earlier output
-        pid = old.name.rsplit("-", 1)[-1]
-        if pid.isdigit() and not _alive(int(pid)):
+        pid = _owner_id(old)
+        if pid is not None and not _alive(pid):
             if not out.exists():
                 with contextlib.suppress(OSError):
                     os.replace(old, out)
@@ -228,13 +228,13 @@ def _abandoned(stale: Path) -> bool:
     taken, or (no lock file: a run between its lock's release and the swap, or no POSIX locks)
     its process id is not alive. The process id alone kept a killed run's folder once its id
     was taken by another process (ids wrap at 32768 here)."""
-    pid = stale.name.rsplit("-", 1)[-1]
     try:
         import fcntl
 
         fd = os.open(stale / _LOCK, os.O_RDWR)
     except (ImportError, OSError):
-        return not pid.isdigit() or not _alive(int(pid))
+        pid = _owner_id(stale)
+        return pid is None or not _alive(pid)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:  # held: its run is alive
@@ -242,6 +242,13 @@ def _abandoned(stale: Path) -> bool:
     finally:
         os.close(fd)
     return True
+
+
+def _owner_id(folder: Path) -> int | None:
+    """The process id that ends ``folder``'s name (``.NAME.tmp-PID``, ``.NAME.old-PID``),
+    ``None`` where it holds none."""
+    pid = folder.name.rsplit("-", 1)[-1]
+    return int(pid) if pid.isdigit() else None
 
 
 def _alive(pid: int) -> bool:
