@@ -2112,6 +2112,7 @@ class _Deck:
             conn = np.array([r for _, r in rows])
             if (kname, nn) in _TO_VTK:
                 conn = conn[:, _TO_VTK[(kname, nn)]]
+            self._solid_differences(kname, nn, p, len(rows))
             add_solids(self.b, None, conn, _SOLID_TYPES[(kname, nn)], E=mat["E"], nu=mat["nu"],
                        rho=mat["rho"] * self.wtmass, what=f"{kname} (PSOLID {pid})",
                        lumped=not self.consistent, massless_ok=True,
@@ -2122,6 +2123,34 @@ class _Deck:
                        else "hrz",
                        cell_ids=[eid for eid, _ in rows], C=C)
             self.mark(conn, False, pid)
+
+    def _solid_differences(self, kname: str, nn: int, p, count: int) -> None:
+        """Warnings where MSC computes a solid otherwise than this reader (f06 round 18):
+
+        * a 6-node CPENTA of the default PSOLID (IN blank or BUBBLE, ISOP blank): MSC's
+          "reduced shear integration with bubble functions" is not reproduced, the cells are
+          the linear wedge (MSC's with ISOP = FULL, to 2e-16 of its f06): stiffer in bending
+          and twist, its strain energy on MSC's own mode shapes 1.28-1.36 of MSC's (pyNastran's
+          mode_solid_shell_bar, MSC 2005r2: the modes 0.08-0.27% above the f06's);
+        * a 15-node CPENTA with the lumped mass (no PARAM,COUPMASS): MSC puts nothing on the
+          corners and shares that depend on the cell's metric (a rule not found); HRZ here
+          (MYSTRAN_Validation's nas_s30_gravity: the GRAV load 18.5% off at its grids)."""
+        item = f"{self.src}: PSOLID {p.pid}: {count} {kname} ({nn} nodes)"
+        if (kname, nn) == ("CPENTA", 6):
+            inn, isop = self.integration(p)
+            if not (isop == "FULL" and inn != "BUBBLE"):
+                self.warnings.append(
+                    f"{item}: Nastran's default 6-node CPENTA (reduced shear integration with "
+                    "bubble functions) is not reproduced; these are the linear wedge, MSC's "
+                    "with PSOLID ISOP = FULL, stiffer in bending and twist on coarse cells "
+                    "(their strain energy on MSC's mode shapes 1.28-1.36 of MSC's: modes a "
+                    "few tenths of a percent high on a mixed model); with ISOP = FULL Nastran's is "
+                    "this wedge")
+        elif (kname, nn) == ("CPENTA", 15) and not self.consistent:
+            self.warnings.append(
+                f"{item}: Nastran's lumped mass of the 15-node CPENTA (nothing on the corners, "
+                "mid-side shares set by the cell's shape) is not reproduced; HRZ lumping is "
+                "used (PARAM,COUPMASS,1 gives the consistent mass, as Nastran's)")
 
     def mat9(self, mid, cordm, item: str) -> tuple[np.ndarray, float]:
         """A MAT9's anisotropic elasticity in basic, ``(C, rho)``: its ``G_ij`` on engineering

@@ -3079,3 +3079,63 @@ def test_a_mat9_that_cannot_be_read_is_named(tmp_path, card, cordm, item):
     bulk = _block_deck(card + "\nCORD2C,5,,0.,0.,0.,0.,0.,1.\n,1.,0.,0.", f"PSOLID,1,1,{cordm}")
     with pytest.raises(ModelError, match=item):
         read_component(deck(tmp_path, bulk))
+
+
+# MYSTRAN_Validation's nas_s30_penta (Mecway's deck, MSC 2024.2's f06): its curved CPENTA15 pair
+# (GRIDs 9-30; the mid-side GRID 18 at x = 2.1718, off its edge's midpoint 2.1 by 0.07 of the
+# edge), a uniaxial stress patch
+_PENTA15 = {9: (2, 0, 0), 10: (3, 0, 0), 11: (3, 0, 1), 12: (2.2, 0, 1), 13: (2, -1, 0),
+            14: (3, -1, 0), 15: (3, -1, 1), 16: (2.2, -1, 1), 17: (2.6, 0, 1),
+            18: (2.1718010902, 0, .5), 19: (2.5, 0, .5), 20: (3, -.5, 1), 21: (2.2, -.5, 1),
+            22: (2, -.5, 0), 23: (2.6, -1, 1), 24: (2.1718010902, -1, .5), 25: (2.5, -1, .5),
+            26: (2.5, 0, 0), 27: (3, 0, .5), 28: (3, -.5, 0), 29: (2.5, -1, 0), 30: (3, -1, .5)}
+
+
+def test_a_curved_cpenta15_pair_is_mscs_patch(tmp_path):
+    """The curved CPENTA15 pair of nas_s30_penta was refused ('wedge15 cells must have straight
+    edges'); MSC solves it, and its f06 prints the uniaxial stress patch's strains (-1.369759E-07,
+    3.424398E-07, -1.369759E-07) at every corner: ours, isoparametric, gives that linear field
+    at all 22 GRIDs to the f06's seven digits."""
+    bulk = [f"GRID,{g},0,{float(x)!r},{float(y)!r},{float(z)!r}"
+            for g, (x, y, z) in _PENTA15.items()]
+    bulk += ["MAT1,1,5.0+10,1.7857142857+10,0.4,1.", "PSOLID,2,1,0,3,,FULL",
+             "CPENTA,2,2,11,12,9,15,16,13,+P2", "+P2,17,18,19,20,21,22,23,24,+Q2", "+Q2,25",
+             "CPENTA,4,2,9,10,11,13,14,15,+P4", "+P4,26,27,19,22,28,20,29,30,+Q4", "+Q4,25",
+             "SPC1,1,123,13", "SPC1,1,23,14", "SPC1,1,2,15,16,23,24", "SPC1,1,2,25,29,30"]
+    comp = read_component(deck(tmp_path, "\n".join(bulk), name="penta15.bdf"))
+    f = np.zeros(comp.n)
+    for g, fy in ((9, -8.1958511482e1), (10, -6.7282587679e-07), (11, 4.0979255568e1),
+                  (12, 4.0979255282e1), (17, 2.1190152091e3), (18, 1.9550981831e3),
+                  (19, 4.8087634763e3), (26, 2.8536652905e3), (27, 2.8536652862e3)):
+        f[comp.dof(comp.node_of_id(g), "uy")] = fy
+    u = np.linalg.solve(comp.K.toarray(), f)
+    ex, ey = -1.369759e-07, 3.424398e-07
+    for g, (x, y, z) in _PENTA15.items():
+        n = comp.node_of_id(g)
+        for d, v in (("ux", ex * (x - 2)), ("uy", ey * (y + 1)), ("uz", ex * z)):
+            if comp.dofs[n]["xyz".index(d[1])] >= 0:
+                assert u[comp.dof(n, d)] == pytest.approx(v, rel=1e-6, abs=1e-13), (g, d)
+
+
+def test_cpentas_nastran_computes_otherwise_are_named_in_warnings(tmp_path):
+    """f06 round 18: MSC's default 6-node CPENTA (bubble functions) is 1.28-1.36 times softer
+    than the linear wedge here on its own mode shapes, and its CPENTA15 lumped mass is not HRZ;
+    both had been silent. ISOP = FULL (Nastran's linear wedge) and COUPMASS say nothing."""
+    pts = {1: (0, 0, 0), 2: (1, 0, 0), 3: (0, 1, 0), 4: (0, 0, 1), 5: (1, 0, 1), 6: (0, 1, 1)}
+    grids = [f"GRID,{g},,{x}.,{y}.,{z}." for g, (x, y, z) in pts.items()]
+    mids = {7: (.5, 0, 0), 8: (.5, .5, 0), 9: (0, .5, 0), 10: (0, 0, .5), 11: (1, 0, .5),
+            12: (0, 1, .5), 13: (.5, 0, 1), 14: (.5, .5, 1), 15: (0, .5, 1)}
+    grids15 = grids + [f"GRID,{g},,{float(x)},{float(y)},{float(z)}" for g, (x, y, z) in mids.items()]
+    mat = f"MAT1,1,{E},,{NU},{RHO}"
+    cases = {"default": (grids + [mat, "PSOLID,1,1", "CPENTA,1,1,1,2,3,4,5,6"], "", 1),
+             "full": (grids + [mat, "PSOLID,1,1,0,2,,FULL", "CPENTA,1,1,1,2,3,4,5,6"], "", 0),
+             "p15": (grids15 + [mat, "PSOLID,1,1,0,3,,FULL",
+                                "CPENTA,1,1,1,2,3,4,5,6\n,7,8,9,10,11,12,13,14\n,15"], "", 1),
+             "p15c": (grids15 + [mat, "PSOLID,1,1,0,3,,FULL", "PARAM,COUPMASS,1",
+                                 "CPENTA,1,1,1,2,3,4,5,6\n,7,8,9,10,11,12,13,14\n,15"], "", 0)}
+    for name, (bulk, case, count) in cases.items():
+        comp = read_component(deck(tmp_path, "\n".join(bulk), case=case, name=f"{name}.bdf"))
+        said = [w for w in comp.notes.get("warnings", []) if "is not reproduced" in w]
+        assert len(said) == count, (name, said)
+        if count:
+            assert f"{name}.bdf: PSOLID 1: 1 CPENTA (" in said[0]

@@ -271,12 +271,39 @@ def test_a_blank_mid_side_grid_is_an_error_naming_the_cpenta(tmp_path):
         read_component(bdf)
 
 
-def test_a_mid_side_node_off_its_edge_is_an_error_naming_wedge15():
-    pts, cells = box_mesh("wedge15", size=(1.0, 0.8, 0.6), n=(1, 1, 1))
+def test_a_curved_wedge15_is_isoparametric_exact_in_volume_patch_and_rigid_motion():
+    """15-node wedges with curved edges were refused ('must have straight edges'), where MSC
+    solves them (MYSTRAN_Validation's nas_s30_penta, f06 round 18: its curved CPENTA15 pair
+    reproduces MSC 2024.2's patch displacements to their print, 1e-7): now isoparametric. A
+    box of them whose top is the parabola ``z = h + c x (L - x) / L^2`` (every node follows
+    ``z -> z (1 + c x (L - x) / (L^2 h))``, held exactly by the map) has its exact volume, a
+    uniform strain gives zero forces inside and the exact energy, rigid motions cost nothing;
+    a mid-side node pulled past its edge's end is an error naming the fold."""
+    L, W, h, c0 = 2.0, 1.0, 1.5, 0.3
+    pts, cells = box_mesh("wedge15", size=(L, W, h), n=(3, 2, 2))
+    x = pts[:, 0]
     pts = pts.copy()
-    pts[cells[0, 12]] += [0.05, 0.0, 0.0]  # the mid-side node of the vertical edge 0-3
-    with pytest.raises(ModelError, match="wedge15 cells must have straight edges"):
-        component(pts, cells)
+    pts[:, 2] *= 1.0 + c0 * x * (L - x) / (L**2 * h)
+    volume = L * W * (h + c0 / 6.0)
+    comp = component(pts, cells, E=7.0, nu=0.3, rho=2.0)
+    assert comp.mass_properties()["mass"] == pytest.approx(2.0 * volume, rel=1e-12)
+    G = np.array([[1.0, 0.3, -0.2], [0.3, -0.5, 0.4], [-0.2, 0.4, 0.7]]) * 1e-3
+    u = field_vector(comp, pts @ G.T)
+    lam, mu = 7.0 * 0.3 / (1.3 * 0.4), 7.0 / 2.6
+    assert 0.5 * u @ (comp.K @ u) == pytest.approx(
+        0.5 * volume * (2 * mu * np.sum(G * G) + lam * np.trace(G) ** 2), rel=1e-10)
+    f = (comp.K @ u)[comp.dofs[:, :3]]
+    top = h * (1.0 + c0 * x * (L - x) / (L**2 * h))
+    inner = np.all((pts[:, :2] > 1e-9) & (pts[:, :2] < [L - 1e-9, W - 1e-9]), axis=1) & \
+        (pts[:, 2] > 1e-9) & (pts[:, 2] < top - 1e-9)
+    assert inner.sum() > 0
+    assert np.abs(f[inner]).max() < 1e-11 * np.abs(f).max()
+    R = comp.rigid_body_vectors(origin=(0.3, -0.2, 0.1))
+    assert np.abs(comp.K @ R).max() < 1e-12 * abs(comp.K).max()
+    bad = pts.copy()
+    bad[cells[0, 6]] = pts[cells[0, 0]] - 0.3 * (pts[cells[0, 1]] - pts[cells[0, 0]])
+    with pytest.raises(ModelError, match=r"curved wedge15 cell\(s\) fold or degenerate"):
+        component(bad, cells)
 
 
 def test_checked_vtk_order_edges():

@@ -19,8 +19,8 @@ meshio type        scikit-fem element      geometry
 ``hexahedron``     ``ElementHex1``         trilinear
 ``hexahedron20``   ``ElementHexS2``        trilinear: mid-side nodes must lie on the edge midpoints
 ``wedge``          ``ElementWedge1``       linear x linear
-``wedge15``        ``ElementWedgeS2``      linear x linear: mid-side nodes must lie on the edge
-                                           midpoints (:mod:`fe.elements.wedge15`)
+``wedge15``        ``ElementWedgeS2``      isoparametric (curved mid-side nodes honoured,
+                                           :mod:`fe.elements.wedge15`)
 =================  ======================  ==========================================================
 
 An element is degenerate when the scaled Jacobian ``det[a b c] / (|a||b||c|)`` of the edges at one
@@ -40,7 +40,7 @@ from skfem.helpers import dot, sym_grad
 from skfem.models.elasticity import lame_parameters, linear_elasticity
 
 from ..component import ComponentBuilder, ModelError
-from .wedge15 import ElementWedgeS2
+from .wedge15 import ElementWedgeS2, MeshWedgeS2
 
 # meshio (VTK) hexahedron -> scikit-fem MeshHex1 local order; the permutation skfem.io.meshio uses
 _HEX_TO_SKFEM = np.array([0, 4, 3, 1, 7, 5, 2, 6])
@@ -604,12 +604,12 @@ def _basis_and_slots(X: np.ndarray, conn: np.ndarray, spec: _SolidType, where: s
     mid = _mid_nodes(mesh, conn, t_local, spec, where) if spec.edges else None
     if mid is not None and spec.isoparametric:
         mesh = skfem.MeshTet2(np.hstack([X[verts].T, X[mid].T]), t)
-    elif mid is not None and spec.element is skfem.ElementHexS2 and \
-            _edge_offsets(X, mesh, verts, mid).max() > STRAIGHT_TOL:
-        mesh = _curved_hex20(mesh, X[verts].T, X[mid].T)
-        _check_curved_jacobians(mesh, where, cell_ids)
-    elif mid is not None:
-        _check_straight_edges(X, mesh, verts, mid, where, _name(spec))
+    elif mid is not None and _edge_offsets(X, mesh, verts, mid).max() > STRAIGHT_TOL:
+        if spec.element is skfem.ElementHexS2:
+            mesh = _curved_hex20(mesh, X[verts].T, X[mid].T)
+        else:  # (MSC's curved CPENTA15 had been refused: nas_s30_penta, its patch exact)
+            mesh = MeshWedgeS2(np.hstack([X[verts].T, X[mid].T]), mesh.t)
+        _check_curved_jacobians(mesh, where, cell_ids, _name(spec))
     quadrature = _WEDGE_RULES[spec.element]() if spec.element in _WEDGE_RULES else None
     basis = skfem.Basis(mesh, skfem.ElementVector(spec.element()), quadrature=quadrature)
     raw = np.full(basis.N, -1, dtype=np.int64)
@@ -692,17 +692,6 @@ def _edge_offsets(X, mesh, verts, mid) -> np.ndarray:
     return np.linalg.norm(X[mid] - 0.5 * (a + b), axis=1) / np.linalg.norm(b - a, axis=1)
 
 
-def _check_straight_edges(X, mesh, verts, mid, where: str, cell_type: str,
-                          tol: float = STRAIGHT_TOL) -> None:
-    """Mid-side nodes of cells with a linear geometry (wedge15) on the edge midpoints,
-    ``|x_m - (x_a + x_b) / 2| <= tol |x_b - x_a|``; else a ModelError."""
-    off = _edge_offsets(X, mesh, verts, mid)
-    if off.max() > tol:
-        raise ModelError(f"{where}: {cell_type} cells must have straight edges with mid-side "
-                         f"nodes at the midpoints (largest offset {off.max():.3g} of the edge "
-                         "length); use tetra10 or hexahedron20 for curved geometry")
-
-
 def _curved_hex20(mesh, P, Xmid):
     """The 20-node bricks' own serendipity geometry as scikit-fem's triquadratic ``MeshHex2``:
     its 27 nodes are the serendipity map at the corners, the edge midpoints (the mid-side
@@ -726,15 +715,22 @@ def _curved_hex20(mesh, P, Xmid):
 
 
 # the reference points where a curved 20-node brick's Jacobian is sampled: the 27 nodes of the
-# triquadratic cell and the 2 x 2 x 2 Gauss points (scikit-fem's unit cube)
+# triquadratic cell and the 2 x 2 x 2 Gauss points (scikit-fem's unit cube); a curved 15-node
+# wedge's: its 15 nodes, the triangles' centres at the three heights and its rule's 21 points
 _HEX27_SAMPLES = np.hstack([skfem.MeshHex2().doflocs,
                             0.5 + 0.5 / np.sqrt(3.0) * (2 * skfem.MeshHex1().p - 1)])
+_WEDGE15_SAMPLES = np.hstack([ElementWedgeS2.doflocs.T,
+                              [[1 / 3] * 3, [1 / 3] * 3, [0.0, 0.5, 1.0]],
+                              _wedge15_quadrature()[0]])
 
 
-def _check_curved_jacobians(mesh, where: str, cell_ids=None, tol: float = 1e-6) -> None:
-    """A curved 20-node brick whose Jacobian changes sign or nears 0 inside it, sampled at
-    :data:`_HEX27_SAMPLES`, is an error naming it (as a 10-node tetrahedron's)."""
-    J = np.moveaxis(mesh._mapping().DF(_HEX27_SAMPLES), (0, 1), (-2, -1))  # (cells, s, 3, 3)
+def _check_curved_jacobians(mesh, where: str, cell_ids=None, cell_type: str = "hexahedron20",
+                            tol: float = 1e-6) -> None:
+    """A curved 20-node brick or 15-node wedge whose Jacobian changes sign or nears 0 inside
+    it, sampled at :data:`_HEX27_SAMPLES` or :data:`_WEDGE15_SAMPLES`, is an error naming it
+    (as a 10-node tetrahedron's)."""
+    samples = _WEDGE15_SAMPLES if cell_type == "wedge15" else _HEX27_SAMPLES
+    J = np.moveaxis(mesh._mapping().DF(samples), (0, 1), (-2, -1))  # (cells, s, 3, 3)
     # (its own determinant: scikit-fem's detDF raises 'Zero Jacobian determinant' on a
     # mid-side node order that folds a cell exactly: fuzz round 19)
     det = np.linalg.det(J)
@@ -743,7 +739,7 @@ def _check_curved_jacobians(mesh, where: str, cell_ids=None, tol: float = 1e-6) 
         (np.abs(det).min(axis=1) <= tol * scale)
     if bad.any():
         which = int(np.flatnonzero(bad)[0])
-        raise ModelError(f"{where}: {int(bad.sum())} curved hexahedron20 cell(s) fold or "
+        raise ModelError(f"{where}: {int(bad.sum())} curved {cell_type} cell(s) fold or "
                          "degenerate inside (their Jacobian changes sign or nears 0: a mid-side "
                          f"node beyond its edge's ends, or numbered out of order), "
                          f"{_cells_named(bad, cell_ids)} (its Jacobian from "

@@ -12,9 +12,10 @@ Manual "Triangular, tetrahedral, and wedge elements")
 * mid-side of the vertical edge above ``a``: ``N = L_a (1 - zeta^2)``.
 
 They span ``P2(x, y) x P1(zeta)`` plus ``L_a zeta^2``, which holds every quadratic polynomial of
-``(x, y, z)``: an affine cell reproduces quadratic fields exactly (a curved one is not built
-here: the geometry is ``MeshWedge1``'s linear x linear map, so mid-side nodes must be on the
-edge midpoints).
+``(x, y, z)``: an affine cell reproduces quadratic fields exactly. A cell whose mid-side nodes
+lie off its edges' midpoints is isoparametric (:class:`MeshWedgeS2`: the same 15 functions map
+the reference prism onto it), as MSC's curved CPENTA15 and Abaqus's C3D15 are; one with straight
+edges keeps ``MeshWedge1``'s linear x linear map, the same map.
 
 DOFs: the six vertices (``RefWedge.p`` order), then one per edge in ``RefWedge.edges`` order,
 ``(0,1), (1,2), (0,2), (3,4), (4,5), (3,5), (0,3), (1,4), (2,5)`` — scikit-fem numbers a cell's
@@ -24,8 +25,12 @@ edge's orientation does not matter.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+from skfem.element import Element
 from skfem.element.element_h1 import ElementH1
+from skfem.mesh import MeshWedge1
 from skfem.refdom import RefWedge
 
 # gradients (d/dx, d/dy) of the area coordinates L_0 = 1 - x - y, L_1 = x, L_2 = y
@@ -92,3 +97,12 @@ class ElementWedgeS2(ElementH1):
         if not 0 <= i < 15:
             self._index_error()
         return wedge15_shape(X, i)
+
+
+@dataclass(repr=False)
+class MeshWedgeS2(MeshWedge1):
+    """Isoparametric 15-node wedges: ``doflocs`` the six vertices, then a node on each edge in
+    ``MeshWedge1``'s ``edges`` order (:class:`ElementWedgeS2`'s DOF order), the map
+    ``x = sum_i N_i(X) x_i`` (as scikit-fem's ``MeshTet2`` and ``MeshHex2``)."""
+
+    elem: type[Element] = ElementWedgeS2
