@@ -157,6 +157,9 @@ class CBBasis:
     timings_s: dict = field(default_factory=dict)
     interior: str = "own factorisation"
     method: str = "none"
+    # (n x l) the interior's static response to the loads on its DOFs without mass
+    # (cb_vectors' ``loads``): no fixed-interface mode carries them
+    Static: np.ndarray | None = None
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -284,7 +287,8 @@ def fixed_interface_modes(comp: Component, itf: Interface, Kii, Mii, spec,
         massless = f" ({n_all - ni} of its {n_all} without mass)" if ni < n_all else ""
         warnings.warn(f"{comp.source}: component {comp.name!r}: cb_modes = {int(spec)}, but it "
                       f"has {ni} interior DOFs with mass{massless}: all {ni} fixed-interface "
-                      "modes are kept (the CB basis then spans the whole component)",
+                      "modes are kept (with the constraint modes they span the component's "
+                      "motions with mass; its DOFs without mass follow them statically)",
                       stacklevel=2)
     if count == 0:
         return None
@@ -341,13 +345,21 @@ def interior_solve(Kii, Mii, md: eigen.Modes | None, F: np.ndarray, where: str) 
     return X + f.solve(F - Kii @ X)
 
 
-def cb_vectors(comp: Component, spec, factor: Factor | None = None, start=None) -> CBBasis:
+def cb_vectors(comp: Component, spec, factor: Factor | None = None, start=None,
+               loads=None) -> CBBasis:
     """Constraint modes and fixed-interface modes of a flexible component (module text).
 
     ``factor``: a factorisation of the component's ``K - sigma M`` (``sigma < 0``, its
     ``sigma`` attribute) to solve the interior through (:class:`InteriorFactor`), e.g. a
     sweep's; else the interior is factorised here. ``start``: with ``factor``, a component
-    basis to start the fixed-interface modes from (:func:`fixed_interface_modes`)."""
+    basis to start the fixed-interface modes from (:func:`fixed_interface_modes`).
+
+    ``loads`` (n x l, the component's input loads): those on interior DOFs without mass (a
+    lumped beam's twist, a rotation without inertia) get their static response
+    ``N K_ii^-1 N^T f`` (:attr:`CBBasis.Static`), in the constraint modes' solve. The
+    fixed-interface modes span the interior's DOFs with mass only (their ``K``-orthogonal
+    complement is ``M_ii``'s null space): without it such a load reached the model through the
+    constraint modes alone (a tip twist's flexibility 5-13 times too small, fuzz round 22)."""
     t = {}
     t0 = time.perf_counter()
     itf = interface(comp)
@@ -364,9 +376,12 @@ def cb_vectors(comp: Component, spec, factor: Factor | None = None, start=None) 
     t0 = time.perf_counter()
     KE = comp.K @ itf.E
     F = np.asarray((itf.N.T @ KE).toarray() if sp.issparse(KE) else itf.N.T @ KE)
-    X = interior_solve(Kii, Mii, md, F, f"{comp.source}: component {comp.name!r}") \
+    F0 = _massless_loads(itf, Mii, loads)
+    X = interior_solve(Kii, Mii, md, np.hstack([F, F0]),
+                       f"{comp.source}: component {comp.name!r}") \
         if Kii.shape[0] else np.zeros((0, itf.r))
-    Psi = itf.E.toarray() - itf.N @ X
+    Psi = itf.E.toarray() - itf.N @ X[:, :itf.r]
+    Static = np.asarray(itf.N @ X[:, itf.r:]) if F0.shape[1] else None
     t["constraint_modes"] = time.perf_counter() - t0
     if md is not None:
         Phi, omega2 = np.asarray(itf.N @ md.Phi), md.omega2
@@ -376,7 +391,20 @@ def cb_vectors(comp: Component, spec, factor: Factor | None = None, start=None) 
         Phi, omega2 = np.zeros((comp.n, 0)), np.zeros(0)
     return CBBasis(itf, Psi, Phi, omega2, _rigid_span_error(comp, itf, Psi), t,
                    "shared factorisation" if interior is not None else "own factorisation",
-                   md.method if md is not None else "none")
+                   md.method if md is not None else "none", Static)
+
+
+def _massless_loads(itf: Interface, Mii, loads) -> np.ndarray:
+    """The interior parts ``N^T f`` of ``loads`` (n x l) that lie on interior DOFs without mass
+    (each one's entries all there), as dense columns; (ni, 0) for none."""
+    ni = itf.N.shape[1]
+    if loads is None or not ni or not loads.shape[1]:
+        return np.zeros((ni, 0))
+    Fi = np.asarray((itf.N.T @ loads).toarray() if sp.issparse(loads) else itf.N.T @ loads)
+    idle = ~(Mii.diagonal() > 0)
+    on = np.abs(Fi) > 0
+    keep = on.any(axis=0) & ~(on & ~idle[:, None]).any(axis=0)
+    return Fi[:, keep]
 
 
 def _rigid_span_error(comp: Component, itf: Interface, Psi: np.ndarray) -> float | None:
@@ -385,6 +413,15 @@ def _rigid_span_error(comp: Component, itf: Interface, Psi: np.ndarray) -> float
         return None
     R = comp.rigid_body_vectors(comp.nodes.mean(axis=0))
     return float(np.abs(R - Psi @ (itf.C @ R)).max() / max(np.abs(R).max(), 1e-300))
+
+
+def _input_loads(system, name: str):
+    """The unit loads of the system's inputs on component ``name`` (n x l, sparse), as
+    :func:`reduction.projection.attachment_loads` takes them."""
+    comp = system.components[name]
+    cols = [comp.dof_rows(t.node, [t.slot]).T for sig in system.inputs for t in sig.terms
+            if t.component == name]
+    return sp.hstack(cols).tocsr() if cols else None
 
 
 def cb_bases(system, spec, rtol: float = 1e-8, factors=None,
@@ -406,10 +443,14 @@ def cb_bases(system, spec, rtol: float = 1e-8, factors=None,
                                 comp.n, 0, {"full": comp.n})
             continue
         cb = cb_vectors(comp, spec, factors(name) if factors is not None else None,
-                        starts(name) if starts is not None else None)
-        V, dropped = orthonormalize(np.hstack([cb.Psi, cb.Phi]), comp.M, rtol, name, K=comp.K,
-                                    massless=True)
-        bases[name] = Basis(name, V, cb.Psi.shape[1] + cb.Phi.shape[1], dropped,
-                            {"constraint": cb.Psi.shape[1], "fixed_interface": cb.Phi.shape[1]})
+                        starts(name) if starts is not None else None,
+                        loads=_input_loads(system, name))
+        extra = [] if cb.Static is None else [cb.Static]
+        V, dropped = orthonormalize(np.hstack([cb.Psi, cb.Phi, *extra]), comp.M, rtol, name,
+                                    K=comp.K, massless=True)
+        kinds = {"constraint": cb.Psi.shape[1], "fixed_interface": cb.Phi.shape[1]}
+        if extra:
+            kinds["massless_loads"] = cb.Static.shape[1]
+        bases[name] = Basis(name, V, sum(kinds.values()), dropped, kinds)
         parts[name] = cb
     return bases, parts

@@ -223,9 +223,11 @@ def pa_bases(system, Psi: dict, rtol: float = 1e-8, add_rigid: bool = False) -> 
     """Orthonormalised component bases from projected vectors (P&A, or EP&A system level).
 
     Rigid components keep their full 6-DOF space. ``add_rigid`` puts each free component's own
-    rigid-body modes in front (the component-level variant needs them, and a mass-orthonormal
-    basis); without it the massless directions of the projected vectors are kept too
-    (:func:`orthonormalize`).
+    rigid-body modes in front (the component-level variant needs them). The massless
+    directions of the projected vectors are kept too (:func:`orthonormalize`): ``V^T M V =
+    diag(I, 0)`` (without them the component-level variant's basis lost a lumped beam's
+    rotations, and with them its static exactness: gains 25% off, a twist's 1e-28 for 0.012,
+    fuzz round 22).
     """
     bases = {}
     for name, comp in system.components.items():
@@ -241,7 +243,7 @@ def pa_bases(system, Psi: dict, rtol: float = 1e-8, add_rigid: bool = False) -> 
         if R.shape[1]:
             X = np.hstack([R, X])
             parts["rigid"] = R.shape[1]
-        V, dropped = orthonormalize(X, comp.M, rtol, name, K=comp.K, massless=not add_rigid)
+        V, dropped = orthonormalize(X, comp.M, rtol, name, K=comp.K, massless=True)
         bases[name] = Basis(name, V, Psi[name].shape[1], dropped, parts)
     return bases
 
@@ -304,6 +306,11 @@ def epa_component_bases(system, pa: dict[str, Basis], rtol: float = 1e-8,
     component, so ``Psi_res`` is the static part of the component's truncated modes under unit
     loads at its interface and input DOFs. ``flexibility(name, F_a)`` gives ``P^T S P F_a``
     (default :func:`attachment_flexibility`).
+
+    A basis with massless directions (``V = [V_m, V_0]``, ``V^T M V = diag(I, 0)``) has its
+    projected modes with those coordinates condensed statically (``q_0 = -K_00^-1 K_0m q_m``:
+    the massless DOFs' own equilibrium, as the full order's modes have it), and the result keeps
+    the massless directions of ``[Theta, Psi_res]``.
     """
     from .statics import residual_attachment_modes
 
@@ -315,15 +322,38 @@ def epa_component_bases(system, pa: dict[str, Basis], rtol: float = 1e-8,
             out[name] = b
             continue
         V = b.V
-        Kr = V.T @ (comp.K @ V)
-        lam, Tm = sla.eigh(0.5 * (Kr + Kr.T))  # V^T M V = I
+        lam, Theta, idle = _projected_modes(V, comp.K, comp.M)
         nr = b.parts.get("rigid", 0)  # (pa_bases put the rigid modes first: add_rigid)
-        Theta = V @ Tm
         Fa = attachment_loads(system, name)
         Psi_res = residual_attachment_modes(comp.K, comp.M, Theta[:, :nr], Theta[:, nr:],
                                             lam[nr:], F_a=Fa, F_e_F_a=flexibility(name, Fa))
-        Vn, dropped = orthonormalize(np.hstack([Theta, Psi_res]), comp.M, rtol, name)
+        Vn, dropped = orthonormalize(np.hstack([Theta, idle, Psi_res]), comp.M, rtol, name,
+                                     K=comp.K, massless=True)
         parts = dict(b.parts)
         parts["residual"] = Psi_res.shape[1]
         out[name] = Basis(name, Vn, b.projected, b.dropped + dropped, parts)
     return out
+
+
+def _projected_modes(V, K, M) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(lambda, Theta = V T, idle)``: the modes of ``(V^T K V, V^T M V)`` for ``V^T M V =
+    diag(I, 0)`` (:func:`orthonormalize`), the massless coordinates condensed statically,
+    ``q_0 = -K_00^-1 K_0m q_m``; ``Theta^T M Theta = I``, ``Theta^T K Theta = diag(lambda)``.
+
+    ``idle``: the massless directions that strain nothing either (a lumped CBAR line's twist, a
+    rigid motion without mass), which no condensation takes: kept beside the modes (as
+    round-off "stiffness" inverted, they had cost the system a rigid-body mode)."""
+    Kr = V.T @ spmm(K, V)
+    Kr = 0.5 * (Kr + Kr.T)
+    mass = np.einsum("ij,ij->j", V, spmm(M, V)) > 0.5  # (1 or 0 to round-off)
+    if mass.all():
+        lam, T = sla.eigh(Kr)
+        return lam, V @ T, np.zeros((len(V), 0))
+    m, z = np.flatnonzero(mass), np.flatnonzero(~mass)
+    mu, E = np.linalg.eigh(Kr[np.ix_(z, z)])
+    live = mu > 1e-12 * max(float(np.abs(Kr).max()), 1e-300)
+    Z = V[:, z] @ E  # (the massless directions, K-orthogonal)
+    Eb = E[:, live]
+    G = -(Eb / mu[live]) @ (Eb.T @ Kr[np.ix_(z, m)])
+    lam, T = sla.eigh(Kr[np.ix_(m, m)] + Kr[np.ix_(m, z)] @ G)
+    return lam, V[:, m] @ T + V[:, z] @ (G @ T), Z[:, ~live]

@@ -1,0 +1,133 @@
+"""Loads on DOFs without mass (fuzz round 22): a stick arm of two Nastran CBAR lines with
+Nastran's default lumped mass (no rotary or twist inertia), hinged at the elbow about z; the
+forearm's masses are CONM2s alone. A twist at the forearm's tip (rx, massless) has the static
+flexibility ``L / GJ`` of the forearm (and the upper arm's, where it is not clamped).
+
+Component-level EP&A had dropped the massless directions of its bases (its tip twist's gain
+1.2e-30 for 0.012, others 25% off, exit 0), and Craig-Bampton's fixed-interface modes do not
+span them (the twist's gain 5-13 times too small)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from reduction.cli import main
+
+N = 6
+
+
+def _deck(first, x0, rho="2700.", conm=(), spc=None):
+    lines = ["SOL 103", "CEND", *(["SPC = 1"] if spc else []), "BEGIN BULK",
+             f"MAT1,1,70.E9,,0.33,{rho}", "PBAR,10,1,1.E-4,1.E-9,2.E-9,2.E-9"]
+    lines += [f"GRID,{first + i},,{x0 + 0.4 * i:.6f},0.,0." for i in range(N + 1)]
+    lines += [f"CBAR,{first + i},10,{first + i},{first + i + 1},0.,1.,0." for i in range(N)]
+    lines += [f"CONM2,{900 + k},{g},,{m}" for k, (g, m) in enumerate(conm)]
+    lines += [f"SPC1,1,123456,{g}" for g in (spc or [])]
+    return "\n".join(lines + ["ENDDATA"]) + "\n"
+
+
+def stick(tmp_path, held_tip: bool):
+    """The arm (upper clamped at GRID 1); ``held_tip``: the forearm clamped at its tip too and
+    its signals at GRID 105 (no component free: component-level EP&A runs)."""
+    tip = 105 if held_tip else 107
+    (tmp_path / "upper.bdf").write_text(_deck(1, 0.0, spc=[1]))
+    (tmp_path / "fore.bdf").write_text(_deck(101, 2.4, rho="", conm=[(103, 2.0), (105, 1.0),
+                                                                     (107, 3.0)],
+                                             spc=[107] if held_tip else None))
+    (tmp_path / "upper.toml").write_text('name = "upper"\nnastran = "upper.bdf"\n'
+                                         '[[connection]]\nname = "elbow"\ngrid = 7\n')
+    (tmp_path / "fore.toml").write_text('name = "fore"\nnastran = "fore.bdf"\n'
+                                        '[[connection]]\nname = "elbow"\ngrid = 101\n')
+    (tmp_path / "system.toml").write_text(f'''name = "stick"
+components = {{ upper = "upper.toml", fore = "fore.toml" }}
+[[joint]]
+name = "elbow"
+a = "upper.elbow"
+b = "fore.elbow"
+axis = [0, 0, 1]
+articulation = "elbow"
+release = ["rz"]
+[[input]]
+name = "torque"
+loads = [{{ at = "upper.elbow", dof = "rz", value = 1.0 }},
+         {{ at = "fore.elbow", dof = "rz", value = -1.0 }}]
+[[input]]
+name = "tip_twist"
+loads = [{{ at = "fore.grid:{tip}", dof = "rx", value = 1.0 }}]
+[[input]]
+name = "tip_fz"
+loads = [{{ at = "fore.grid:{tip}", dof = "uz", value = 1.0 }}]
+[[output]]
+name = "tip_y"
+at = "fore.grid:{tip}"
+dof = "uy"
+[[output]]
+name = "tip_rx"
+at = "fore.grid:{tip}"
+dof = "rx"
+[[output]]
+name = "tip_z"
+at = "fore.grid:{tip}"
+dof = "uz"
+[configurations]
+elbow = [0, 60, 120]
+evaluate = [30]
+[response]
+band_hz = [0.0, 50.0]
+[reduction]
+count = 3
+''')
+    return tmp_path / "system.toml"
+
+
+def _gains(tmp_path, path, methods, *extra):
+    out = tmp_path / f"out-{methods.replace(',', '-')}"
+    assert main(["reduce", str(path), "--out", str(out), "--no-plots", "--methods", methods,
+                 *extra]) == 0
+    return json.loads((out / "summary.json").read_text())["results"]
+
+
+def test_component_level_epa_is_statically_exact_with_massless_dofs(tmp_path):
+    """Both lines held: every non-zero gain of component-level EP&A within 1e-9 of the full
+    order's at every angle, the design ones and 30 deg; the twist's at GRID 105 (at 0 deg
+    the 0.8 m to the forearm's clamp in parallel with the 1.6 m to the elbow and the upper
+    arm's 2.4 m: 1 / (GJ (1/0.8 + 1/4)), 1.267e-2) included."""
+    results = _gains(tmp_path, stick(tmp_path, held_tip=True), "epa-component")
+    GJ = 70e9 / 2.66 * 2e-9
+    for r in results:
+        full, red = r["full"]["pseudo_static_gain"], r["methods"]["epa-component"]
+        for o, row in full.items():
+            for i, g in row.items():
+                if g != 0.0:
+                    assert red["pseudo_static_gain"][o][i] == pytest.approx(g, rel=1e-9), \
+                        (r["at"], o, i)
+        if r["at"]["elbow"] == 0.0:
+            assert full["tip_rx"]["tip_twist"] == pytest.approx(
+                1.0 / (GJ * (1 / 0.8 + 1 / 4.0)), rel=1e-9)
+
+
+@pytest.mark.parametrize("cb_modes", [None, "1000"])
+def test_craig_bampton_carries_a_load_on_a_massless_interior_dof(tmp_path, capsys, cb_modes):
+    """The free forearm's tip twist: its fixed-interface modes span the interior's DOFs with
+    mass only, so the twist reached the model through the constraint modes alone (0.0456 for
+    L / GJ = 0.0912 at 0 deg); its static response is in the basis now: the gains within 1e-7
+    at every angle, with the default modes and with all of them (whose warning had said the
+    basis 'spans the whole component')."""
+    extra = ["--cb-modes", cb_modes] if cb_modes else []
+    results = _gains(tmp_path, stick(tmp_path, held_tip=False), "cb", *extra)
+    err = capsys.readouterr().err
+    assert "spans the whole component" not in err
+    if cb_modes:
+        assert "its DOFs without mass follow them statically" in err
+    GJ = 70e9 / 2.66 * 2e-9
+    for r in results:
+        full, red = r["full"]["pseudo_static_gain"], r["methods"]["cb"]["pseudo_static_gain"]
+        for o, row in full.items():
+            for i, g in row.items():
+                if g != 0.0:
+                    assert red[o][i] == pytest.approx(g, rel=1e-7), (r["at"], o, i)
+    at0 = next(r for r in results if r["at"]["elbow"] == 0.0)
+    assert at0["full"]["pseudo_static_gain"]["tip_rx"]["tip_twist"] == \
+        pytest.approx(2 * 2.4 / GJ, rel=1e-9)
+    assert np.isfinite(at0["methods"]["cb"]["kept_max_rel_error"])
