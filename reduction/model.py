@@ -239,13 +239,13 @@ class ReducedSystem:
 
     @functools.cached_property
     def _massless(self):
-        """``(T, D0)`` where ``M`` is singular, else ``None``: its massless directions ``Q0``
+        """``(T, D0, F0)`` where ``M`` is singular, else ``None``: its massless directions ``Q0``
         (a basis's massless directions, :func:`reduction.projection.orthonormalize`, which no
         neighbour gives mass: a lumped bar's twist between two joints) are static, so the
         dynamics are those of ``x = T a``, ``T = Q_m - Q0 K00^-1 K0m`` (exact: Guyan on
         massless coordinates), and a load on them reaches the outputs at once,
         ``D0 = H Q0 K00^-1 Q0^T G`` (the static part that ``frf``, the state space's ``D`` and
-        the modal gain add)."""
+        the modal gain add); ``F0 = Q0 K00^-1 Q0^T``."""
         M = 0.5 * (self.M + self.M.T)
         lam, Q = np.linalg.eigh(M)
         zero = lam <= 1e-12 * max(lam[-1], 1e-300)
@@ -266,7 +266,7 @@ class ReducedSystem:
         X = inv @ (Q0.T @ self.K @ Qm)
         T = Qm - Q0 @ X
         F0 = Q0 @ inv @ Q0.T
-        return T, np.asarray(self.H @ F0 @ self.G)
+        return T, np.asarray(self.H @ F0 @ self.G), F0
 
     @functools.cached_property
     def _eig(self) -> tuple[np.ndarray, np.ndarray, int]:
@@ -324,6 +324,27 @@ class ReducedSystem:
             return statics.pseudo_static_gain(self.K, self.M, self.G, self.H, Zr)
         w, Z, nr = self._eig
         return statics.modal_gain(w, Z, self.G, self.H, nr) + self._static_part
+
+    def _static_paths(self, rows, cols) -> np.ndarray:
+        """Where ``D0`` (:attr:`_static_part`) is a static path from input ``cols[j]`` to output
+        ``rows[i]`` and not round-off: ``|D0_ij|`` above 1e-8 of the pair's Cauchy-Schwarz bound
+        ``sqrt(F_hh F_gg)``, each signal's own static flexibility (its modal part and its
+        massless one). The massless directions come from an eigendecomposition of ``M``, and an
+        output with mass had a ``D0`` of 1e-12 of its gains: its velocity was refused (fuzz
+        round 22)."""
+        cond = self._massless
+        D0 = self._static_part[np.ix_(rows, cols)]
+        if cond is None:
+            return np.zeros(D0.shape, bool)
+        w, Z, nr = self._eig
+        F0 = cond[2]
+        H, G = self.H[rows], self.G[:, cols]
+        hz, zg = H @ Z[:, nr:], Z[:, nr:].T @ G
+        wf = np.where(w[nr:] > 0, w[nr:], np.inf)
+        fhh = np.einsum("ik,k,ik->i", hz, 1.0 / wf, hz) + np.einsum("ij,jk,ik->i", H, F0, H)
+        fgg = np.einsum("kj,k,kj->j", zg, 1.0 / wf, zg) + np.einsum("ij,ik,kj->j", G, F0, G)
+        bound = np.sqrt(np.abs(np.outer(fhh, fgg)))
+        return np.abs(D0) > 1e-8 * bound
 
     @property
     def _static_part(self) -> np.ndarray:
@@ -448,18 +469,22 @@ class ReducedSystem:
         B = np.vstack([np.zeros_like(Bq), Bq])
         HZ = self.H @ Z
         D0 = self._static_part[:, cols]
+        paths = self._static_paths(sorted({i for i, _ in rows}), cols)
+        at = {i: k for k, i in enumerate(sorted({i for i, _ in rows}))}
         C, D, names = [], [], []
         for i, kind in rows:
             h = HZ[i]
             C.append({"displacement": np.r_[h, 0 * h], "velocity": np.r_[0 * h, h],
                       "acceleration": np.r_[-h * w, -h * c]}[kind])
-            if kind != "displacement" and np.any(D0[i]):
+            if kind != "displacement" and paths[at[i]].any():
                 raise ModelError(f"{self.model.topology.name}: state space: output "
                                  f"{self.output_names[i]} as {kind}: an input reaches it "
                                  "through massless DOFs, at once (a static path), so its "
                                  f"{kind} is the input's derivative: no state space has it; "
                                  "take it as displacement")
-            D.append(h @ Bq if kind == "acceleration" else D0[i])
+            # (a velocity's D is 0: D0 there is round-off, the static paths were refused)
+            D.append({"displacement": D0[i], "velocity": np.zeros_like(D0[i]),
+                      "acceleration": h @ Bq}[kind])
             names.append(self.output_names[i] + ("" if kind == "displacement" else f"_{kind}"))
         for j, name in enumerate(names):  # (tip_y as velocity beside an output tip_y_velocity)
             if name in names[:j]:

@@ -131,3 +131,23 @@ def test_craig_bampton_carries_a_load_on_a_massless_interior_dof(tmp_path, capsy
     assert at0["full"]["pseudo_static_gain"]["tip_rx"]["tip_twist"] == \
         pytest.approx(2 * 2.4 / GJ, rel=1e-9)
     assert np.isfinite(at0["methods"]["cb"]["kept_max_rel_error"])
+
+
+def test_velocity_outputs_with_mass_are_exported_and_a_static_path_is_refused(tmp_path):
+    """D0 (the massless directions' instantaneous path) is 1e-12 of the gains on outputs with
+    mass, and `np.any` had refused every velocity and acceleration output of such a model; the
+    tip's translations (3 kg) export as velocities now, with D = 0, and the twist, which the
+    tip twist reaches at once (a true static path), is refused."""
+    from reduction.export import load_model
+
+    path = stick(tmp_path, held_tip=False)
+    assert main(["reduce", str(path), "--out", str(tmp_path / "o"), "--no-plots", "--methods",
+                 "pa,epa-system,cb"]) == 0
+    for method in ("pa", "epa-system", "cb"):
+        rs = load_model(tmp_path / "o" / "reduced" / method).at({"elbow": 45.0})
+        ss = rs.state_space_arrays(outputs={"tip_z": "velocity", "tip_y": "velocity",
+                                            "tip_rx": "displacement"})
+        assert np.all(ss.D[:2] == 0.0)
+        assert ss.D[2, ss.input_names.index("tip_twist")] > 1e-3
+        with pytest.raises(Exception, match="tip_rx as velocity: an input reaches it"):
+            rs.state_space_arrays(outputs={"tip_rx": "velocity"})
