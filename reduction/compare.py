@@ -184,7 +184,7 @@ def add_responses(c: Comparison, fo: FullOrder, freqs: np.ndarray, band_hz) -> N
     # the whole study (fuzz round 16)
     Gr, Hr = np.asarray(rs.G), np.asarray(rs.H)
     blind = ~np.any(Gr != 0, axis=0)[None, :] | ~np.any(Hr != 0, axis=1)[:, None]
-    c.zeros = response.pair_zeros(rs.K, rs.M, rs.G, rs.H, band_hz, skip=gone | blind)
+    c.zeros = rs.pair_zeros(band_hz, gone | blind)
     if fo.zeros is not None:
         c.zeros_max_rel_mismatch = zero_mismatch(fo.zeros, c.zeros, band_hz, blind & ~gone)
 

@@ -19,7 +19,7 @@ with the model's damping. A configuration must give every articulation parameter
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import SimpleNamespace
 from typing import TYPE_CHECKING
@@ -395,8 +395,50 @@ class ReducedSystem:
         from .settings import band
 
         band_hz = band(band_hz, self.model.topology.name, "zeros() band_hz")
-        return response.pair_zeros(self.K, self.M, self.G, self.H, band_hz,
-                                   skip=self.vanishing())
+        return self.pair_zeros(band_hz, self.vanishing())
+
+    def pair_zeros(self, band_hz, skip) -> dict:
+        """:meth:`zeros` of the pairs not ``skip`` (m x a bool; those ``None``), in a checked
+        band (:func:`reduction.response.pair_zeros` on this model)."""
+        cond = self._massless
+        if cond is None:
+            return response.pair_zeros(self.K, self.M, self.G, self.H, band_hz, skip=skip)
+        # massless directions: the pairs without a static path on the model of their Guyan
+        # condensation (the dynamics, exactly; singular M had let the QZ's vectors of poles a
+        # pair does not see pass as zeros: 0.58 to 11.8 Hz where the full order had none, fuzz
+        # round 22); a pair with one (its zeros need the instantaneous path) as the model is
+        T = cond[0]
+        paths = self._static_paths(list(range(self.H.shape[0])), list(range(self.G.shape[1])))
+        Kc, Mc = T.T @ self.K @ T, T.T @ self.M @ T
+        out = response.pair_zeros(0.5 * (Kc + Kc.T), 0.5 * (Mc + Mc.T), T.T @ self.G,
+                                  self.H @ T, band_hz, skip=skip | paths)
+        if (paths & ~skip).any():
+            whole = response.pair_zeros(self.K, self.M, self.G, self.H, band_hz,
+                                        skip=skip | ~paths)
+            out.update({p: z for p, z in whole.items() if paths[p] and not skip[p]})
+        return {p: z if z is None else self._cancelled(p, z) for p, z in out.items()}
+
+    def _cancelled(self, pair, z):
+        """``z`` with its zeros at a pole that the pair does not see flagged ``decoupled``: a
+        zero within 1e-6 of a mode whose residue ``(h phi)(phi^T g)`` is below 1e-8 of the
+        pair's largest is that pole cancelled (absent from the FRF). The Guyan map of massless
+        directions leaves such residues at 1e-10, not 0, where the bordered pencil's own test
+        needs round-off (a P&A model's in-plane modes had been an out-of-plane pair's zeros)."""
+        w, Z, nr = self._eig
+        i, j = pair
+        r = np.abs((self.H[i] @ Z) * (Z.T @ self.G[:, j]))
+        if not len(r) or not np.isfinite(r).all():
+            return z
+        blind = r <= 1e-8 * r.max(initial=0.0)
+        if not blind[nr:].any():
+            return z
+        poles = w[blind]
+        lam = np.asarray(z.omega2)
+        near = np.array([bool(np.any(np.abs(lam_k - poles) <= 1e-6 * np.maximum(
+            np.abs(poles), 1e-300))) for lam_k in lam], bool)
+        if not (near & ~z.decoupled).any():
+            return z
+        return replace(z, decoupled=z.decoupled | near)
 
     def frf(self, freqs_hz, outputs: str = "displacement") -> np.ndarray:
         """Frequency response ``(nf, m, a)`` in modal form (no transfer-function polynomials):

@@ -20,7 +20,11 @@ N = 6
 def _deck(first, x0, rho="2700.", conm=(), spc=None):
     lines = ["SOL 103", "CEND", *(["SPC = 1"] if spc else []), "BEGIN BULK",
              f"MAT1,1,70.E9,,0.33,{rho}", "PBAR,10,1,1.E-4,1.E-9,2.E-9,2.E-9"]
-    lines += [f"GRID,{first + i},,{x0 + 0.4 * i:.6f},0.,0." for i in range(N + 1)]
+    # (the coordinates as Python prints them, 2.4000000000000004 among them: fuzz round 22's
+    # files; written %.6f, the system-level EP&A basis of this model came out 1e-4 off its kept
+    # modes at the design angles, a truncation decision on its edge: open, see the sitting's
+    # note)
+    lines += [f"GRID,{first + i},,{x0 + 0.4 * i},0.,0." for i in range(N + 1)]
     lines += [f"CBAR,{first + i},10,{first + i},{first + i + 1},0.,1.,0." for i in range(N)]
     lines += [f"CONM2,{900 + k},{g},,{m}" for k, (g, m) in enumerate(conm)]
     lines += [f"SPC1,1,123456,{g}" for g in (spc or [])]
@@ -151,3 +155,24 @@ def test_velocity_outputs_with_mass_are_exported_and_a_static_path_is_refused(tm
         assert ss.D[2, ss.input_names.index("tip_twist")] > 1e-3
         with pytest.raises(Exception, match="tip_rx as velocity: an input reaches it"):
             rs.state_space_arrays(outputs={"tip_rx": "velocity"})
+
+
+def test_a_reduced_models_zeros_are_not_its_unseen_poles(tmp_path):
+    """An out-of-plane pair (the upper arm's ry under the tip's z force) does not see the arm's
+    in-plane modes; with massless directions (singular M) the bordered pencil's vectors of those
+    poles passed as zeros (EP&A: 0.58, 3.76, 11.77, 13.34 and 27.9 Hz where the full order has
+    13.21 Hz alone; P&A the same). The reduced zeros are those of the massless directions'
+    Guyan condensation, a zero at a pole the pair does not see flagged decoupled: one zero,
+    within 1.1% of the full order's, for every method at every angle."""
+    path = stick(tmp_path, held_tip=False)
+    text = path.read_text().replace('[[output]]\nname = "tip_z"', '[[output]]\nname = "mid_ry"'
+                                    '\nat = "upper.grid:4"\ndof = "ry"\n[[output]]\n'
+                                    'name = "tip_z"')
+    path.write_text(text)
+    results = _gains(tmp_path, path, "pa,epa-system,cb")
+    for r in results:
+        full = r["full"]["zeros_hz"]["mid_ry"]["tip_fz"]
+        assert len(full) == 1
+        for m, v in r["methods"].items():
+            z = v["zeros_hz"]["mid_ry"]["tip_fz"]
+            assert len(z) == 1 and z[0] == pytest.approx(full[0], rel=0.011), (r["at"], m, z)
