@@ -430,7 +430,9 @@ def read_deck(path, source: str | None = None, encoding: str | None = None):
     model.epa_indented = model_indented
     model.epa_after_enddata = _after_enddata(path)
     model.epa_include_enddata = _enddata_in_includes(model)
-    _check_executive(model, src)
+    # (the deck's own name: a component file's, 'fore.toml', had named the file the line is
+    # not in; fuzz round 22)
+    _check_executive(model, str(path))
     return model
 
 

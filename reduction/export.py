@@ -933,10 +933,14 @@ def write_vtu(model: ReducedModel, rs: ReducedSystem, system, path, modes: int |
         raise ModelError(f"write_vtu(): modes must be a whole number >= 1, got {modes!r}")
 
     from . import eigen
-    from .system import assemble, placements
+    from .system import assemble, placements, rigid_modes
 
     asm = assemble(system, rs.config)
-    nr = asm.expected_rigid or 0
+    nr = asm.expected_rigid
+    if nr is None:  # (a supported component: its joints' mechanisms, 0 had been taken, and a
+        # mode short written: "the full order has 11 flexible modes" for 29; fuzz round 22)
+        exact = rigid_modes(system, asm)
+        nr = 0 if exact is None else exact.shape[1]
     # (at most the pencil's finite modes, all of them where asked: n - 1 left the last out,
     # and the warning then said the model had no more; fuzz round 16)
     md = eigen.modes(asm.K, asm.M, min(nr + modes, eigen.mass_rank(asm.M)),

@@ -149,6 +149,10 @@ def _names(blocks: list[dict], kind: str, src: str) -> list[str]:
     return out
 
 
+SIGNAL_VALUE_MAX = 1e100
+"""The largest magnitude of a signal's coefficient (``value``) a system file may give."""
+
+
 def _number(v, src: str, item: str, key: str) -> float:
     if not finite_number(v):
         raise ModelError(f"{src}: {item}: {key} must be a finite number, got {v!r}")
@@ -273,6 +277,11 @@ def _signals(blocks: list, kind: str, key: str, components, src: str) -> list[Si
                 raise ModelError(f"{src}: {where}: dof {dof!r} is not a DOF (one of "
                                  f"{', '.join(DOF_NAMES)} or 1..6)")
             value = _number(t.get("value", 1.0), src, where, "value")
+            if abs(value) > SIGNAL_VALUE_MAX:
+                # (1e308: every gain of that input NaN, with exit 0: their squares overflow)
+                raise ModelError(f"{src}: {where}: value = {value!r}: a signal's coefficient "
+                                 f"beyond {SIGNAL_VALUE_MAX:g} in magnitude (its gains' squares "
+                                 "overflow a double); scale the signal (a unit, 1.0, is usual)")
             parsed.append(signal_terms(components, t["at"], dof, value, src, where))
         if all(float(t.get("value", 1.0)) == 0.0 for t in terms):
             # (found only after every full-order solve, naming no file: 'an input g or output

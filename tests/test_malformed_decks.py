@@ -997,3 +997,14 @@ def test_a_header_comment_mentioning_pynastran_is_a_comment(tmp_path, capsys):
                  + "\n".join(FRAME) + "\nENDDATA\n")
     code, out, err = run(capsys, p)
     assert code == 0, err
+
+
+def test_a_case_control_command_before_cend_names_the_deck_not_its_component_file(tmp_path,
+                                                                                   capsys):
+    """Read through a component file, the error named 'fore.toml' for a line of fore.bdf."""
+    (tmp_path / "deck.bdf").write_text("SOL 103\nSPC = 1\nCEND\nSPC = 1\nBEGIN BULK\n"
+                                       + "\n".join(FRAME) + "\nENDDATA\n")
+    (tmp_path / "frame.toml").write_text('name = "frame"\nnastran = "deck.bdf"\n')
+    code, out, err = run(capsys, tmp_path / "frame.toml")
+    assert code == 2 and f"{tmp_path / 'deck.bdf'}: 'SPC = 1' is a case control command" in err, \
+        err

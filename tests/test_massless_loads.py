@@ -176,3 +176,29 @@ def test_a_reduced_models_zeros_are_not_its_unseen_poles(tmp_path):
         for m, v in r["methods"].items():
             z = v["zeros_hz"]["mid_ry"]["tip_fz"]
             assert len(z) == 1 and z[0] == pytest.approx(full[0], rel=0.011), (r["at"], m, z)
+
+
+def test_a_vtu_of_a_supported_system_has_the_modes_asked_for(tmp_path, capsys):
+    """The upper arm is clamped (no rigid-body count from the joints): the VTU took 0 rigid
+    modes, solved 12, one of them the elbow's mechanism, and wrote 11 full-order modes, saying
+    the full order had 11 (fuzz round 22)."""
+    path = stick(tmp_path, held_tip=False)
+    assert main(["reduce", str(path), "--out", str(tmp_path / "o"), "--no-plots", "--methods",
+                 "pa"]) == 0
+    capsys.readouterr()
+    assert main(["export", str(tmp_path / "o"), "--at", "elbow=45", "--method", "pa",
+                 "--format", "vtu", "--out", str(tmp_path / "v.vtu"), "--modes", "5"]) == 0
+    err = capsys.readouterr().err
+    side = json.loads((tmp_path / "v.vtu.json").read_text())
+    assert len(side["full_frequencies_hz"]) == 5 and min(side["full_frequencies_hz"]) > 0.1
+    assert "the full order has" not in err
+
+
+def test_a_huge_signal_value_is_an_error_naming_it(tmp_path, capsys):
+    """value = 1e308 gave every gain of that input NaN, exit 0."""
+    path = stick(tmp_path, held_tip=False)
+    path.write_text(path.read_text().replace('dof = "rz", value = 1.0', 'dof = "rz", value = 1e308'))
+    assert main(["modes", str(path), "--at", "elbow=0"]) == 2
+    err = capsys.readouterr().err
+    assert "[[input]] 'torque' loads[1]: value = 1e+308: a signal's coefficient beyond 1e+100" \
+        in err, err
