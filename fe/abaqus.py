@@ -484,6 +484,11 @@ def _lamina(kw, path, kind) -> dict:
         if x is None and k in ("E1", "E2", "G12"):
             raise ModelError(f"{kw.label(path)}: {k} is blank (it must be > 0)")
         if x is not None:
+            # (named the TOML table '[materials.M]' the values were handed to: fuzz round 22)
+            if not np.isfinite(x):
+                raise ModelError(f"{kw.label(path)}: {k} must be a finite number, got {x}")
+            if k[0] in "EG" and not x > 0:
+                raise ModelError(f"{kw.label(path)}: {k} must be > 0, got {x}")
             out[k] = x
     out.setdefault("nu12", 0.0)  # (a blank is 0, as Abaqus reads it)
     return out
@@ -503,6 +508,9 @@ def _elasticity(kw, path, kind) -> list:
     for i in range(len(kw.data)):
         values += [x for x in _fields(kw, path, i, "D1111, D1122, ...")]
     values = [0.0 if x is None else x for x in values]
+    if not np.all(np.isfinite(values)):
+        raise ModelError(f"{kw.label(path)}: TYPE={kind}: the values must be finite numbers, "
+                         f"got {values[:count]}")
     if len(values) < count or any(values[count:]):
         raise ModelError(f"{kw.label(path)}: TYPE={kind}: {count} values on "
                          f"{2 if count == 9 else 3} lines are read (no temperature "
@@ -577,12 +585,18 @@ def _orientation(deck, path, name: str, label: str) -> tuple[list, tuple]:
         raise ModelError(f"{label}: ORIENTATION={name}: no *ORIENTATION, NAME={name}")
     o = hit[0]
     where = o.label(path)
+    if len(hit) > 1:  # (the first had been taken without a word: fuzz round 22)
+        raise ModelError(f"{hit[1].label(path)}: *ORIENTATION, NAME={name} is defined twice "
+                         f"(first at {where}): names must be unique")
     system = o.params.get("SYSTEM", "RECTANGULAR").upper()
     definition = o.params.get("DEFINITION", "COORDINATES").upper()
     if system != "RECTANGULAR" or definition != "COORDINATES":
         raise ModelError(f"{where}: SYSTEM={system}, DEFINITION={definition}: only a "
                          "rectangular system given by coordinates is read")
     v = _numbers(o, path, 0, "the points a, b (and the origin c)")
+    if not np.all(np.isfinite(v)):
+        raise ModelError(f"{where}: the first data line's coordinates must be finite numbers, "
+                         f"got {v}")
     if len(v) not in (6, 9):
         raise ModelError(f"{where}: the first data line is 'a1, a2, a3, b1, b2, b3[, c1, c2, "
                          f"c3]', got {len(v)} numbers")
@@ -603,6 +617,9 @@ def _orientation(deck, path, name: str, label: str) -> tuple[list, tuple]:
         if r[0] not in (0.0, 1.0, 2.0, 3.0):
             raise ModelError(f"{where}: the additional rotation's axis must be 1, 2 or 3, got "
                              f"{r[0]:g}")
+        if not np.isfinite(r[1]):  # (blamed on the *SOLID SECTION's axes: fuzz round 22)
+            raise ModelError(f"{where}: the additional rotation's angle must be a finite "
+                             f"number (degrees), got {r[1]}")
         k, angle = int(r[0]) or 1, float(r[1])
     i, j = k % 3, (k + 1) % 3  # the axes after e_k, in cyclic order
     t = np.radians(angle)

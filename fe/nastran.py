@@ -1359,8 +1359,11 @@ class _Deck:
             fault = units_fault(E, rho * self.wtmass, self.size, "sqrt(E / (RHO WTMASS)) / L",
                                 "the model's size")
             if fault:
-                self.warnings.append(f"{self.src}: MAT1 {mid}: {fault}: are E, RHO, WTMASS and "
-                                     "the GRIDs in one consistent set of units?")
+                card = self.m.materials.get(mid)
+                kind = card.type if card is not None else "MAT1"  # (a MAT9 was 'MAT1 9')
+                modulus = "E" if kind == "MAT1" else "the moduli"
+                self.warnings.append(f"{self.src}: {kind} {mid}: {fault}: are {modulus}, RHO, "
+                                     "WTMASS and the GRIDs in one consistent set of units?")
 
     # -- bars and beams --------------------------------------------------------------------------
     def section(self, p, item: str) -> dict:

@@ -9,6 +9,7 @@ import meshio
 import numpy as np
 import pytest
 
+from fe import ModelError
 from fe.abaqus import rect_torsion, section_properties
 from fe.io import build_component, read_component
 from reduction.cli import main
@@ -609,3 +610,26 @@ def test_an_orthotropic_solid_of_a_component_file_is_the_abaqus_one(tmp_path):
                                            "axes": [[1, 0, 0], [0, 1, 0]]}],
                                 "support": [{"nodes": "ROOT", "dofs": "123"}]}, mesh)
         assert abs(comp.K - ref.K).max() <= 1e-9 * abs(ref.K).max()
+
+
+def test_bad_orientations_and_elastic_constants_are_errors_naming_their_lines(tmp_path):
+    """Fuzz round 22: two *ORIENTATION, NAME=ORI blocks took the first silently; an angle
+    'nan' blamed the *SOLID SECTION's axes; a zero or NaN engineering constant named the TOML
+    table the reader hands it to, '[materials.CF]', not the *ELASTIC line."""
+    eng = ("*ELASTIC, TYPE=ENGINEERING CONSTANTS\n"
+           + ", ".join(str(CF[k]) for k in ("E1", "E2", "E3", "nu12", "nu13", "nu23", "G12",
+                                             "G13")) + f"\n{CF['G23']}")
+    ori = "*ORIENTATION, NAME=ORI\n0., 1., 0., -1., 0., 0.\n3, 0."
+    cases = {
+        "dup": (eng, ori + "\n" + ori, r"\*ORIENTATION \(line \d+\): \*ORIENTATION, NAME=ORI "
+                                       r"is defined twice \(first at .*line \d+\)"),
+        "nan": (eng, ori.replace("3, 0.", "3, nan"),
+                r"\*ORIENTATION \(line \d+\): the additional rotation's angle must be a finite"),
+        "zero": (eng.replace(f"{CF['E2']}", "0.", 1), None,
+                 r"\*ELASTIC \(line \d+\): E2 must be > 0, got 0.0"),
+        "nanE": (eng.replace(f"{CF['E2']}", "nan", 1), None,
+                 r"\*ELASTIC \(line \d+\): E2 must be a finite number"),
+    }
+    for name, (mat, orientation, message) in cases.items():
+        with pytest.raises(ModelError, match=message):
+            read_component(_bar_inp(tmp_path / f"{name}.inp", mat, orientation))
