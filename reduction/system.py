@@ -880,7 +880,7 @@ def rigid_modes(system: System, asm: Assembled) -> np.ndarray | None:
     try:
         L = np.linalg.cholesky(0.5 * (Mx + Mx.T))
     except np.linalg.LinAlgError:  # numpy's "Matrix is not positive definite" named nothing
-        _check_rigid_mass(system, cache)  # one component's own, if it is its (named there)
+        _check_rigid_mass(system, cache, asm.config)  # one component's own, named there
         w = np.linalg.eigvalsh(0.5 * (Mx + Mx.T))
         raise ModelError(f"{system.source}: at {asm.config or 'all angles zero'}: the mass of "
                          f"the system's {len(w)} rigid-body motions is numerically singular "
@@ -889,22 +889,42 @@ def rigid_modes(system: System, asm: Assembled) -> np.ndarray | None:
     return np.linalg.solve(L, X.T).T
 
 
-def _check_rigid_mass(system: System, cache: dict) -> None:
+def _check_rigid_mass(system: System, cache: dict, config=None) -> None:
     """A component whose own rigid-body mass ``R_c^T M_c R_c`` is numerically singular is an
     error naming its file (``Iy = 1e30`` on a beam: a rotary inertia 1e33 beside masses of a
-    few kilograms), before the system's message, which names no component."""
+    few kilograms), before the system's message, which names no component. One that is 0 to
+    round-off is a rigid motion without any mass (a rotation about the line of point masses
+    without rotary inertia): said so, at the configuration whose rigid-body motions include it
+    (it had been 'masses of wildly different scales', naming no configuration: fuzz round
+    22)."""
     for name, c in system.components.items():
         R = np.asarray(cache[name][1].toarray() if sp.issparse(cache[name][1])
                        else cache[name][1])
         if R.shape[1] == 0:
             continue
         Mr = R.T @ (c.M @ R)
-        w = np.linalg.eigvalsh(0.5 * (Mr + Mr.T))
-        if not w[0] > 1e-13 * max(abs(w[-1]), 1e-300):
-            raise ModelError(f"{c.source}: component {name!r}: the mass of its {len(w)} "
-                             f"rigid-body motions is numerically singular (eigenvalues "
-                             f"{w[0]:.3g} to {w[-1]:.3g}): masses or inertias of wildly "
-                             "different scales (an absurd area moment, inertia or density?)")
+        w, V = np.linalg.eigh(0.5 * (Mr + Mr.T))
+        if w[0] > 1e-13 * max(abs(w[-1]), 1e-300):
+            continue
+        at = f"at {describe_configuration(config)} " if config else ""
+        # (the weakest motion's mass on |M|, beside the component's own: 0 for a rotation that
+        # moves massless DOFs only; inertias of 1e20 beside 5 kg leave a translation of 5 kg
+        # that the eigenvalues cannot resolve, the scales' fault)
+        u = np.abs(R @ V[:, 0])
+        weak = float(u @ (abs(c.M) @ u)) / max(float(u.max()) ** 2, 1e-300)
+        if weak <= 1e-12 * max(float(c.mass_properties()["mass"]), 1e-300):
+            raise ModelError(
+                f"{c.source}: component {name!r}: {at}one of the system's rigid-body motions "
+                f"moves it with no mass at all (the mass of its {len(w)} rigid-body motions "
+                f"has the eigenvalue {w[0]:.3g} of {w[-1]:.3g}): a rotation about the line "
+                "its point masses lie on, which carries no rotary inertia (CONM2s without "
+                "I11..I33 on a straight line, a lumped-mass CBAR line's twist); give those "
+                "masses inertia (or the bars consistent mass, PARAM,COUPMASS,1), or hold that "
+                "rotation")
+        raise ModelError(f"{c.source}: component {name!r}: the mass of its {len(w)} "
+                         f"rigid-body motions is numerically singular (eigenvalues "
+                         f"{w[0]:.3g} to {w[-1]:.3g}): masses or inertias of wildly "
+                         "different scales (an absurd area moment, inertia or density?)")
 
 
 def lockable_rigid_modes(exact: np.ndarray | None, expected: int | None) -> np.ndarray | None:

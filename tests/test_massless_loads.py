@@ -202,3 +202,16 @@ def test_a_huge_signal_value_is_an_error_naming_it(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "[[input]] 'torque' loads[1]: value = 1e+308: a signal's coefficient beyond 1e+100" \
         in err, err
+
+
+def test_a_rigid_motion_without_mass_is_named_as_such(tmp_path, capsys):
+    """Both lines free, the upper one's masses CONM2s on its axis without inertia: at elbow = 0
+    the system's rotation about the common line moves no mass. The error said 'masses or
+    inertias of wildly different scales' and named no configuration (fuzz round 22)."""
+    path = stick(tmp_path, held_tip=False)
+    (tmp_path / "upper.bdf").write_text(_deck(1, 0.0, rho="", conm=[(3, 2.0), (5, 1.0)]))
+    assert main(["modes", str(path), "--at", "elbow=0"]) == 2
+    err = capsys.readouterr().err
+    assert "component 'upper': at elbow = 0 one of the system's rigid-body motions moves it " \
+        "with no mass at all" in err, err
+    assert "wildly different scales" not in err
