@@ -397,23 +397,34 @@ def _rigid_null_space(K, read_K, labels, ids, xyz, file, notes, uncertainty=None
     node_index = _index_of(ids, labels[:, 0])
     R, _ = rounding.rigid_columns(labels, xyz, node_index, K)
     keep, _ = rounding.null_motions(K, W, R)
-    motions = None
+    motions, springs = None, None
     if not keep.all():  # a motion restrained (a spring to ground): the free ones, if any
         motions = rounding.free_motions(K, W, R) if R.shape[1] == 6 else None
         if motions is None:
             return K
-        R = R @ motions
+        # the springs to ground taken out, the six motions restored on the rest, the springs
+        # put back as the file gives them (rounding.ground_springs)
+        springs = rounding.ground_springs(K, W, R, node_index)
+        if springs is not None and rounding.null_motions(K - springs, W, R)[0].all():
+            K = sp.csr_matrix(K - springs)
+        else:
+            springs = None
+            R = R @ motions
     scale = (abs(K) @ np.abs(R)).max(axis=0)
     off = float(np.max(np.abs(K @ R).max(axis=0) / np.where(scale > 0, scale, 1.0)))
     if off <= 64 * np.finfo(float).eps:  # exact to round-off: nothing to restore
-        return K
+        return K if springs is None else sp.csr_matrix(K + springs)
     what = (f"{file}: stiffness: its rigid-body motions are a null space of K only to the "
             f"rounding of its entries (up to {rel:.2g} of an entry; |K r| up to {off:.2g} of "
             "|K| |r|)")
     if motions is not None:
         what += (f"; {6 - motions.shape[1]} of the six restrained beyond it (a spring to "
                  "ground, kept as it is)")
-    fixed, change = rounding.restore_null_space(K, labels, node_index, xyz, motions)
+    fixed, change = rounding.restore_null_space(K, labels, node_index, xyz,
+                                                None if springs is not None else motions)
+    if springs is not None:
+        K = sp.csr_matrix(K + springs)
+        fixed = None if fixed is None else sp.csr_matrix(fixed + springs)
     if fixed is None:
         notes.append(f"{what}: not restored ({change}): its rigid-body modes come out near "
                      "0 Hz, and may be counted as flexible")

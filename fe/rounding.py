@@ -193,6 +193,47 @@ def free_motions(K, W, R):
     return cand if cand.shape[1] else None
 
 
+def ground_springs(K, W, R, node_index):
+    """The springs to ground of ``K``, node by node, where its rigid motions ``R`` are
+    restrained beyond the rounding (:func:`null_motions`): on the rows of each node whose
+    residuals exceed their rounding limits, the symmetric block ``K_g = sym(F_p R_p^+)`` that
+    gives those residuals ``F_p = (K R)_p`` (a spring to ground acts on its node's DOFs
+    alone); a sparse ``n x n`` matrix, or ``None`` where no row exceeds.
+
+    ``K - K_g`` then has the six motions as a null space to its rounding, and restoring that
+    and adding ``K_g`` back changes ``K`` by the restoration alone, the spring as the file
+    gives it. (Restoring only the combinations a spring leaves free took them from the
+    residuals, which know them to the rounding's share of the restrained rows: a spring of
+    7e-6 of a beam's axial stiffness at 8 digits had its mode 4.6e-3 off and the flexible ones
+    10 times the file's own error, fuzz round 22.)"""
+    F = np.asarray(K @ R)
+    Wa = abs(W)
+    bound = Wa @ np.abs(R)
+    sigma = np.sqrt((Wa.multiply(Wa)) @ (R * R) / 3.0)
+    floor = 8 * np.finfo(float).eps * (abs(K) @ np.abs(R))
+    lim = BOUND_MARGIN * np.minimum(bound, 6.0 * sigma) + floor
+    over = np.flatnonzero((np.abs(F) > lim).any(axis=1))
+    if not len(over):
+        return None
+    node = np.asarray(node_index)
+    # (the node's rows beyond the rounding only: a block over all six smeared its least
+    # squares' round-off onto the rotation rows, whose limits are 0 for a translation)
+    rows_of = {p: over[node[over] == p] for p in np.unique(node[over])}
+    I, J, V = [], [], []
+    for rows in rows_of.values():
+        Kg = F[rows] @ np.linalg.pinv(R[rows])
+        # its directions beyond the rounding's reach only (the rest is the rounding's, and a
+        # negative "spring" there made the restored K indefinite)
+        lam, E = np.linalg.eigh(0.5 * (Kg + Kg.T))
+        big = lam > lim[rows].max()
+        Kg = (E[:, big] * lam[big]) @ E[:, big].T
+        I.append(np.repeat(rows, len(rows)))
+        J.append(np.tile(rows, len(rows)))
+        V.append(Kg.ravel())
+    return sp.csr_matrix((np.concatenate(V), (np.concatenate(I), np.concatenate(J))),
+                         shape=K.shape)
+
+
 def restore_null_space(K, labels, node_index, node_xyz, motions=None):
     """``K + dK`` with the six rigid-body motions of every part an exact null space, and
     ``max |dK_ij| / sqrt(K_ii K_jj)``; ``(None, reason)`` where that cannot be done.

@@ -9,6 +9,7 @@ import re
 import numpy as np
 import pytest
 import scipy.io
+import scipy.linalg as sla
 import scipy.sparse as sp
 from models import beam_component, spacecraft
 
@@ -755,3 +756,29 @@ def test_a_rounded_punch_in_turned_cd_frames_is_restored(tmp_path, capsys):
         assert r["rigid_body_modes"] == 6
         np.testing.assert_allclose(r["frequencies_hz"][6:],
                                    modes(frame.K, frame.M, 12).frequencies_hz[6:], rtol=rtol)
+
+
+def test_a_soft_spring_in_an_8_digit_export_is_no_worse_restored(tmp_path, capsys):
+    """A spring of 1e-5 of the frame's stiffest entry at 8 digits: the restraint 30-1000 times
+    the rounding. The free motions had been restored as the residuals gave them (known to the
+    rounding's share of the restrained rows): its mode 4.6e-3 off and the flexible ones 10
+    times the file's own error (fuzz round 22). The spring is taken out, the six motions
+    restored on the rest and the spring put back: the modes within the file's own error."""
+    frame = _frame()
+    out = write_matrices(frame, tmp_path, "matrix-market", stem="f")
+    K = frame.K.tolil()
+    K[0, 0] += 1e-5 * K[0, 0]
+    K = K.tocsr()
+    scipy.io.mmwrite(str(out["stiffness"]), K, symmetry="symmetric", precision=8)
+    exact = modes(K, frame.M, 12, split_check=False)
+    as_read = sp.csr_matrix(scipy.io.mmread(str(out["stiffness"])))
+    raw = np.sqrt(np.abs(sla.eigh(as_read.toarray(), frame.M.toarray(), eigvals_only=True)))
+    raw = raw[:12] / (2 * np.pi)
+    code = main(["modes", str(out["component"]), "--count", "12", "--json"])
+    cap = capsys.readouterr()
+    assert code == 0, cap.err
+    r = json.loads(cap.out)
+    assert r["rigid_body_modes"] == 5
+    f, e = np.array(r["frequencies_hz"]), exact.frequencies_hz
+    err, err_raw = np.abs(f[5:] - e[5:12]) / e[5:12], np.abs(raw[5:] - e[5:12]) / e[5:12]
+    assert np.all(err <= 2 * err_raw + 1e-7), (err, err_raw)

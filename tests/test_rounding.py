@@ -172,9 +172,11 @@ def test_a_node_of_two_dofs_on_a_solid_is_restored_too():
 
 def test_a_soft_spring_to_ground_on_a_rounded_solid_is_kept(tmp_path, capsys):
     """A spring to ground at 1e-5 of a grid's stiffness is a restraint beyond the rounding of
-    10 digits: K is left as the file gives it and its mode stays (5.3 Hz; the other five
-    motions then the rounding's, 0-0.17 Hz: the five free ones are restored only where every
-    node has six DOFs, and the warning says they are not)."""
+    10 digits: it is taken out (its node's block of the residual, :func:`fe.rounding.
+    ground_springs`), the six motions restored on the rest and the spring put back as the file
+    gives it (K had been left as given, its five free motions the rounding's, 0-0.17 Hz: only
+    6-DOF nodes restored them, fuzz round 22). Five exact rigid-body modes, the spring's mode
+    and the flexible ones to the rounding."""
     comp = solid_bar()
     K = comp.K.tolil()
     K[0, 0] += 1e-5 * K[0, 0]
@@ -182,13 +184,8 @@ def test_a_soft_spring_to_ground_on_a_rounded_solid_is_kept(tmp_path, capsys):
     out = _rounded(comp, tmp_path, 10, K=K)
     r, err = _modes_json(out["component"], capsys)
     assert "1 of the six restrained beyond it (a spring to ground, kept as it is)" in err
-    assert "not restored (some rigid-body motion is restrained" in err
-    as_read = sp.csr_matrix(scipy.io.mmread(str(out["stiffness"])))
-    data = _read_back(tmp_path)
-    assert abs(data.K - as_read).max() <= 1e-15 * abs(as_read).max()  # left as given
+    assert "restored by a change of K" in err
     exact = modes(K, comp.M, 14, split_check=False)
-    lowest = modes(as_read, comp.M, 14, split_check=False)
-    assert exact.n_rigid == 5
-    assert lowest.frequencies_hz[5] == pytest.approx(exact.frequencies_hz[5], rel=1e-2)
-    assert max(r["frequencies_hz"][:5]) < 0.1 * r["frequencies_hz"][5]
-    np.testing.assert_allclose(r["frequencies_hz"][5:], lowest.frequencies_hz[5:], rtol=1e-6)
+    assert exact.n_rigid == 5 and r["rigid_body_modes"] == 5
+    assert r["frequencies_hz"][5] == pytest.approx(exact.frequencies_hz[5], rel=1e-5)
+    np.testing.assert_allclose(r["frequencies_hz"][6:], exact.frequencies_hz[6:14], rtol=1e-7)
