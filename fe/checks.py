@@ -293,9 +293,12 @@ def check_component(component: Component, modes=None) -> dict:
         component.notes.get("null_space_restored") else rigid_rows(component)[0]
     if not component.supported:
         if g > GROUND_TOL or rows_t > GROUND_TOL:  # (a soft suspension: 5e-6 of its rows)
+            # (a restored K's rows are not measured: '... of K T 0 of its row' had been said)
+            rows = "" if component.notes.get("null_space_restored") else \
+                f", a DOF's row of K T {rows_t:.3g} of its row of |K| |T|"
             warnings.append(f"the stiffness restrains rigid-body motion (ground check "
-                            f"|K R| / (|K| |R|) = {g:.3g}, a DOF's row of K T {rows_t:.3g} of "
-                            "its row of |K| |T|): springs to ground or a faulty element; "
+                            f"|K R| / (|K| |R|) = {g:.3g}{rows}): springs to ground or a "
+                            "faulty element; "
                             "matrices exported with supports applied (KAA after SPCs) need "
                             "supported = true in [matrices]. A system refuses the component as "
                             "it is")
