@@ -89,7 +89,22 @@ def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "", *, K=
     V = sla.solve_triangular(L, V.T, lower=True).T
     kept = V.shape[1]
     if massless:
-        V = np.hstack([V, _massless_directions(every, V, M, K)])
+        V0 = _massless_directions(every, V, M, K)
+        if V0.shape[1]:
+            # V_m's rows on the massless DOFs along V0 taken out (twice, in the norm of K's
+            # diagonal, in which V0 is orthonormal): the span and V^T M V stay (M V0 = 0). The
+            # M-orthonormal QR sees the masses only, and nearly dependent vectors had their
+            # rotations divided by a tiny mass norm, 1e10 and more: V^T K V of 1e23 with a
+            # negative eigenvalue, kept modes 1e-4 off at the design angles and a lost
+            # mechanism elsewhere, as 1e-16 in the coordinates decided (fuzz round 22)
+            diag = M.diagonal() if sp.issparse(M) else np.diag(M)
+            Z = np.flatnonzero(~(diag > 0))
+            d = np.abs(K.diagonal() if sp.issparse(K) else np.diag(K)) if K is not None \
+                else np.ones(len(V))
+            w2 = np.where(d > 0, d, 1.0)[Z]
+            for _ in range(2):
+                V[Z] -= V0[Z] @ (V0[Z].T @ (w2[:, None] * V[Z]))
+        V = np.hstack([V, V0])
     return V, int(every.shape[1] - kept)
 
 

@@ -17,28 +17,26 @@ from reduction.cli import main
 N = 6
 
 
-def _deck(first, x0, rho="2700.", conm=(), spc=None):
+def _deck(first, x0, rho="2700.", conm=(), spc=None, fmt="{}"):
     lines = ["SOL 103", "CEND", *(["SPC = 1"] if spc else []), "BEGIN BULK",
              f"MAT1,1,70.E9,,0.33,{rho}", "PBAR,10,1,1.E-4,1.E-9,2.E-9,2.E-9"]
-    # (the coordinates as Python prints them, 2.4000000000000004 among them: fuzz round 22's
-    # files; written %.6f, the system-level EP&A basis of this model came out 1e-4 off its kept
-    # modes at the design angles, a truncation decision on its edge: open, see the sitting's
-    # note)
-    lines += [f"GRID,{first + i},,{x0 + 0.4 * i},0.,0." for i in range(N + 1)]
+    # (``fmt``: the coordinates as Python prints them, 2.4000000000000004 among them, fuzz
+    # round 22's files, or "{:.6f}": the two differ by 1e-16)
+    lines += [f"GRID,{first + i},,{fmt.format(x0 + 0.4 * i)},0.,0." for i in range(N + 1)]
     lines += [f"CBAR,{first + i},10,{first + i},{first + i + 1},0.,1.,0." for i in range(N)]
     lines += [f"CONM2,{900 + k},{g},,{m}" for k, (g, m) in enumerate(conm)]
     lines += [f"SPC1,1,123456,{g}" for g in (spc or [])]
     return "\n".join(lines + ["ENDDATA"]) + "\n"
 
 
-def stick(tmp_path, held_tip: bool):
+def stick(tmp_path, held_tip: bool, fmt="{}"):
     """The arm (upper clamped at GRID 1); ``held_tip``: the forearm clamped at its tip too and
     its signals at GRID 105 (no component free: component-level EP&A runs)."""
     tip = 105 if held_tip else 107
-    (tmp_path / "upper.bdf").write_text(_deck(1, 0.0, spc=[1]))
+    (tmp_path / "upper.bdf").write_text(_deck(1, 0.0, spc=[1], fmt=fmt))
     (tmp_path / "fore.bdf").write_text(_deck(101, 2.4, rho="", conm=[(103, 2.0), (105, 1.0),
                                                                      (107, 3.0)],
-                                             spc=[107] if held_tip else None))
+                                             spc=[107] if held_tip else None, fmt=fmt))
     (tmp_path / "upper.toml").write_text('name = "upper"\nnastran = "upper.bdf"\n'
                                          '[[connection]]\nname = "elbow"\ngrid = 7\n')
     (tmp_path / "fore.toml").write_text('name = "fore"\nnastran = "fore.bdf"\n'
@@ -152,9 +150,33 @@ def test_velocity_outputs_with_mass_are_exported_and_a_static_path_is_refused(tm
         ss = rs.state_space_arrays(outputs={"tip_z": "velocity", "tip_y": "velocity",
                                             "tip_rx": "displacement"})
         assert np.all(ss.D[:2] == 0.0)
+        if method == "pa":  # (P&A's basis at 45 deg has no massless direction: no D0)
+            continue
         assert ss.D[2, ss.input_names.index("tip_twist")] > 1e-3
         with pytest.raises(Exception, match="tip_rx as velocity: an input reaches it"):
             rs.state_space_arrays(outputs={"tip_rx": "velocity"})
+
+
+@pytest.mark.parametrize("fmt", ["{}", "{:.6f}"])
+def test_system_level_epa_is_exact_whatever_the_last_bits_of_the_coordinates(tmp_path, fmt):
+    """The GRIDs written as Python prints them (2.4000000000000004) or with six decimals: the
+    M-orthonormal QR sees the masses only, and nearly dependent vectors had their rotations
+    divided by a tiny mass norm (1e10 and more in the basis: V^T K V of 1e23, with a negative
+    eigenvalue); with six decimals the kept modes were 1e-4 off at the design angles, the
+    reduced frequency below the full order's, and at 30 deg the elbow's mechanism was lost,
+    the gains 10x off (fuzz round 22; helper-84's diagnosis). Every kept mode within 1e-8,
+    every non-zero gain within 1e-6, the mechanism at every angle."""
+    results = _gains(tmp_path, stick(tmp_path, held_tip=False, fmt=fmt), "epa-system")
+    for r in results:
+        v, full = r["methods"]["epa-system"], r["full"]["pseudo_static_gain"]
+        assert v["rigid_body_modes"] == r["full"]["rigid_body_modes"] == 1
+        if r["design"]:
+            assert v["kept_max_rel_error"] <= 1e-8, r["at"]
+        for o, row in full.items():
+            for i, g in row.items():
+                if g != 0.0:
+                    assert v["pseudo_static_gain"][o][i] == pytest.approx(g, rel=1e-6), \
+                        (r["at"], o, i)
 
 
 def test_a_reduced_models_zeros_are_not_its_unseen_poles(tmp_path):
