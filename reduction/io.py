@@ -149,8 +149,9 @@ def _names(blocks: list[dict], kind: str, src: str) -> list[str]:
     return out
 
 
-SIGNAL_VALUE_MAX = 1e100
-"""The largest magnitude of a signal's coefficient (``value``) a system file may give."""
+SIGNAL_VALUE_MAX = 1e300
+"""The largest magnitude of a signal's coefficient (``value``) a system file may give: 1e300
+(and 1e-300) give their gains scaled exactly (fuzz round 10); 1e308 had given NaN, exit 0."""
 
 
 def _number(v, src: str, item: str, key: str) -> float:

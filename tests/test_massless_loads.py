@@ -222,7 +222,7 @@ def test_a_huge_signal_value_is_an_error_naming_it(tmp_path, capsys):
     path.write_text(path.read_text().replace('dof = "rz", value = 1.0', 'dof = "rz", value = 1e308'))
     assert main(["modes", str(path), "--at", "elbow=0"]) == 2
     err = capsys.readouterr().err
-    assert "[[input]] 'torque' loads[1]: value = 1e+308: a signal's coefficient beyond 1e+100" \
+    assert "[[input]] 'torque' loads[1]: value = 1e+308: a signal's coefficient beyond 1e+300" \
         in err, err
 
 
