@@ -340,8 +340,10 @@ def epa_component_bases(system, pa: dict[str, Basis], rtol: float = 1e-8,
         lam, Theta, idle = _projected_modes(V, comp.K, comp.M)
         nr = b.parts.get("rigid", 0)  # (pa_bases put the rigid modes first: add_rigid)
         Fa = attachment_loads(system, name)
+        flex = flexibility(name, Fa)
         Psi_res = residual_attachment_modes(comp.K, comp.M, Theta[:, :nr], Theta[:, nr:],
-                                            lam[nr:], F_a=Fa, F_e_F_a=flexibility(name, Fa))
+                                            lam[nr:], F_a=Fa, F_e_F_a=flex)
+        Psi_res = _without_round_off(Psi_res, flex, comp.K)
         Vn, dropped = orthonormalize(np.hstack([Theta, idle, Psi_res]), comp.M, rtol, name,
                                      K=comp.K, massless=True)
         parts = dict(b.parts)
@@ -372,3 +374,21 @@ def _projected_modes(V, K, M) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     G = -(Eb / mu[live]) @ (Eb.T @ Kr[np.ix_(z, m)])
     lam, T = sla.eigh(Kr[np.ix_(m, m)] + Kr[np.ix_(m, z)] @ G)
     return lam, V[:, m] @ T + V[:, z] @ (G @ T), Z[:, ~live]
+
+
+RESIDUAL_RTOL = 1e-8
+"""A residual attachment mode whose strain energy is below this fraction of its static
+response's (the modes hold that response already) is round-off (:func:`_without_round_off`)."""
+
+
+def _without_round_off(Psi_res, flex, K) -> np.ndarray:
+    """The columns of ``Psi_res`` that are more than round-off of their static responses
+    ``flex`` (``F_e F_a``), in the energy norm: a residual the kept modes already hold is the
+    difference of two equal vectors, noise of no symmetry, and ``orthonormalize`` scales every
+    column to unit size first: that noise entered a held forearm's basis as three directions
+    that mixed its in-plane and out-of-plane motions (a zero pair read 1e-3 of its bound)."""
+    if not Psi_res.shape[1]:
+        return Psi_res
+    e_res = np.abs(np.einsum("ij,ij->j", Psi_res, spmm(K, Psi_res)))
+    e_all = np.abs(np.einsum("ij,ij->j", flex, spmm(K, flex)))
+    return Psi_res[:, e_res > RESIDUAL_RTOL**2 * e_all]

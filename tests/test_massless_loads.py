@@ -237,3 +237,30 @@ def test_a_rigid_motion_without_mass_is_named_as_such(tmp_path, capsys):
     assert "component 'upper': at elbow = 0 one of the system's rigid-body motions moves it " \
         "with no mass at all" in err, err
     assert "wildly different scales" not in err
+
+
+def test_the_bases_keep_the_arms_plane_of_symmetry(tmp_path):
+    """The arm lies in the x-y plane and bends about z at the elbow: every mode is in-plane or
+    out-of-plane, and so is every reduced basis' span (the reflection z -> -z maps it onto
+    itself). A residual attachment mode that the kept modes already hold is round-off, and
+    scaled to unit size it had entered the held forearm's component-level basis as noise of no
+    symmetry: reflection residual 0.19 (fuzz round 22). Now below 1e-5 for every method."""
+    path = stick(tmp_path, held_tip=True)
+    out = tmp_path / "o"
+    assert main(["reduce", str(path), "--out", str(out), "--no-plots", "--methods",
+                 "pa,epa-system,epa-component,cb"]) == 0
+    from reduction.io import read_system
+
+    system = read_system(path)
+    for method in ("pa", "epa-system", "epa-component", "cb"):
+        for name, comp in system.components.items():
+            V = np.load(out / "reduced" / method / f"basis_{name}.npy")
+            node, slot = np.nonzero(comp.dofs >= 0)
+            slots = np.full(comp.n, -1)
+            slots[comp.dofs[comp.dofs >= 0]] = slot
+            sign = np.where(np.isin(slots, [2, 3, 4]), -1.0, 1.0)  # uz, rx, ry
+            w = np.sqrt(np.abs(comp.K.diagonal()))
+            A, B = w[:, None] * V, (w * sign)[:, None] * V
+            X = np.linalg.lstsq(A, B, rcond=None)[0]
+            res = np.linalg.norm(B - A @ X, axis=0) / np.linalg.norm(B, axis=0)
+            assert res.max() < 1e-5, (method, name, res.max())
