@@ -447,6 +447,9 @@ def truncation_residual(F_e_G, Phi_kf, omega2_kf, G) -> np.ndarray:
     F_e_G = _dense(F_e_G)
     F_e_G = F_e_G.reshape(F_e_G.shape[0], -1)
     Phi_kf = np.asarray(Phi_kf, dtype=float)
+    if Phi_kf.shape[1] == 0:  # (no kept flexible mode: numpy's "cannot reshape array of size
+        # 0 into shape (0,newaxis)", named as bad input, fuzz round 23)
+        return F_e_G.copy()
     g = _at(Phi_kf, G).reshape(Phi_kf.shape[1], -1)
     return F_e_G - Phi_kf @ (g / np.asarray(omega2_kf, dtype=float)[:, None])
 

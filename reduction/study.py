@@ -305,6 +305,32 @@ def _check_rigid_count(system: System, method: str, fulls: list, rows: list,
             return
 
 
+KEPT_EXACT = 1e-6
+"""The relative error of a kept mode at a design configuration beyond which an EP&A model is
+not what the method makes (the projected modes are in its span there: exact to round-off)."""
+
+
+def _check_kept_exact(system: System, method: str, fulls: list, rows: list) -> None:
+    """A warning when an EP&A model misses a kept mode at a design configuration, where the
+    method puts it in the span: the bases are then numerically broken (nearly dependent
+    vectors on DOFs without mass: a lumped three-line chain's kept modes 1.7e-4 off, the
+    reduced frequency below the full order's, and nothing said, fuzz round 23)."""
+    if not method.startswith("epa"):
+        return
+    for fo, c in zip(fulls, rows, strict=True):
+        err = c.kept_max_rel_error
+        if fo.design and np.isfinite(err) and err > KEPT_EXACT:
+            warnings.warn(
+                f"{system.source}: at {describe_configuration(fo.config)} (a design "
+                f"configuration) the {method} model's kept modes are {err:.2g} off, where the "
+                "method makes them exact: its bases are numerically ill-conditioned (DOFs "
+                "without mass, a lumped-mass beam's rotations, whose nearly dependent "
+                "projected vectors the mass-orthonormalisation cannot weigh); its modes and "
+                "gains are not to be trusted (consistent mass, PARAM,COUPMASS,1, or rotary "
+                "inertia on those DOFs avoids it; cb does not project)", stacklevel=2)
+            return
+
+
 def _check_mode_damping(system: System, s: Settings, method: str, fulls: list,
                         rows: list) -> None:
     """A warning when ``damping = { modes = [...] }`` gives a reduced model's mode another ratio
@@ -374,6 +400,7 @@ def _reduce_and_compare(system, settings: list[Settings], full, timings, t0,
         rows = [cmp.compare(fo, model, s.band_hz) for fo in fulls]
         _check_mode_damping(system, s, method, fulls, rows)
         _check_rigid_count(system, method, fulls, rows, s.svd_rtol)
+        _check_kept_exact(system, method, fulls, rows)
         t3 = time.perf_counter()
         if s.responses:
             freqs = s.frf_grid()

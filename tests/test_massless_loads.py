@@ -264,3 +264,36 @@ def test_the_bases_keep_the_arms_plane_of_symmetry(tmp_path):
             X = np.linalg.lstsq(A, B, rcond=None)[0]
             res = np.linalg.norm(B - A @ X, axis=0) / np.linalg.norm(B, axis=0)
             assert res.max() < 1e-5, (method, name, res.max())
+
+
+def test_an_epa_model_that_misses_its_kept_modes_at_a_design_angle_says_so(tmp_path, capsys):
+    """Fuzz round 23's lumped two-line arm (tests/data/lumped_arm: inputs and outputs on
+    massless rotations, a tip CONM2 with inertia): its system-level EP&A bases are
+    ill-conditioned (nearly dependent vectors on massless DOFs), and its kept modes came out
+    1.2e-4 off at the design angles, the reduced frequency below the full order's, with
+    nothing said. EP&A makes them exact there by construction: a miss is now a warning."""
+    import shutil
+    from pathlib import Path
+
+    src = Path(__file__).parent / "data" / "lumped_arm"
+    for f in src.iterdir():
+        shutil.copy(f, tmp_path / f.name)
+    assert main(["reduce", str(tmp_path / "system.toml"), "--out", str(tmp_path / "o"),
+                 "--no-plots", "--methods", "epa-system"]) == 0
+    err = capsys.readouterr().err
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    worst = max(r["methods"]["epa-system"]["kept_max_rel_error"] for r in s["results"]
+                if r["design"])
+    said = "(a design configuration) the epa-system model's kept modes are" in err
+    assert said == (worst > 1e-6), (worst, err)
+
+
+def test_a_residual_without_kept_flexible_modes_is_the_static_response():
+    """No kept flexible mode (a component whose projected modes are all rigid or condensed):
+    numpy's 'cannot reshape array of size 0' had stopped component-level EP&A, named as bad
+    input (fuzz round 23)."""
+    from reduction.statics import truncation_residual
+
+    F = np.arange(12.0).reshape(6, 2)
+    np.testing.assert_array_equal(truncation_residual(F, np.zeros((6, 0)), np.zeros(0),
+                                                      np.ones((6, 2))), F)
