@@ -1088,7 +1088,9 @@ def check_pencil(K, M, labels, paths) -> None:
         raise ModelError(f"{paths['stiffness']}: stiffness: not positive semidefinite: "
                          f"{neg} eigenvalue(s) of (K, M) below -{s:.3g} (K + {s:.3g} M has "
                          f"{neg} negative pivot(s)); a stiffness must have no negative "
-                         "eigenvalue beyond round-off")
+                         "eigenvalue beyond round-off (a rounded export of a free model can "
+                         "have them where its rigid-body motions are restrained beyond what "
+                         "the rounding restoration reaches: write more digits)")
 
 
 # -- writers ---------------------------------------------------------------------------------------

@@ -2144,18 +2144,22 @@ class _Deck:
         if (kname, nn) == ("CPENTA", 6):
             inn, isop = self.integration(p)
             if not (isop == "FULL" and inn != "BUBBLE"):
+                # (IN blank with ISOP = FULL is outside MSC's table: Nastran takes its default)
+                what = {"BUBBLE": "its default, reduced shear integration with bubble "
+                                  "functions", "TWO": "reduced shear integration (IN = TWO)",
+                        "THREE": "reduced shear integration (IN = THREE)"}[inn]
                 self.warnings.append(
-                    f"{item}: Nastran's default 6-node CPENTA (reduced shear integration with "
-                    "bubble functions) is not reproduced; these are the linear wedge, MSC's "
-                    "with PSOLID ISOP = FULL, stiffer in bending and twist on coarse cells "
-                    "(their strain energy on MSC's mode shapes 1.28-1.36 of MSC's: modes a "
-                    "few tenths of a percent high on a mixed model); with ISOP = FULL Nastran's is "
-                    "this wedge")
+                    f"{item}: Nastran's 6-node CPENTA of this PSOLID ({what}) is not "
+                    "reproduced; these are the linear wedge, stiffer in bending and twist on "
+                    "coarse cells (the default's strain energy on MSC's mode shapes 1.28-1.36 "
+                    "of MSC's: modes a few tenths of a percent high on a mixed model); with "
+                    "IN = TWO or THREE and ISOP = FULL Nastran's is this wedge")
         elif (kname, nn) == ("CPENTA", 15) and not self.consistent:
             self.warnings.append(
                 f"{item}: Nastran's lumped mass of the 15-node CPENTA (nothing on the corners, "
                 "mid-side shares set by the cell's shape) is not reproduced; HRZ lumping is "
-                "used (PARAM,COUPMASS,1 gives the consistent mass, as Nastran's)")
+                "used (the consistent mass, PARAM,COUPMASS,1 in the deck or mass = "
+                "\"consistent\" in a component file, is Nastran's)")
 
     def mat9(self, mid, cordm, item: str) -> tuple[np.ndarray, float]:
         """A MAT9's anisotropic elasticity in basic, ``(C, rho)``: its ``G_ij`` on engineering

@@ -1301,8 +1301,9 @@ def _check_negative(md: Modes, rtol: float = 1e-6) -> None:
     if len(bad):
         k = int(bad[0])
         raise ScaleError(f"the stiffness is not positive semidefinite: flexible mode {k + 1} has "
-                         f"omega^2 = {w[k]:.4g} (a negative spring or element stiffness, or K and "
-                         "M of different models)")
+                         f"omega^2 = {w[k]:.4g} (a negative spring or element stiffness, K and "
+                         "M of different models, or matrices written with too few digits for "
+                         "their rigid-body modes: a rounded export)")
 
 
 def _rigid_only(K, M, count, expected_rigid, t0) -> Modes:
