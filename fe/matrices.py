@@ -397,18 +397,29 @@ def _rigid_null_space(K, read_K, labels, ids, xyz, file, notes, uncertainty=None
     node_index = _index_of(ids, labels[:, 0])
     R, _ = rounding.rigid_columns(labels, xyz, node_index, K)
     keep, _ = rounding.null_motions(K, W, R)
-    motions, springs = None, None
-    if not keep.all():  # a motion restrained (a spring to ground): the free ones, if any
-        motions = rounding.free_motions(K, W, R) if R.shape[1] == 6 else None
-        if motions is None:
-            return K
+    motions, springs, restrained = None, None, 0
+    if not keep.all():  # a motion restrained (a spring to ground)
         # the springs to ground taken out, the six motions restored on the rest, the springs
-        # put back as the file gives them (rounding.ground_springs)
-        springs = rounding.ground_springs(K, W, R, node_index)
-        if springs is not None and rounding.null_motions(K - springs, W, R)[0].all():
-            K = sp.csr_matrix(K - springs)
-        else:
+        # put back as the file gives them (rounding.ground_springs: the restrained
+        # combinations' residuals, where every node has six DOFs, else the rows' own);
+        # else the free combinations restored
+        motions = rounding.free_motions(K, W, R) if R.shape[1] == 6 else None
+        held = rounding.restrained_motions(K, W, R) if R.shape[1] == 6 else None
+        for Ur in ([held, None] if held is not None else [None]):
+            springs = rounding.ground_springs(K, W, R, node_index, Ur)
+            if springs is not None and rounding.null_motions(K - springs, W, R)[0].all():
+                break
             springs = None
+        if springs is not None:
+            SR = np.asarray(springs @ R)
+            restrained = int(np.linalg.matrix_rank(SR, tol=1e-8 * max(np.abs(SR).max(),
+                                                                      1e-300)))
+            K = sp.csr_matrix(K - springs)
+            motions = None
+        else:
+            if motions is None:
+                return K
+            restrained = 6 - motions.shape[1]
             R = R @ motions
     scale = (abs(K) @ np.abs(R)).max(axis=0)
     off = float(np.max(np.abs(K @ R).max(axis=0) / np.where(scale > 0, scale, 1.0)))
@@ -417,9 +428,9 @@ def _rigid_null_space(K, read_K, labels, ids, xyz, file, notes, uncertainty=None
     what = (f"{file}: stiffness: its rigid-body motions are a null space of K only to the "
             f"rounding of its entries (up to {rel:.2g} of an entry; |K r| up to {off:.2g} of "
             "|K| |r|)")
-    if motions is not None:
-        what += (f"; {6 - motions.shape[1]} of the six restrained beyond it (a spring to "
-                 "ground, kept as it is)")
+    if restrained:
+        what += (f"; {restrained} of the six restrained beyond it (a spring to ground, kept as "
+                 "it is)")
     fixed, change = rounding.restore_null_space(K, labels, node_index, xyz,
                                                 None if springs is not None else motions)
     if springs is not None:

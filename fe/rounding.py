@@ -193,7 +193,22 @@ def free_motions(K, W, R):
     return cand if cand.shape[1] else None
 
 
-def ground_springs(K, W, R, node_index):
+def restrained_motions(K, W, R) -> np.ndarray:
+    """The combinations of ``R``'s columns that ``K`` restrains beyond its rounding, ``(k, r)``
+    orthonormal: the complement of :func:`free_motions`' (all of them where none is free)."""
+    F = np.asarray(K @ R)
+    Wa = abs(W)
+    bound = Wa @ np.abs(R)
+    sigma = np.sqrt((Wa.multiply(Wa)) @ (R * R) / 3.0)
+    floor = 8 * np.finfo(float).eps * (abs(K) @ np.abs(R))
+    lim = (BOUND_MARGIN * np.minimum(bound, 6.0 * sigma) + floor).max(axis=1)
+    rows = lim > 0
+    A = F[rows] / lim[rows, None]
+    g, U = np.linalg.eigh(A.T @ A)
+    return U[:, g > 1.0]
+
+
+def ground_springs(K, W, R, node_index, restrained=None):
     """The springs to ground of ``K``, node by node, where its rigid motions ``R`` are
     restrained beyond the rounding (:func:`null_motions`): on the rows of each node whose
     residuals exceed their rounding limits, the symmetric block ``K_g = sym(F_p R_p^+)`` that
@@ -216,6 +231,23 @@ def ground_springs(K, W, R, node_index):
     if not len(over):
         return None
     node = np.asarray(node_index)
+    if restrained is not None and restrained.shape[1]:
+        # the restrained combinations' residuals alone (:func:`restrained_motions`): the
+        # free ones' are the rounding's, left for the restoration (a spring on a translation
+        # and a rotation of one node, or on all six, had been left to the rounding or
+        # restored as the noisy residuals gave its free motions: fuzz round 23)
+        FU, RU = F @ restrained, R @ restrained
+        lim_u = (BOUND_MARGIN * np.minimum(bound, 6.0 * sigma) + floor).max(axis=1)
+        I, J, V = [], [], []
+        for p in np.unique(node[over]):
+            rows = over[node[over] == p]
+            Kg = _symmetric_fit(FU[rows], RU[rows], lim_u[rows],
+                                np.asarray(K[rows][:, rows].toarray() != 0))
+            I.append(np.repeat(rows, len(rows)))
+            J.append(np.tile(rows, len(rows)))
+            V.append(Kg.ravel())
+        return sp.csr_matrix((np.concatenate(V), (np.concatenate(I), np.concatenate(J))),
+                             shape=K.shape)
     # (the node's rows beyond the rounding only: a block over all six smeared its least
     # squares' round-off onto the rotation rows, whose limits are 0 for a translation)
     rows_of = {p: over[node[over] == p] for p in np.unique(node[over])}
@@ -232,6 +264,26 @@ def ground_springs(K, W, R, node_index):
         V.append(Kg.ravel())
     return sp.csr_matrix((np.concatenate(V), (np.concatenate(I), np.concatenate(J))),
                          shape=K.shape)
+
+
+def _symmetric_fit(FU, RU, lim, pattern) -> np.ndarray:
+    """The symmetric ``S`` (k x k) on ``K``'s own ``pattern`` of those rows nearest ``S RU =
+    FU``, each row weighed by its rounding limit ``lim`` (a translation's row and a rotation's
+    differ by orders: a plain fit made symmetric had put a translation's noise on a rotation's
+    row, 30 times its limit; an entry K does not have had put a residual where the rounding
+    allows none)."""
+    k = RU.shape[0]
+    iu = tuple(a[pattern[np.triu_indices(k)]] for a in np.triu_indices(k))
+    w = 1.0 / np.maximum(lim, 1e-12 * max(float(lim.max()), 1e-300))
+    A = np.zeros((k * RU.shape[1], len(iu[0])))
+    for c, (a, b) in enumerate(zip(*iu, strict=True)):
+        E = np.zeros((k, k))
+        E[a, b] = E[b, a] = 1.0
+        A[:, c] = (w[:, None] * (E @ RU)).ravel()
+    x = np.linalg.lstsq(A, (w[:, None] * FU).ravel(), rcond=None)[0]
+    S = np.zeros((k, k))
+    S[iu] = x
+    return S + np.triu(S, 1).T
 
 
 def restore_null_space(K, labels, node_index, node_xyz, motions=None):

@@ -782,3 +782,30 @@ def test_a_soft_spring_in_an_8_digit_export_is_no_worse_restored(tmp_path, capsy
     f, e = np.array(r["frequencies_hz"]), exact.frequencies_hz
     err, err_raw = np.abs(f[5:] - e[5:12]) / e[5:12], np.abs(raw[5:] - e[5:12]) / e[5:12]
     assert np.all(err <= 2 * err_raw + 1e-7), (err, err_raw)
+
+
+@pytest.mark.parametrize("dofs, digits", [((0, 1, 2, 3), 10), ((0, 1, 2, 3, 4, 5), 8)])
+def test_springs_on_translations_and_rotations_of_a_node_are_kept_and_the_rest_restored(
+        tmp_path, capsys, dofs, digits):
+    """Springs of 1e-3 K_ii on T1-T3 and R1 of one node (or all six) of a rounded export: the
+    restrained combinations' residuals, fitted by a symmetric block weighed row by row, are
+    the spring; the rest is restored. A plain fit made symmetric had put a translation's noise
+    on the rotation's row and the free motions were then restored from the noisy residuals
+    (the spring's mode 2.7e-3 off, the flexible ones 2-20 times the file's error), and with
+    all six restrained nothing was restored (6% off at 8 digits; fuzz round 23)."""
+    frame = _frame()
+    out = write_matrices(frame, tmp_path, "matrix-market", stem="f")
+    K = frame.K.tolil()
+    for d in dofs:
+        K[d, d] += 1e-3 * K[d, d]
+    K = K.tocsr()
+    scipy.io.mmwrite(str(out["stiffness"]), K, symmetry="symmetric", precision=digits)
+    exact = modes(K, frame.M, 12, split_check=False)
+    code = main(["modes", str(out["component"]), "--count", "12", "--json"])
+    cap = capsys.readouterr()
+    assert code == 0, cap.err
+    r = json.loads(cap.out)
+    assert r["rigid_body_modes"] == exact.n_rigid == 6 - len(dofs)
+    f, e = np.array(r["frequencies_hz"]), exact.frequencies_hz
+    rel = np.abs(f[exact.n_rigid:] - e[exact.n_rigid:12]) / e[exact.n_rigid:12]
+    assert rel.max() < (5e-5 if digits == 8 else 1e-5), rel
