@@ -323,6 +323,14 @@ def read_matrices(table: dict, base_dir, source: str = "<code>") -> MatrixData:
                          f"{ABAQUS_HELD:g}: each is a penalty that holds its DOF, so no DOF is "
                          "left to move (a matrix scaled by a wrong factor?)")
     held_mass = None
+    if not keep.all() and table.get("supported", False) is not True:
+        # the free motions of a model held by penalties, restored before the held DOFs go: the
+        # held DOFs' own diagonals from their rows' equilibrium (the penalty's rounding has
+        # swallowed them), the six motions restored on that free K, then the DOFs held (the
+        # five free motions had been left to the rounding: 0-2 Hz "flexible" modes and no
+        # rigid one, exit 0; fuzz round 23)
+        K = _restored_under_penalties(K, keep, labels, ids, xyz, paths["stiffness"], notes,
+                                      uncertainty)
     if not keep.all():
         sel = np.flatnonzero(keep)
         # the held DOFs' own mass, for the mass properties (as a [[support]]'s fixed slots
@@ -381,6 +389,43 @@ def _turned_penalties(K, labels, ids, lam):
     out = [(int(labels[i, 0]), int(labels[i, 1]), lam[node[i]][(labels[i, 1] - 1) % 3].copy())
            for i in rows]
     return K, out
+
+
+def _restored_under_penalties(K, keep, labels, ids, xyz, file, notes, uncertainty):
+    """``K`` with the rigid-body null space of its free DOFs restored where penalties hold the
+    others (:func:`_rigid_null_space` on ``K`` with each held DOF's diagonal its equilibrium
+    value ``-sum_(j != d) K_dj R_j / R_d`` over the rigid motions, the penalty taken out); the
+    held DOFs' rows are dropped after, so their values do not matter. ``K`` as given where
+    that does not apply."""
+    from . import rounding
+
+    K = sp.csr_matrix(K)
+    node_index = _index_of(ids, labels[:, 0])
+    R, _ = rounding.rigid_columns(labels, xyz, node_index, K)
+    held = np.flatnonzero(~keep)
+    Kf = K.tolil()
+    for d in held:
+        Kf[d, d] = 0.0
+    Kf = sp.csr_matrix(Kf)
+    rest = np.asarray(Kf[held] @ R)  # the held rows' off-diagonal part on the motions
+    Rd = R[held]
+    diag = -np.einsum("ij,ij->i", rest, Rd) / np.maximum(np.einsum("ij,ij->i", Rd, Rd),
+                                                        1e-300)
+    if not np.all(np.isfinite(diag)) or np.any(diag < 0):
+        return K
+    Kf = Kf + sp.csr_matrix((diag, (held, held)), shape=K.shape)
+    # (the entries' rounding as the file gives them: a held diagonal's is its penalty's, so
+    # that row's equilibrium is not asked of more digits than the file has)
+    W = uncertainty or rounding.entry_uncertainty(K, K)
+    before = len(notes)
+    fixed = _rigid_null_space(Kf, Kf, labels, ids, xyz, file, notes, W)
+    if fixed is Kf or len(notes) == before:
+        del notes[before:]
+        return K
+    fixed = sp.csr_matrix(fixed).tolil()
+    for d in held:  # (the penalties back: the DOFs they hold go next)
+        fixed[d, d] = K[d, d]
+    return sp.csr_matrix(fixed)
 
 
 def _rigid_null_space(K, read_K, labels, ids, xyz, file, notes, uncertainty=None):

@@ -809,3 +809,28 @@ def test_springs_on_translations_and_rotations_of_a_node_are_kept_and_the_rest_r
     f, e = np.array(r["frequencies_hz"]), exact.frequencies_hz
     rel = np.abs(f[exact.n_rigid:] - e[exact.n_rigid:12]) / e[exact.n_rigid:12]
     assert rel.max() < (5e-5 if digits == 8 else 1e-5), rel
+
+
+@pytest.mark.parametrize("digits", [8, 10])
+def test_a_penalty_in_a_rounded_export_leaves_the_free_motions_restored(tmp_path, capsys,
+                                                                         digits):
+    """A 1e36 penalty on one DOF of a free frame's rounded export: the DOF is held, and the
+    five motions it leaves free had been left to the rounding (no rigid-body mode, 'flexible'
+    modes of 0.01-0.4 Hz, or refused as a negative spring at 8 digits; fuzz round 23). The
+    held DOF's diagonal is taken from its row's equilibrium, the six motions restored, then
+    the DOF held: five rigid-body modes, the flexible ones to the rounding."""
+    frame = _frame()
+    out = write_matrices(frame, tmp_path, "matrix-market", stem="f")
+    K = frame.K.tolil()
+    K[0, 0] = 1e36
+    K = K.tocsr()
+    scipy.io.mmwrite(str(out["stiffness"]), K, symmetry="symmetric", precision=digits)
+    keep = np.arange(1, frame.n)
+    exact = modes(frame.K[keep][:, keep], frame.M[keep][:, keep], 12, split_check=False)
+    code = main(["modes", str(out["component"]), "--count", "12", "--json"])
+    cap = capsys.readouterr()
+    assert code == 0, cap.err
+    r = json.loads(cap.out)
+    assert r["rigid_body_modes"] == exact.n_rigid == 5
+    f, e = np.array(r["frequencies_hz"])[5:], exact.frequencies_hz[5:12]
+    assert np.abs(f - e).max() / e.min() < (1e-5 if digits == 8 else 1e-7)
