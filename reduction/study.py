@@ -400,7 +400,8 @@ def _reduce_and_compare(system, settings: list[Settings], full, timings, t0,
         rows = [cmp.compare(fo, model, s.band_hz) for fo in fulls]
         _check_mode_damping(system, s, method, fulls, rows)
         _check_rigid_count(system, method, fulls, rows, s.svd_rtol)
-        _check_kept_exact(system, method, fulls, rows)
+        if s.projection == "own":  # (the paper's one P_c need not hold other angles' modes)
+            _check_kept_exact(system, method, fulls, rows)
         t3 = time.perf_counter()
         if s.responses:
             freqs = s.frf_grid()
