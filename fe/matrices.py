@@ -448,8 +448,7 @@ def _rigid_null_space(K, read_K, labels, ids, xyz, file, notes, uncertainty=None
         # put back as the file gives them (rounding.ground_springs: the restrained
         # combinations' residuals, where every node has six DOFs, else the rows' own);
         # else the free combinations restored
-        motions = rounding.free_motions(K, W, R) if R.shape[1] == 6 else None
-        held = rounding.restrained_motions(K, W, R) if R.shape[1] == 6 else None
+        motions, held = rounding.motion_split(K, W, R) if R.shape[1] == 6 else (None, None)
         for Ur in ([held, None] if held is not None else [None]):
             springs = rounding.ground_springs(K, W, R, node_index, Ur)
             if springs is not None and rounding.null_motions(K - springs, W, R)[0].all():

@@ -151,61 +151,62 @@ def rigid_columns(labels, node_xyz, node_index, K) -> tuple[np.ndarray, np.ndarr
     return np.hstack(cols), np.repeat(np.arange(len(used_parts)), 6)
 
 
+def _residual_limits(K, W, R) -> tuple[np.ndarray, np.ndarray]:
+    """``(F, limit)``, both ``(n, k)``: the residuals ``K R`` of the motions ``R`` and what the
+    rounding ``W`` of ``K``'s entries can make of them, row by row: ``BOUND_MARGIN`` times the
+    smaller of the rounding's bound ``sum_j w_ij |r_j|`` and six of its standard deviations
+    ``sqrt(sum_j w_ij^2 r_j^2 / 3)`` (errors uniform within ``w_ij``), and the product's own
+    round-off."""
+    F = np.asarray(K @ R)
+    Wa = abs(W)
+    bound = Wa @ np.abs(R)
+    sigma = np.sqrt((Wa.multiply(Wa)) @ (R * R) / 3.0)
+    floor = 8 * np.finfo(float).eps * (abs(K) @ np.abs(R))
+    return F, BOUND_MARGIN * np.minimum(bound, 6.0 * sigma) + floor
+
+
 def null_motions(K, W, R) -> tuple[np.ndarray, float]:
     """Which columns of ``R`` are null vectors of ``K`` to its rounding, and the largest ratio
     of a residual to its limit (over those).
 
-    Row ``i``'s residual ``|(K r)_i|`` must lie within ``BOUND_MARGIN`` times the smaller of
-    the rounding's bound ``sum_j w_ij |r_j|`` and six of its standard deviations
-    ``sqrt(sum_j w_ij^2 r_j^2 / 3)`` (errors uniform within ``w_ij``): a spring to ground
-    that the noise of a row's rounding could not have made is a spring.
+    Row ``i``'s residual ``|(K r)_i|`` must lie within its limit (:func:`_residual_limits`):
+    a spring to ground that the noise of a row's rounding could not have made is a spring.
     """
-    F = np.abs(K @ R)
-    Wa = abs(W)
-    bound = Wa @ np.abs(R)
-    sigma = np.sqrt((Wa.multiply(Wa)) @ (R * R) / 3.0)
-    floor = 8 * np.finfo(float).eps * (abs(K) @ np.abs(R))  # the product's own round-off
-    limit = BOUND_MARGIN * np.minimum(bound, 6.0 * sigma) + floor
+    F, limit = _residual_limits(K, W, R)
+    F = np.abs(F)
     ratio = np.where(F > 0, F / np.maximum(limit, 1e-300), 0.0)
     worst = ratio.max(axis=0) if len(R) else np.zeros(R.shape[1])
     keep = worst <= 1.0
     return keep, float(worst[keep].max(initial=0.0))
 
 
-def free_motions(K, W, R):
+def motion_split(K, W, R) -> tuple[np.ndarray | None, np.ndarray]:
     """Where some of a part's six rigid-body motions ``R`` (n x 6) are restrained (a spring to
-    ground), the combinations of them that are not: ``(6, r)`` orthonormal, each a null vector
-    of ``K`` to its rounding (:func:`null_motions`), or ``None``. The residuals over each row's
-    rounding limit (the largest of the six motions' in that row), ``A = (K R) / limit``, have
-    ``|A v|^2 <= 1`` on the free combinations ``v``: the eigenvectors of ``A^T A`` at most
-    1. (Row by row with each combination's own limits the test is stricter than for a
-    motion alone: a combination moves some rows less than any of its motions.)"""
-    F = np.asarray(K @ R)
-    Wa = abs(W)
-    bound = Wa @ np.abs(R)
-    sigma = np.sqrt((Wa.multiply(Wa)) @ (R * R) / 3.0)
-    floor = 8 * np.finfo(float).eps * (abs(K) @ np.abs(R))
-    lim = (BOUND_MARGIN * np.minimum(bound, 6.0 * sigma) + floor).max(axis=1)
+    ground): ``(free, restrained)``, the combinations of them that are not restrained, each a
+    null vector of ``K`` to its rounding (:func:`null_motions`; ``None`` where none is), and
+    the others, both orthonormal ``(6, r)``. The residuals over each row's rounding limit (the
+    largest of the six motions' in that row), ``A = (K R) / limit``, have ``|A v|^2 <= 1`` on
+    the free combinations ``v``: the eigenvectors of ``A^T A`` at most 1. (Row by row with
+    each combination's own limits the test is stricter than for a motion alone: a combination
+    moves some rows less than any of its motions.)"""
+    F, limit = _residual_limits(K, W, R)
+    lim = limit.max(axis=1)
     rows = lim > 0
     A = F[rows] / lim[rows, None]
     g, U = np.linalg.eigh(A.T @ A)
-    cand = U[:, g <= 1.0]
-    return cand if cand.shape[1] else None
+    free = U[:, g <= 1.0]
+    return (free if free.shape[1] else None), U[:, g > 1.0]
 
 
-def restrained_motions(K, W, R) -> np.ndarray:
-    """The combinations of ``R``'s columns that ``K`` restrains beyond its rounding, ``(k, r)``
-    orthonormal: the complement of :func:`free_motions`' (all of them where none is free)."""
-    F = np.asarray(K @ R)
-    Wa = abs(W)
-    bound = Wa @ np.abs(R)
-    sigma = np.sqrt((Wa.multiply(Wa)) @ (R * R) / 3.0)
-    floor = 8 * np.finfo(float).eps * (abs(K) @ np.abs(R))
-    lim = (BOUND_MARGIN * np.minimum(bound, 6.0 * sigma) + floor).max(axis=1)
-    rows = lim > 0
-    A = F[rows] / lim[rows, None]
-    g, U = np.linalg.eigh(A.T @ A)
-    return U[:, g > 1.0]
+def _node_blocks(shape, blocks) -> sp.csr_matrix:
+    """The symmetric sparse matrix of ``shape`` with each ``(rows, S)`` of ``blocks`` a dense
+    block ``S`` on ``rows`` x ``rows``."""
+    blocks = list(blocks)
+    I = [np.repeat(rows, len(rows)) for rows, _ in blocks]
+    J = [np.tile(rows, len(rows)) for rows, _ in blocks]
+    V = [S.ravel() for _, S in blocks]
+    return sp.csr_matrix((np.concatenate(V), (np.concatenate(I), np.concatenate(J))),
+                         shape=shape)
 
 
 def ground_springs(K, W, R, node_index, restrained=None):
@@ -221,49 +222,34 @@ def ground_springs(K, W, R, node_index, restrained=None):
     residuals, which know them to the rounding's share of the restrained rows: a spring of
     7e-6 of a beam's axial stiffness at 8 digits had its mode 4.6e-3 off and the flexible ones
     10 times the file's own error, fuzz round 22.)"""
-    F = np.asarray(K @ R)
-    Wa = abs(W)
-    bound = Wa @ np.abs(R)
-    sigma = np.sqrt((Wa.multiply(Wa)) @ (R * R) / 3.0)
-    floor = 8 * np.finfo(float).eps * (abs(K) @ np.abs(R))
-    lim = BOUND_MARGIN * np.minimum(bound, 6.0 * sigma) + floor
+    F, lim = _residual_limits(K, W, R)
     over = np.flatnonzero((np.abs(F) > lim).any(axis=1))
     if not len(over):
         return None
     node = np.asarray(node_index)
-    if restrained is not None and restrained.shape[1]:
-        # the restrained combinations' residuals alone (:func:`restrained_motions`): the
-        # free ones' are the rounding's, left for the restoration (a spring on a translation
-        # and a rotation of one node, or on all six, had been left to the rounding or
-        # restored as the noisy residuals gave its free motions: fuzz round 23)
-        FU, RU = F @ restrained, R @ restrained
-        lim_u = (BOUND_MARGIN * np.minimum(bound, 6.0 * sigma) + floor).max(axis=1)
-        I, J, V = [], [], []
-        for p in np.unique(node[over]):
-            rows = over[node[over] == p]
-            Kg = _symmetric_fit(FU[rows], RU[rows], lim_u[rows],
-                                np.asarray(K[rows][:, rows].toarray() != 0))
-            I.append(np.repeat(rows, len(rows)))
-            J.append(np.tile(rows, len(rows)))
-            V.append(Kg.ravel())
-        return sp.csr_matrix((np.concatenate(V), (np.concatenate(I), np.concatenate(J))),
-                             shape=K.shape)
     # (the node's rows beyond the rounding only: a block over all six smeared its least
     # squares' round-off onto the rotation rows, whose limits are 0 for a translation)
-    rows_of = {p: over[node[over] == p] for p in np.unique(node[over])}
-    I, J, V = [], [], []
-    for rows in rows_of.values():
+    rows_of = [over[node[over] == p] for p in np.unique(node[over])]
+    if restrained is not None and restrained.shape[1]:
+        # the restrained combinations' residuals alone (:func:`motion_split`): the free
+        # ones' are the rounding's, left for the restoration (a spring on a translation and
+        # a rotation of one node, or on all six, had been left to the rounding or restored
+        # as the noisy residuals gave its free motions: fuzz round 23)
+        FU, RU, lim_u = F @ restrained, R @ restrained, lim.max(axis=1)
+        return _node_blocks(K.shape, (
+            (rows, _symmetric_fit(FU[rows], RU[rows], lim_u[rows],
+                                  np.asarray(K[rows][:, rows].toarray() != 0)))
+            for rows in rows_of))
+
+    def block(rows):
         Kg = F[rows] @ np.linalg.pinv(R[rows])
         # its directions beyond the rounding's reach only (the rest is the rounding's, and a
         # negative "spring" there made the restored K indefinite)
         lam, E = np.linalg.eigh(0.5 * (Kg + Kg.T))
         big = lam > lim[rows].max()
-        Kg = (E[:, big] * lam[big]) @ E[:, big].T
-        I.append(np.repeat(rows, len(rows)))
-        J.append(np.tile(rows, len(rows)))
-        V.append(Kg.ravel())
-    return sp.csr_matrix((np.concatenate(V), (np.concatenate(I), np.concatenate(J))),
-                         shape=K.shape)
+        return (E[:, big] * lam[big]) @ E[:, big].T
+
+    return _node_blocks(K.shape, ((rows, block(rows)) for rows in rows_of))
 
 
 def _symmetric_fit(FU, RU, lim, pattern) -> np.ndarray:
