@@ -758,26 +758,41 @@ def test_a_rounded_punch_in_turned_cd_frames_is_restored(tmp_path, capsys):
                                    modes(frame.K, frame.M, 12).frequencies_hz[6:], rtol=rtol)
 
 
+def _rounded_frame(tmp_path, edit, digits):
+    """The free frame written as Matrix Market with its K rounded to ``digits``, ``edit(K)``
+    (a lil matrix) applied first: ``(frame, files, K)``."""
+    frame = _frame()
+    out = write_matrices(frame, tmp_path, "matrix-market", stem="f")
+    K = frame.K.tolil()
+    edit(K)
+    K = K.tocsr()
+    scipy.io.mmwrite(str(out["stiffness"]), K, symmetry="symmetric", precision=digits)
+    return frame, out, K
+
+
+def _modes_json(out, capsys, count=12) -> dict:
+    """``epa modes COMPONENT --count count --json`` of the written component, exit 0."""
+    code = main(["modes", str(out["component"]), "--count", str(count), "--json"])
+    cap = capsys.readouterr()
+    assert code == 0, cap.err
+    return json.loads(cap.out)
+
+
 def test_a_soft_spring_in_an_8_digit_export_is_no_worse_restored(tmp_path, capsys):
     """A spring of 1e-5 of the frame's stiffest entry at 8 digits: the restraint 30-1000 times
     the rounding. The free motions had been restored as the residuals gave them (known to the
     rounding's share of the restrained rows): its mode 4.6e-3 off and the flexible ones 10
     times the file's own error (fuzz round 22). The spring is taken out, the six motions
     restored on the rest and the spring put back: the modes within the file's own error."""
-    frame = _frame()
-    out = write_matrices(frame, tmp_path, "matrix-market", stem="f")
-    K = frame.K.tolil()
-    K[0, 0] += 1e-5 * K[0, 0]
-    K = K.tocsr()
-    scipy.io.mmwrite(str(out["stiffness"]), K, symmetry="symmetric", precision=8)
+    def spring(K):
+        K[0, 0] += 1e-5 * K[0, 0]
+
+    frame, out, K = _rounded_frame(tmp_path, spring, 8)
     exact = modes(K, frame.M, 12, split_check=False)
     as_read = sp.csr_matrix(scipy.io.mmread(str(out["stiffness"])))
     raw = np.sqrt(np.abs(sla.eigh(as_read.toarray(), frame.M.toarray(), eigvals_only=True)))
     raw = raw[:12] / (2 * np.pi)
-    code = main(["modes", str(out["component"]), "--count", "12", "--json"])
-    cap = capsys.readouterr()
-    assert code == 0, cap.err
-    r = json.loads(cap.out)
+    r = _modes_json(out, capsys)
     assert r["rigid_body_modes"] == 5
     f, e = np.array(r["frequencies_hz"]), exact.frequencies_hz
     err, err_raw = np.abs(f[5:] - e[5:12]) / e[5:12], np.abs(raw[5:] - e[5:12]) / e[5:12]
@@ -793,18 +808,13 @@ def test_springs_on_translations_and_rotations_of_a_node_are_kept_and_the_rest_r
     on the rotation's row and the free motions were then restored from the noisy residuals
     (the spring's mode 2.7e-3 off, the flexible ones 2-20 times the file's error), and with
     all six restrained nothing was restored (6% off at 8 digits; fuzz round 23)."""
-    frame = _frame()
-    out = write_matrices(frame, tmp_path, "matrix-market", stem="f")
-    K = frame.K.tolil()
-    for d in dofs:
-        K[d, d] += 1e-3 * K[d, d]
-    K = K.tocsr()
-    scipy.io.mmwrite(str(out["stiffness"]), K, symmetry="symmetric", precision=digits)
+    def springs(K):
+        for d in dofs:
+            K[d, d] += 1e-3 * K[d, d]
+
+    frame, out, K = _rounded_frame(tmp_path, springs, digits)
     exact = modes(K, frame.M, 12, split_check=False)
-    code = main(["modes", str(out["component"]), "--count", "12", "--json"])
-    cap = capsys.readouterr()
-    assert code == 0, cap.err
-    r = json.loads(cap.out)
+    r = _modes_json(out, capsys)
     assert r["rigid_body_modes"] == exact.n_rigid == 6 - len(dofs)
     f, e = np.array(r["frequencies_hz"]), exact.frequencies_hz
     rel = np.abs(f[exact.n_rigid:] - e[exact.n_rigid:12]) / e[exact.n_rigid:12]
@@ -819,18 +829,13 @@ def test_a_penalty_in_a_rounded_export_leaves_the_free_motions_restored(tmp_path
     modes of 0.01-0.4 Hz, or refused as a negative spring at 8 digits; fuzz round 23). The
     held DOF's diagonal is taken from its row's equilibrium, the six motions restored, then
     the DOF held: five rigid-body modes, the flexible ones to the rounding."""
-    frame = _frame()
-    out = write_matrices(frame, tmp_path, "matrix-market", stem="f")
-    K = frame.K.tolil()
-    K[0, 0] = 1e36
-    K = K.tocsr()
-    scipy.io.mmwrite(str(out["stiffness"]), K, symmetry="symmetric", precision=digits)
+    def penalty(K):
+        K[0, 0] = 1e36
+
+    frame, out, _ = _rounded_frame(tmp_path, penalty, digits)
     keep = np.arange(1, frame.n)
     exact = modes(frame.K[keep][:, keep], frame.M[keep][:, keep], 12, split_check=False)
-    code = main(["modes", str(out["component"]), "--count", "12", "--json"])
-    cap = capsys.readouterr()
-    assert code == 0, cap.err
-    r = json.loads(cap.out)
+    r = _modes_json(out, capsys)
     assert r["rigid_body_modes"] == exact.n_rigid == 5
     f, e = np.array(r["frequencies_hz"])[5:], exact.frequencies_hz[5:12]
     assert np.abs(f - e).max() / e.min() < (1e-5 if digits == 8 else 1e-7)
