@@ -269,15 +269,21 @@ class ReducedSystem:
         return T, np.asarray(self.H @ F0 @ self.G), F0
 
     @functools.cached_property
+    def _condensed(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(T^T K T, T^T M T)``, symmetric, on the map ``T`` of :attr:`_massless` (which is
+        not ``None``): the pencil of the finite-frequency dynamics."""
+        T = self._massless[0]
+        Kc, Mc = T.T @ self.K @ T, T.T @ self.M @ T
+        return 0.5 * (Kc + Kc.T), 0.5 * (Mc + Mc.T)
+
+    @functools.cached_property
     def _eig(self) -> tuple[np.ndarray, np.ndarray, int]:
         cond = self._massless
         if cond is None:
             w, Z = sla.eigh(self.K, self.M)
         else:  # the modes of finite frequency, on the static massless coordinates' map
-            T = cond[0]
-            Kc, Mc = T.T @ self.K @ T, T.T @ self.M @ T
-            w, Zc = sla.eigh(0.5 * (Kc + Kc.T), 0.5 * (Mc + Mc.T))
-            Z = T @ Zc
+            w, Zc = sla.eigh(*self._condensed)
+            Z = cond[0] @ Zc
         Zr = self.rigid_modes
         if Zr is not None:
             nr = Zr.shape[1]
@@ -409,9 +415,8 @@ class ReducedSystem:
         # round 22); a pair with one (its zeros need the instantaneous path) as the model is
         T = cond[0]
         paths = self._static_paths(list(range(self.H.shape[0])), list(range(self.G.shape[1])))
-        Kc, Mc = T.T @ self.K @ T, T.T @ self.M @ T
-        out = response.pair_zeros(0.5 * (Kc + Kc.T), 0.5 * (Mc + Mc.T), T.T @ self.G,
-                                  self.H @ T, band_hz, skip=skip | paths)
+        out = response.pair_zeros(*self._condensed, T.T @ self.G, self.H @ T, band_hz,
+                                  skip=skip | paths)
         if (paths & ~skip).any():
             whole = response.pair_zeros(self.K, self.M, self.G, self.H, band_hz,
                                         skip=skip | ~paths)
