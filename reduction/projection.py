@@ -97,28 +97,29 @@ def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "", *, K=
             # rotations divided by a tiny mass norm, 1e10 and more: V^T K V of 1e23 with a
             # negative eigenvalue, kept modes 1e-4 off at the design angles and a lost
             # mechanism elsewhere, as 1e-16 in the coordinates decided (fuzz round 22)
-            diag = M.diagonal() if sp.issparse(M) else np.diag(M)
-            Z = np.flatnonzero(~(diag > 0))
-            d = np.abs(K.diagonal() if sp.issparse(K) else np.diag(K)) if K is not None \
-                else np.ones(len(V))
-            w2 = np.where(d > 0, d, 1.0)[Z]
+            Z, w = _massless_norm(M, K, len(V))
+            w2 = (w * w)[Z]
             for _ in range(2):
                 V[Z] -= V0[Z] @ (V0[Z].T @ (w2[:, None] * V[Z]))
         V = np.hstack([V, V0])
     return V, int(every.shape[1] - kept)
 
 
+def _massless_norm(M, K, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(Z, w)``: the DOFs without mass (``M_ii = 0``) and the weights ``sqrt|K_ii|`` (1 where
+    0, or without ``K``) of the norm the massless directions are orthonormal in."""
+    diag = M.diagonal() if sp.issparse(M) else np.diag(M)
+    d = np.abs(K.diagonal() if sp.issparse(K) else np.diag(K)) if K is not None else np.ones(n)
+    return np.flatnonzero(~(diag > 0)), np.sqrt(np.where(d > 0, d, 1.0))
+
+
 def _massless_directions(Psi, V, M, K) -> np.ndarray:
     """The part of ``Psi`` on the massless DOFs that the mass-orthonormal ``V`` leaves out,
     orthonormal there in the norm of ``K``'s diagonal, each column of ``Psi`` weighed by its
     whole norm in it (``(n, r0)``, zero off those DOFs)."""
-    diag = M.diagonal() if sp.issparse(M) else np.diag(M)
-    Z = np.flatnonzero(~(diag > 0))
+    Z, w = _massless_norm(M, K, len(Psi))
     if not len(Z):
         return np.zeros((len(Psi), 0))
-    d = np.abs(K.diagonal() if sp.issparse(K) else np.diag(K)) if K is not None \
-        else np.ones(len(Psi))
-    w = np.sqrt(np.where(d > 0, d, 1.0))
     E = Psi[Z] - V[Z] @ (V.T @ spmm(M, Psi))  # (M Psi: the massless rows of M are zero)
     ref = np.linalg.norm(w[:, None] * Psi, axis=0)
     good = ref > 0
