@@ -89,3 +89,47 @@ def memory_limit() -> tuple[int | None, str]:
     if not limits:
         return None, ""
     return min(limits, key=lambda item: item[0])
+
+
+# glibc's mallopt() parameters
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD, _M_ARENA_MAX = -1, -3, -8
+# glibc's largest mmap threshold (HEAP_MAX_SIZE / 2 on 64 bits): blocks above it are mapped
+# and unmapped as before
+_MMAP_THRESHOLD_MAX = 32 * 2**20
+_KEPT = []  # whether keep_freed_memory() has run: [] not yet, [True] or [False] after
+
+
+def keep_freed_memory() -> bool:
+    """Keep the memory this process frees for its own next blocks (glibc only): one malloc
+    arena for all threads, blocks up to 32 MiB from the heap, the heap's top never trimmed.
+    Returns whether the policy is in force; ``EPA_KEEP_MEMORY=0`` leaves glibc's defaults.
+
+    Why: numpy takes a fresh block for each product, and glibc gave a freed one back to the
+    kernel (each thread's arena deletes a heap that empties, and the main heap's top is
+    trimmed), so the next block faulted in fresh pages, which the kernel zeroes (on this
+    virtual machine, whose balloon hands freed pages back to the host, at about 3-4 s a GiB).
+    On the Galileo model at ``medium`` (93k DOFs, 24 configurations on two threads) that was
+    10% of the run's CPU time; with the freed memory kept: 285,000 page faults instead of
+    550,000, 5.5-7.4 s of system time instead of 9-11 s, the peak 2.4 GiB instead of 3.0 (the
+    threads' arenas no longer hold memory apart). Blocks above 32 MiB are still mapped on their
+    own, as before (their alignment, and the bits of the products on them, unchanged). No
+    result depends on it. The command line sets it (``epa``); a library user may call it
+    first thing.
+    """
+    if _KEPT:
+        return _KEPT[0]
+    ok = False
+    if os.environ.get("EPA_KEEP_MEMORY", "").strip() not in ("0", "no", "false"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None)
+            mallopt = libc.mallopt
+            mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
+            ok = bool(mallopt(_M_ARENA_MAX, 1)) and bool(mallopt(
+                _M_MMAP_THRESHOLD, _MMAP_THRESHOLD_MAX)) and bool(mallopt(
+                    _M_TRIM_THRESHOLD, 2**31 - 1))
+        except (OSError, AttributeError):  # (not glibc: musl, macOS, Windows)
+            ok = False
+    _KEPT.append(ok)
+    return ok

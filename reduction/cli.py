@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from fe import ModelError
+from fe.resources import keep_freed_memory
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 2, 3
 BUG_HINT = ("epa: this is a bug in epa, not in your input: please report it with the command "
@@ -47,6 +48,7 @@ def main(argv=None) -> int:
     """
     parser = _parser()
     args = parser.parse_args(argv)
+    keep_freed_memory()  # (fe.resources: freed blocks reused, not faulted in afresh)
     try:
         _check_environment()
         with _epa_warnings():

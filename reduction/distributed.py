@@ -42,6 +42,7 @@ import uuid
 from dataclasses import dataclass, field
 
 from fe import ModelError
+from fe.resources import keep_freed_memory
 
 from .factor import pinned_threads
 from .settings import Settings
@@ -241,6 +242,7 @@ _LOCK = threading.Lock()
 def _worker_sweep(token, recipe, settings, configurations, shift, group):
     with _LOCK:
         if token not in _SWEEPS:
+            keep_freed_memory()  # (as the command line does: fe.resources)
             _SWEEPS[token] = (Sweep(recipe(), settings, configurations, shift=shift,
                                     group=group), threading.Lock())
         return _SWEEPS[token]

@@ -670,3 +670,48 @@ def test_a_stiff_spring_link_keeps_a_hinged_systems_modes_flexible(capsys, tmp_p
     code, text, _ = run(capsys, "modes", str(tmp_path / "cut" / "a.toml"), "--count", "3",
                         "--json")
     assert code == 0 and json.loads(text)["rigid_body_modes"] == 0
+
+
+FAULTS_SCRIPT = """
+import resource, sys, threading
+from fe.resources import keep_freed_memory
+kept = keep_freed_memory()
+import numpy as np
+
+def work():
+    for _ in range(5):
+        a = np.ones(3_000_000)  # 24 MB, touched
+        del a
+
+t = threading.Thread(target=work)
+t.start()
+t.join()
+before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+work()
+print(kept, resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+"""
+
+
+def test_freed_memory_is_kept_for_the_next_blocks(tmp_path):
+    """``epa`` keeps the memory it frees (fe.resources.keep_freed_memory): a block a thread
+    freed serves the next thread's block without fresh pages. Without it glibc gave the
+    thread's heap back and the main thread faulted in 24 MB anew (200-700 page faults here;
+    on this virtual machine the kernel zeroes each page at 3-4 s a GiB: 10% of a `medium`
+    run's CPU time). ``EPA_KEEP_MEMORY=0`` leaves glibc's defaults."""
+    import os
+    import sys
+    from pathlib import Path
+
+    def run(**env):
+        p = subprocess.run([sys.executable, "-c", FAULTS_SCRIPT], capture_output=True,
+                           text=True, env={**os.environ, **env},
+                           cwd=Path(__file__).resolve().parents[1], check=True)
+        kept, faults = p.stdout.split()
+        return kept == "True", int(faults)
+
+    kept, faults = run()
+    if not kept:
+        pytest.skip("not glibc: the allocator's defaults stay")
+    default = run(EPA_KEEP_MEMORY="0")
+    assert default[0] is False
+    assert faults <= 10 < 100 <= default[1], (faults, default)
