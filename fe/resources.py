@@ -91,6 +91,10 @@ def memory_limit() -> tuple[int | None, str]:
     return min(limits, key=lambda item: item[0])
 
 
+# a full-order study's memory a DOF (the Galileo model at `large`: 1e6 DOFs, 14.5 GiB at its
+# peak; the command line's estimates before the work)
+STUDY_BYTES_PER_DOF = 15e3
+
 # glibc's mallopt() parameters
 _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD, _M_ARENA_MAX = -1, -3, -8
 # glibc's largest mmap threshold (HEAP_MAX_SIZE / 2 on 64 bits): blocks above it are mapped
@@ -99,37 +103,46 @@ _MMAP_THRESHOLD_MAX = 32 * 2**20
 _KEPT = []  # whether keep_freed_memory() has run: [] not yet, [True] or [False] after
 
 
-def keep_freed_memory() -> bool:
+def keep_freed_memory(need_bytes: float | None = None, share: float = 0.25) -> bool:
     """Keep the memory this process frees for its own next blocks (glibc only): one malloc
-    arena for all threads, blocks up to 32 MiB from the heap, the heap's top never trimmed.
-    Returns whether the policy is in force; ``EPA_KEEP_MEMORY=0`` leaves glibc's defaults.
+    arena for all threads, blocks up to 32 MiB from the heap, the heap's top never trimmed;
+    only where the work's memory ``need_bytes`` is at most ``share`` of what this process may
+    use (:func:`memory_limit`), and not with ``EPA_KEEP_MEMORY=0``. Returns whether the
+    policy is in force (it stays for the process: a second call changes nothing).
 
     Why: numpy takes a fresh block for each product, and glibc gave a freed one back to the
     kernel (each thread's arena deletes a heap that empties, and the main heap's top is
     trimmed), so the next block faulted in fresh pages, which the kernel zeroes (on this
     virtual machine, whose balloon hands freed pages back to the host, at about 3-4 s a GiB).
     On the Galileo model at ``medium`` (93k DOFs, 24 configurations on two threads) that was
-    10% of the run's CPU time; with the freed memory kept: 285,000 page faults instead of
-    550,000, 5.5-7.4 s of system time instead of 9-11 s, the peak 2.4 GiB instead of 3.0 (the
-    threads' arenas no longer hold memory apart). Blocks above 32 MiB are still mapped on their
-    own, as before (their alignment, and the bits of the products on them, unchanged). No
-    result depends on it. The command line sets it (``epa``); a library user may call it
-    first thing.
+    10% of the run's CPU time; with the freed memory kept: 300,000 page faults instead of
+    550,000, 6-8 s of system time instead of 8-9 s, the run 32.0 s instead of 34.6 (medians of
+    three, alternated), the peak 2.5 GiB instead of 3.0 (the threads' arenas no longer hold
+    memory apart). But a heap that never shrinks holds the largest mix of blocks the run ever
+    had: at ``large`` (1e6 DOFs, a 14.5 GiB peak with glibc's defaults) the process grew past
+    the machine's 24 GiB and was killed. Hence the share: the policy for work that is small
+    beside the memory, glibc's defaults above it. Blocks above 32 MiB are mapped on their own
+    in either case. No result depends on it.
     """
     if _KEPT:
         return _KEPT[0]
+    if os.environ.get("EPA_KEEP_MEMORY", "").strip() in ("0", "no", "false"):
+        _KEPT.append(False)
+        return False
+    have = memory_limit()[0]
+    if need_bytes is not None and (have is None or need_bytes > share * have):
+        return False  # (not recorded: a smaller model in this process may still have it)
     ok = False
-    if os.environ.get("EPA_KEEP_MEMORY", "").strip() not in ("0", "no", "false"):
-        try:
-            import ctypes
+    try:
+        import ctypes
 
-            libc = ctypes.CDLL(None)
-            mallopt = libc.mallopt
-            mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
-            ok = bool(mallopt(_M_ARENA_MAX, 1)) and bool(mallopt(
-                _M_MMAP_THRESHOLD, _MMAP_THRESHOLD_MAX)) and bool(mallopt(
-                    _M_TRIM_THRESHOLD, 2**31 - 1))
-        except (OSError, AttributeError):  # (not glibc: musl, macOS, Windows)
-            ok = False
+        libc = ctypes.CDLL(None)
+        mallopt = libc.mallopt
+        mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
+        ok = bool(mallopt(_M_ARENA_MAX, 1)) and bool(mallopt(
+            _M_MMAP_THRESHOLD, _MMAP_THRESHOLD_MAX)) and bool(mallopt(
+                _M_TRIM_THRESHOLD, 2**31 - 1))
+    except (OSError, AttributeError):  # (not glibc: musl, macOS, Windows)
+        ok = False
     _KEPT.append(ok)
     return ok

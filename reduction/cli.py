@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from fe import ModelError
-from fe.resources import keep_freed_memory
+from fe.resources import STUDY_BYTES_PER_DOF, keep_freed_memory
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 2, 3
 BUG_HINT = ("epa: this is a bug in epa, not in your input: please report it with the command "
@@ -48,7 +48,6 @@ def main(argv=None) -> int:
     """
     parser = _parser()
     args = parser.parse_args(argv)
-    keep_freed_memory()  # (fe.resources: freed blocks reused, not faulted in afresh)
     try:
         _check_environment()
         with _epa_warnings():
@@ -343,6 +342,9 @@ def _reduce(args) -> int:
     from .study import run_study
 
     system = read_system(args.system)
+    # (fe.resources: freed blocks reused, not faulted in afresh, for a model small beside the
+    # memory)
+    keep_freed_memory(system.p * BYTES_PER_DOF)
     overrides = {"projection": args.projection, "count": args.count, "cb_modes": args.cb_modes}
     if args.methods is not None:
         overrides["methods"] = [m.strip() for m in args.methods.split(",") if m.strip()]
@@ -389,7 +391,7 @@ def _galileo(args) -> int:
     from examples.galileo.model import write_model
     from examples.galileo.report import galileo_job
 
-    _check_size(args.size)
+    need = _check_size(args.size)
     if args.write_model:
         _check_write_model_only(args)
         _check_model_folder(Path(args.write_model), args.force)
@@ -411,6 +413,8 @@ def _galileo(args) -> int:
     from examples.galileo.model import galileo_system
     from reduction.distributed import SystemRecipe
 
+    keep_freed_memory(need)  # (fe.resources: for a model small beside the memory)
+
     with _sweeps(args, lambda: SystemRecipe(galileo_system, (args.size,))) as factory:
         summary = galileo_job(args.size, args.out, _progress,
                               paper_variant=not args.no_paper_variant, plots=not args.no_plots,
@@ -424,14 +428,15 @@ MAX_EVALUATED_ANGLES = 3600  # --evaluate-step 0.1: 3,600 full-order configurati
 
 # the Galileo model's size: DOFs ~ 260 level^2, memory ~ 15 kB a DOF (`large`, level 62: 1e6
 # DOFs, 14.5 GiB at its peak)
-DOFS_PER_LEVEL2, BYTES_PER_DOF = 260, 15e3
+DOFS_PER_LEVEL2, BYTES_PER_DOF = 260, STUDY_BYTES_PER_DOF
 
 
-def _check_size(size: str) -> None:
+def _check_size(size: str) -> float:
     """A refinement level whose model cannot fit in the memory this process may use
     (:func:`reduction.factor.memory_limit`) is an error before any work (``--size 10000``
     was killed by the kernel, with no message; so was ``--size 99``, 2.6e6 DOFs, against
-    twice the memory: 24 GB in use after 3 minutes, fuzz round 20)."""
+    twice the memory: 24 GB in use after 3 minutes, fuzz round 20). Returns the estimate
+    (bytes)."""
     from examples.galileo.model import level_of
 
     from .factor import memory_limit
@@ -439,12 +444,11 @@ def _check_size(size: str) -> None:
     level = level_of(size)
     need = DOFS_PER_LEVEL2 * level**2 * BYTES_PER_DOF
     have, limit = memory_limit()
-    if have is None:  # not on this system: no check
-        return
-    if need > have:
+    if have is not None and need > have:  # (None: not on this system, no check)
         raise ModelError(f"--size {size}: refinement level {level} is about "
                          f"{DOFS_PER_LEVEL2 * level**2:.2g} DOFs, which need about "
                          f"{need / 2**30:.0f} GiB; {limit} {have / 2**30:.0f} GiB")
+    return need
 
 
 def _check_model_folder(d: Path, force: bool) -> None:

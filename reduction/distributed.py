@@ -42,7 +42,7 @@ import uuid
 from dataclasses import dataclass, field
 
 from fe import ModelError
-from fe.resources import keep_freed_memory
+from fe.resources import STUDY_BYTES_PER_DOF, keep_freed_memory
 
 from .factor import pinned_threads
 from .settings import Settings
@@ -242,8 +242,10 @@ _LOCK = threading.Lock()
 def _worker_sweep(token, recipe, settings, configurations, shift, group):
     with _LOCK:
         if token not in _SWEEPS:
-            keep_freed_memory()  # (as the command line does: fe.resources)
-            _SWEEPS[token] = (Sweep(recipe(), settings, configurations, shift=shift,
+            system = recipe()
+            # (as the command line does, for a model small beside the memory: fe.resources)
+            keep_freed_memory(system.p * STUDY_BYTES_PER_DOF)
+            _SWEEPS[token] = (Sweep(system, settings, configurations, shift=shift,
                                     group=group), threading.Lock())
         return _SWEEPS[token]
 

@@ -625,9 +625,9 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
         # (OP D = D / |sigma| for exact rigid-body modes: start_op's part along them goes with
         # the deflation of every block solve below)
         c = MD.T @ X
-        X -= tall(deflate, c)
+        tall_update(X, deflate, c)
         if MX is not None:
-            MX -= tall(MD, c)
+            tall_update(MX, MD, c)
     # one pass: the start is a close (and, from a synthesis, M-orthonormal) block already
     X, R, MX = _m_orthonormalize(X, M, with_mx=True, basis=deflate, passes=1, MX=MX)
     # (a dependent column replaced by a random one has a zero row of R: solved instead)
@@ -648,25 +648,32 @@ def _subspace(factor: Factor, M, start: np.ndarray, count: int, *, sigma: float,
             solves += Y.shape[1]
         t_solve += time.perf_counter() - t
         if r:
-            Y -= tall(deflate, MD.T @ Y)
+            tall_update(Y, deflate, MD.T @ Y)
         MY = spmm(M, Y)
+        # X^T M OP X = (M X)^T Y; and Y^T K Y = Y^T (M X + sigma M Y) (K = A + sigma M, and
+        # A Y = M X), from it and the Gram matrix below: no n x b sum K Y = M X + sigma M Y
+        H = MX.T @ Y
         if theta is not None:  # the residual of the pairs this block came from
             R, MR = Y[:, :want] - X[:, :want] * theta[:want], MY[:, :want] - MX[:, :want] * theta[:want]
             res = np.sqrt(np.abs(np.einsum("ij,ij->j", R, MR))) / np.abs(theta[:want])
         elif want <= b:  # the start's own Ritz pairs of OP (docstring): H = X^T M OP X
-            H = MX.T @ Y
             th, U = np.linalg.eigh(0.5 * (H + H.T))
             th, U = th[::-1][:want], U[:, ::-1][:, :want]
-            R, MR = tall(Y, U) - tall(X, U) * th, tall(MY, U) - tall(MX, U) * th
+            # R = Y U - X U diag(th) (and M R likewise), each one product and one update in
+            # place
+            Ut = np.asfortranarray(U * th)
+            R, MR = tall(Y, U), tall(MY, U)
+            tall_update(R, X, Ut)
+            tall_update(MR, MX, Ut)
             res = np.sqrt(np.abs(np.einsum("ij,ij->j", R, MR))) / np.abs(th)
-        KY = MX + sigma * MY
+            del R, MR
         # M-orthonormal basis of the span (SVQB, dependent columns dropped); K, M along
         G = Y.T @ MY
         d = np.sqrt(np.maximum(np.diag(G), 1e-300))
         w, V = np.linalg.eigh(0.5 * (G + G.T) / np.outer(d, d))
         keep = w > 1e-14 * w.max()
         S = (V[:, keep] / np.sqrt(w[keep])) / d[:, None]
-        Kp = S.T @ (Y.T @ KY) @ S
+        Kp = S.T @ (H.T + sigma * G) @ S
         w, U = np.linalg.eigh(0.5 * (Kp + Kp.T))
         S = (S @ U)[:, :b]
         X, MX = tall(Y, S), tall(MY, S)

@@ -675,6 +675,7 @@ def test_a_stiff_spring_link_keeps_a_hinged_systems_modes_flexible(capsys, tmp_p
 FAULTS_SCRIPT = """
 import resource, sys, threading
 from fe.resources import keep_freed_memory
+large = keep_freed_memory(1e18)  # (bytes: far past any memory, glibc's defaults stay)
 kept = keep_freed_memory()
 import numpy as np
 
@@ -688,7 +689,7 @@ t.start()
 t.join()
 before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
 work()
-print(kept, resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+print(kept and not large, resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
 """
 
 
@@ -697,7 +698,8 @@ def test_freed_memory_is_kept_for_the_next_blocks(tmp_path):
     freed serves the next thread's block without fresh pages. Without it glibc gave the
     thread's heap back and the main thread faulted in 24 MB anew (200-700 page faults here;
     on this virtual machine the kernel zeroes each page at 3-4 s a GiB: 10% of a `medium`
-    run's CPU time). ``EPA_KEEP_MEMORY=0`` leaves glibc's defaults."""
+    run's CPU time). Not for work whose memory is large beside the machine's (a heap that
+    never shrinks grew a 1e6-DOF run past 24 GiB), and not with ``EPA_KEEP_MEMORY=0``."""
     import os
     import sys
     from pathlib import Path
