@@ -726,14 +726,29 @@ def _rayleigh_ritz(K, M, X, MX=None):
     return w, tall(X, S), tall(KX, S), tall(MX, S)
 
 
-def abs_row_norm(K) -> float:
+def abs_row_norm(K, chunk: int = 1 << 17) -> float:
     """``|| |K| ||_inf``, the largest row sum of ``|K|``, from ``K``'s values in one pass (no
-    copy of the matrix); 0 for ``K = 0``."""
+    copy of the matrix); 0 for ``K = 0``.
+
+    The rows are taken ``chunk`` stored entries at a time (whole rows), their ``|values|`` into
+    one buffer that stays in cache: the same sums in the same order as on the whole array, where
+    ``np.abs(K.data)`` wrote and read again a copy of all of them (at 93k DOFs, 4.8 million
+    entries, a sweep took it at every configuration)."""
     K = sp.csr_matrix(K)
     if not K.nnz:
         return 0.0
-    starts = K.indptr[:-1][np.diff(K.indptr) > 0]
-    return float(np.add.reduceat(np.abs(K.data), starts).max())
+    ip, data, n = K.indptr, K.data, K.shape[0]
+    buf = np.empty(min(K.nnz, chunk + int(np.diff(ip).max())))
+    best, r = 0.0, 0
+    while r < n:
+        e = min(max(int(np.searchsorted(ip, ip[r] + chunk, side="right")) - 1, r + 1), n)
+        a, b = int(ip[r]), int(ip[e])
+        if b > a:
+            seg = np.abs(data[a:b], out=buf[:b - a])
+            starts = ip[r:e][np.diff(ip[r:e + 1]) > 0] - a
+            best = max(best, float(np.add.reduceat(seg, starts).max()))
+        r = e
+    return best
 
 
 def energy_ratio(K, X, KX=None, Kabs=None, k_norm=None, above=None) -> np.ndarray:

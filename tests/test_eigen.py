@@ -358,3 +358,22 @@ def test_a_stiff_penalty_spring_leaves_the_modes_flexible_when_the_rigid_count_i
               rho=2700.0, A=1e-4, Iy=8.3e-10, Iz=3.3e-9, J=1.25e-9, orientation=[0, 1, 0])
     fb = free.build()
     assert modes(fb.K, fb.M, 8, rigid_count=0).n_rigid == 6
+
+
+@pytest.mark.parametrize("chunk", [1, 5, 64, 1 << 17])
+def test_abs_row_norm_is_the_largest_row_sum_of_abs_k_in_chunks_of_rows(chunk):
+    """``|| |K| ||_inf`` taken a few rows at a time (a buffer in cache, not a copy of every
+    value) is bit for bit the sum over the whole array's rows, empty rows included."""
+    from reduction.eigen import abs_row_norm
+
+    rng = np.random.default_rng(3)
+    n = 400
+    rows = np.repeat(np.arange(n), rng.integers(0, 9, n))
+    cols = rng.integers(0, n, len(rows))
+    K = sp.csr_matrix((rng.standard_normal(len(rows)), (rows, cols)), shape=(n, n))
+    expect = float(np.max(np.abs(K).sum(axis=1)))
+    starts = K.indptr[:-1][np.diff(K.indptr) > 0]
+    exact = float(np.add.reduceat(np.abs(K.data), starts).max())
+    assert abs_row_norm(K, chunk) == exact
+    assert abs_row_norm(K, chunk) == pytest.approx(expect, rel=1e-14)
+    assert abs_row_norm(sp.csr_matrix((n, n)), chunk) == 0.0
