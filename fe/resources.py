@@ -119,8 +119,9 @@ def keep_freed_memory(need_bytes: float | None = None, share: float = 0.25) -> b
     550,000, 6-8 s of system time instead of 8-9 s, the run 32.0 s instead of 34.6 (medians of
     three, alternated), the peak 2.5 GiB instead of 3.0 (the threads' arenas no longer hold
     memory apart). But a heap that never shrinks holds the largest mix of blocks the run ever
-    had: at ``large`` (1e6 DOFs, a 14.5 GiB peak with glibc's defaults) the process grew past
-    the machine's 24 GiB and was killed. Hence the share: the policy for work that is small
+    had: at ``large`` (1e6 DOFs, a 17-21 GiB peak with glibc's defaults, the sweep's groups
+    sized to the memory available) the process grew past the machine's 24 GiB and was
+    killed. Hence the share: the policy for work that is small
     beside the memory, glibc's defaults above it. Blocks above 32 MiB are mapped on their own
     in either case. No result depends on it.
     """
