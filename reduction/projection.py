@@ -178,16 +178,27 @@ def _m_qr(Psi: np.ndarray, M, scale=None, dependent: float = 1e-14, block: int =
         q0 = q
         for i in range(c1 - c0):
             v, Mv, p, lo = X[:, i], MX[:, i], passes, 0 if again[i] else q0
+            carried = False
             while nrm[i] >= dependent and p < 4 and q > lo:
                 h = MQ[:, lo:q].T @ v
                 v = v - Q[:, lo:q] @ h
                 R[lo:q, c0 + i] += h
-                Mv = spmm(M, v)
+                # M v carried, M (v - Q h) = M v - (M Q) h: its error is eps of the column's
+                # norm before the pass, and v^T (M v) has it times |v|, so the norm it gives is
+                # good to eps / |v| relative: enough to tell a shrinking or a dependent column
+                # (|v| < 1e-14) apart. A kept column's M v is a product of its own (below).
+                # (A product with M a pass, for the many nearly dependent columns of a
+                # composite set, was most of the reductions' time.)
+                Mv = Mv - MQ[:, lo:q] @ h
+                carried = True
                 new = float(np.sqrt(max(v @ Mv, 0.0)))
                 shrunk = new < nrm[i] / np.sqrt(2.0)
                 nrm[i], p, lo = new, p + 1, 0
                 if not shrunk:
                     break
+            if nrm[i] >= dependent and carried:
+                Mv = spmm(M, v)
+                nrm[i] = float(np.sqrt(max(v @ Mv, 0.0)))
             if nrm[i] >= dependent:
                 R[q, c0 + i] = nrm[i]
                 Q[:, q] = v / nrm[i]
