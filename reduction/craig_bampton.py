@@ -58,7 +58,7 @@ from fe import DOF_NAMES, Component, ModelError
 
 from . import eigen, statics
 from .factor import Factor, FactorizationError, factorize, spmm, tall
-from .projection import Basis, keeps_whole, orthonormalize
+from .projection import Basis, input_loads, keeps_whole, orthonormalize
 
 RANK_RTOL = 1e-10  # of the interface rows' largest pivot: smaller ones are dependent rows
 START_TOL = 1e-9  # the started fixed-interface modes' tolerance (a sweep's warm start's)
@@ -415,15 +415,6 @@ def _rigid_span_error(comp: Component, itf: Interface, Psi: np.ndarray) -> float
     return float(np.abs(R - Psi @ (itf.C @ R)).max() / max(np.abs(R).max(), 1e-300))
 
 
-def _input_loads(system, name: str):
-    """The unit loads of the system's inputs on component ``name`` (n x l, sparse), as
-    :func:`reduction.projection.attachment_loads` takes them."""
-    comp = system.components[name]
-    cols = [comp.dof_rows(t.node, [t.slot]).T for sig in system.inputs for t in sig.terms
-            if t.component == name]
-    return sp.hstack(cols).tocsr() if cols else None
-
-
 def cb_bases(system, spec, rtol: float = 1e-8, factors=None,
              starts=None) -> tuple[dict[str, Basis], dict[str, CBBasis]]:
     """Craig-Bampton bases of every component: ``[Psi, N Phi_ik]`` M-orthonormalised.
@@ -444,7 +435,7 @@ def cb_bases(system, spec, rtol: float = 1e-8, factors=None,
             continue
         cb = cb_vectors(comp, spec, factors(name) if factors is not None else None,
                         starts(name) if starts is not None else None,
-                        loads=_input_loads(system, name))
+                        loads=input_loads(system, name))
         extra = [] if cb.Static is None else [cb.Static]
         V, dropped = orthonormalize(np.hstack([cb.Psi, cb.Phi, *extra]), comp.M, rtol, name,
                                     K=comp.K, massless=True)

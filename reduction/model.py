@@ -516,8 +516,9 @@ class ReducedSystem:
         B = np.vstack([np.zeros_like(Bq), Bq])
         HZ = self.H @ Z
         D0 = self._static_part[:, cols]
-        paths = self._static_paths(sorted({i for i, _ in rows}), cols)
-        at = {i: k for k, i in enumerate(sorted({i for i, _ in rows}))}
+        outs = sorted({i for i, _ in rows})
+        paths = self._static_paths(outs, cols)
+        at = {i: k for k, i in enumerate(outs)}
         C, D, names = [], [], []
         for i, kind in rows:
             h = HZ[i]

@@ -282,13 +282,17 @@ def attachment_loads(system, name: str) -> sp.csr_matrix:
     a rigid body, a spider slave) still loads the independent DOFs it acts through.
     """
     comp = system.components[name]
-    cols = []
-    for conn in comp.connections.values():
-        cols.append(comp.dof_rows(conn.node).T)
-    for sig in system.inputs:
-        for t in sig.terms:
-            if t.component == name:
-                cols.append(comp.dof_rows(t.node, [t.slot]).T)
+    cols = [comp.dof_rows(conn.node).T for conn in comp.connections.values()]
+    return sp.hstack([*cols, input_loads(system, name)]).tocsr()
+
+
+def input_loads(system, name: str) -> sp.csr_matrix:
+    """The unit loads of the system's inputs on component ``name`` (n_c x l, a column per
+    input term on it; :func:`attachment_loads`' last columns, Craig-Bampton's massless
+    loads)."""
+    comp = system.components[name]
+    cols = [comp.dof_rows(t.node, [t.slot]).T for sig in system.inputs for t in sig.terms
+            if t.component == name]
     return sp.hstack(cols).tocsr() if cols else sp.csr_matrix((comp.n, 0))
 
 
