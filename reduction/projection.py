@@ -49,7 +49,7 @@ accurate to about 1e-9."""
 
 
 def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "", *, K=None,
-                   massless: bool = False) -> tuple:
+                   massless: bool = False, loads=None, motions=None) -> tuple:
     """``V`` with ``V^T M V = I`` spanning ``Psi`` up to ``rtol``; returns ``(V, dropped)``.
 
     ``massless``: the directions of ``Psi`` on DOFs without mass (``M_ii = 0``: a bar's twist
@@ -59,6 +59,21 @@ def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "", *, K=
     A component's massless rigid motion (a straight CBAR line's twist, which the system's
     rigid-body rotation about that line needs) had been left out of every basis: P&A and
     Craig-Bampton lost a rigid-body mode of the system, with gains off by 17x to 24,000x.
+
+    ``loads`` (n x a, the component's attachment loads, :func:`attachment_loads`) and
+    ``motions`` (its geometric rigid motions) with ``massless``: the massless part is split as
+    the physics has it (:class:`MasslessSplit`). A vector whose only loads are at the
+    attachment DOFs (a projected mode, a static response) is, on the massless DOFs ``Z``,
+    the static condensation of its mass rows plus a response to loads at ``Z``:
+
+        x_Z = -K_ZZ^+ K_Zm x_m + K_ZZ^+ F_Z a + N b,    N: the massless rigid motions
+
+    so ``V_m``'s rows on ``Z`` are the condensation of its own mass rows and ``V_0`` spans
+    ``[K_ZZ^+ F_Z, N]``: ``V_m`` cannot carry a massless part divided by the tiny mass norm of
+    two nearly dependent vectors' difference (``V^T K V`` of 5e17 on a lumped arm, kept modes
+    8e12 off, 36 rigid-body modes for 2), and no threshold has to tell a direction from the
+    noise of the vectors' remainders. What ``Psi`` holds on ``Z`` beyond both (a load
+    elsewhere) is still kept by the rule above.
 
     The SVD of ``M^(1/2) Psi`` without ``M^(1/2)`` and without the Gram matrix
     ``Psi^T M Psi``: an M-orthonormal QR by classical Gram-Schmidt twice (CGS2),
@@ -88,6 +103,14 @@ def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "", *, K=
     L = np.linalg.cholesky(0.5 * (G2 + G2.T))
     V = sla.solve_triangular(L, V.T, lower=True).T
     kept = V.shape[1]
+    split = MasslessSplit.of(M, K, motions) if massless and loads is not None else None
+    if split is not None:
+        V[split.Z] = split.condensed(V)
+        V0 = split.directions(loads)
+        E = every[split.Z] - split.condensed(every)  # what the condensation leaves on Z
+        E -= V0[split.Z] @ (V0[split.Z].T @ (split.w2[:, None] * E))
+        extra = _massless_directions(every, V, M, K, leftover=E)
+        return np.hstack([V, _w_orthonormal(split, V0, extra)]), int(every.shape[1] - kept)
     if massless:
         V0 = _massless_directions(every, V, M, K)
         if V0.shape[1]:
@@ -113,14 +136,15 @@ def _massless_norm(M, K, n: int) -> tuple[np.ndarray, np.ndarray]:
     return np.flatnonzero(~(diag > 0)), np.sqrt(np.where(d > 0, d, 1.0))
 
 
-def _massless_directions(Psi, V, M, K) -> np.ndarray:
+def _massless_directions(Psi, V, M, K, leftover=None) -> np.ndarray:
     """The part of ``Psi`` on the massless DOFs that the mass-orthonormal ``V`` leaves out,
     orthonormal there in the norm of ``K``'s diagonal, each column of ``Psi`` weighed by its
-    whole norm in it (``(n, r0)``, zero off those DOFs)."""
+    whole norm in it (``(n, r0)``, zero off those DOFs). ``leftover``: that part, given (its
+    rows on the massless DOFs)."""
     Z, w = _massless_norm(M, K, len(Psi))
     if not len(Z):
         return np.zeros((len(Psi), 0))
-    E = Psi[Z] - V[Z] @ (V.T @ spmm(M, Psi))  # (M Psi: the massless rows of M are zero)
+    E = Psi[Z] - V[Z] @ (V.T @ spmm(M, Psi)) if leftover is None else leftover
     ref = np.linalg.norm(w[:, None] * Psi, axis=0)
     good = ref > 0
     if not good.any():
@@ -130,6 +154,134 @@ def _massless_directions(Psi, V, M, K) -> np.ndarray:
     V0 = np.zeros((len(Psi), U.shape[1]))
     V0[Z] = U / w[Z, None]
     return V0
+
+
+SPLIT_RTOL = 1e-10
+"""Of the largest: a smaller singular value of the massless directions ``[K_ZZ^+ F_Z, N]``
+(:class:`MasslessSplit`, orthonormal in the stiffness-diagonal norm) is a dependent
+combination (two loads with one response on ``Z``), not a direction."""
+
+
+@dataclass
+class MasslessSplit:
+    """A component's massless DOFs ``Z`` (``M_ii = 0``) and the solves its bases need there.
+
+    ``K_ZZ`` is singular where a rigid motion of the component has no mass (a straight lumped
+    line's twist): ``N`` (``|Z| x r0``, orthonormal in the ``w2`` norm) spans those motions,
+    the solves are held on ``r0`` DOFs of ``Z`` that determine them (pivoted QR of ``N^T``)
+    and their ``N`` part is taken out (in the ``w2`` norm: the same for a mirror image).
+    ``w2``: ``|K_ii|`` on ``Z`` (1 where 0), the norm the massless directions are orthonormal
+    in (:func:`_massless_norm`).
+    """
+
+    Z: np.ndarray
+    m: np.ndarray
+    w2: np.ndarray
+    K_Zm: sp.csr_matrix
+    N: np.ndarray
+    held: np.ndarray  # positions in Z of the held DOFs
+    factor: object | None
+
+    @classmethod
+    def of(cls, M, K, motions=None):
+        """The split of a component with massless DOFs, or ``None`` (none; no ``K``; or
+        ``K_ZZ`` singular beyond its massless rigid motions: a mechanism without mass)."""
+        from .factor import FactorizationError, factorize
+
+        if K is None or not sp.issparse(K):
+            return None
+        diag = M.diagonal() if sp.issparse(M) else np.diag(M)
+        Z, m = np.flatnonzero(~(diag > 0)), np.flatnonzero(diag > 0)
+        if not len(Z) or not len(m):
+            return None
+        w2 = np.abs(K.diagonal()[Z])
+        w2 = np.where(w2 > 0, w2, 1.0)
+        N = np.zeros((len(Z), 0))
+        if motions is not None and motions.shape[1]:
+            R = np.asarray(motions, dtype=float)
+            # the combinations of the (geometric) rigid motions that move no DOF with mass
+            _, s, Wt = sla.svd(R[m], full_matrices=True)
+            rank = int(np.sum(s > 1e-10 * max(float(np.abs(R).max()), 1e-300)))
+            if rank < R.shape[1]:
+                N = R[Z] @ Wt[rank:].T
+                N = _w_orth(N, w2)
+        held = np.zeros(0, dtype=np.int64)
+        if N.shape[1]:
+            _, _, piv = sla.qr((N * np.sqrt(w2)[:, None]).T, pivoting=True, mode="economic")
+            held = np.sort(piv[:N.shape[1]])
+        free = np.setdiff1d(np.arange(len(Z)), held)
+        Kc = sp.csr_matrix(K)
+        Kzz = Kc[Z][:, Z][free][:, free]
+        try:
+            factor = factorize(sp.csr_matrix(Kzz), spd=True) if len(free) else None
+        except FactorizationError:
+            return None
+        split = cls(Z, m, w2, Kc[Z][:, m].tocsr(), N, held, factor)
+        if factor is not None and not split._solves_exactly(Kc[Z][:, Z]):
+            return None
+        return split
+
+    def _solves_exactly(self, Kzz) -> bool:
+        """``K_ZZ x = b`` holds for a load that works on none of the massless motions (a test
+        vector): where it does not, ``K_ZZ`` is singular beyond ``N``."""
+        rng = np.random.default_rng(0)
+        b = rng.standard_normal(len(self.Z)) * np.sqrt(self.w2)
+        b -= self.w2 * (self.N @ (self.N.T @ b)) if self.N.shape[1] else 0.0
+        x = self.solve(b[:, None])[:, 0]
+        return bool(np.linalg.norm(Kzz @ x - b) <= 1e-8 * np.linalg.norm(b))
+
+    def solve(self, B: np.ndarray) -> np.ndarray:
+        """``X`` (|Z| x k) with ``K_ZZ X = B`` on the DOFs not held, its ``N`` part taken out."""
+        X = np.zeros((len(self.Z), B.shape[1]))
+        if self.factor is not None:
+            free = np.setdiff1d(np.arange(len(self.Z)), self.held)
+            X[free] = self.factor.solve(np.ascontiguousarray(B[free]))
+        if self.N.shape[1]:
+            X -= self.N @ (self.N.T @ (self.w2[:, None] * X))
+        return X
+
+    def condensed(self, V: np.ndarray) -> np.ndarray:
+        """``-K_ZZ^+ K_Zm V_m``: the rows on ``Z`` of the static condensation of ``V``'s mass
+        rows (|Z| x k)."""
+        return self.solve(-np.asarray(self.K_Zm @ V[self.m]))
+
+    def directions(self, loads) -> np.ndarray:
+        """``[K_ZZ^+ F_Z, N]`` (n x j, zero off ``Z``): the loads' responses on ``Z`` and the
+        massless rigid motions, orthonormal in the ``w2`` norm."""
+        F = sp.csr_matrix(loads)[self.Z]
+        cols = F.getnnz(axis=0) > 0
+        D = self.solve(F[:, cols].toarray()) if cols.any() else np.zeros((len(self.Z), 0))
+        Dz = _w_orth(np.hstack([self.N, D]), self.w2, SPLIT_RTOL)
+        V0 = np.zeros((len(self.Z) + len(self.m), Dz.shape[1]))
+        V0[self.Z] = Dz
+        return V0
+
+
+def _w_orth(D: np.ndarray, w2: np.ndarray, rtol: float = SPLIT_RTOL) -> np.ndarray:
+    """An orthonormal basis (in the ``w2`` norm) of the span of ``D``'s columns, down to ``rtol``
+    of its largest singular value (each column scaled to unit norm first)."""
+    if not D.shape[1]:
+        return D
+    w = np.sqrt(w2)[:, None]
+    size = np.linalg.norm(w * D, axis=0)
+    D = D[:, size > 0] / size[size > 0]
+    if not D.shape[1]:
+        return D
+    U, s, _ = sla.svd(w * D, full_matrices=False)
+    return U[:, s > rtol * s[0]] / w
+
+
+def _w_orthonormal(split: MasslessSplit, V0: np.ndarray, extra: np.ndarray) -> np.ndarray:
+    """``[V0, extra]`` (both zero off ``Z``), ``extra`` made orthogonal to ``V0`` first in the
+    ``w2`` norm."""
+    if not extra.shape[1]:
+        return V0
+    Z = split.Z
+    E = extra[Z] - V0[Z] @ (V0[Z].T @ (split.w2[:, None] * extra[Z]))
+    E = _w_orth(E, split.w2, MASSLESS_RTOL)
+    out = np.zeros((len(V0), E.shape[1]))
+    out[Z] = E
+    return np.hstack([V0, out])
 
 
 def _m_qr(Psi: np.ndarray, M, scale=None, dependent: float = 1e-14, block: int = 16) -> tuple:
@@ -270,9 +422,20 @@ def pa_bases(system, Psi: dict, rtol: float = 1e-8, add_rigid: bool = False) -> 
         if R.shape[1]:
             X = np.hstack([R, X])
             parts["rigid"] = R.shape[1]
-        V, dropped = orthonormalize(X, comp.M, rtol, name, K=comp.K, massless=True)
+        V, dropped = orthonormalize(X, comp.M, rtol, name, K=comp.K, massless=True,
+                                    loads=attachment_loads(system, name),
+                                    motions=_rigid_motions(comp))
         bases[name] = Basis(name, V, Psi[name].shape[1], dropped, parts)
     return bases
+
+
+def _rigid_motions(comp: Component) -> np.ndarray:
+    """The component's geometric rigid motions (:func:`reduction.system.component_rigid_motions`)
+    where it has DOFs without mass (else none: nothing needs them)."""
+    from .system import component_rigid_motions
+
+    diag = comp.M.diagonal()
+    return component_rigid_motions(comp) if np.any(~(diag > 0)) else np.zeros((comp.n, 0))
 
 
 def attachment_loads(system, name: str) -> sp.csr_matrix:
@@ -361,7 +524,8 @@ def epa_component_bases(system, pa: dict[str, Basis], rtol: float = 1e-8,
                                             lam[nr:], F_a=Fa, F_e_F_a=flex)
         Psi_res = _without_round_off(Psi_res, flex, comp.K)
         Vn, dropped = orthonormalize(np.hstack([Theta, idle, Psi_res]), comp.M, rtol, name,
-                                     K=comp.K, massless=True)
+                                     K=comp.K, massless=True, loads=Fa,
+                                     motions=_rigid_motions(comp))
         parts = dict(b.parts)
         parts["residual"] = Psi_res.shape[1]
         out[name] = Basis(name, Vn, b.projected, b.dropped + dropped, parts)

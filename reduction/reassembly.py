@@ -183,10 +183,27 @@ def reassemble(system: System, reduced: dict[str, ReducedComponent], config: dic
     M = P.T @ Mb @ P
     K = P.T @ Kb @ P
     blocks = {n: slice(off[n], off[n] + reduced[n].r) for n in system.components}
-    G = P.T @ signal_matrix(system, reduced, system.inputs, off, j).T
-    H = signal_matrix(system, reduced, system.outputs, off, j) @ P
+    S_in = signal_matrix(system, reduced, system.inputs, off, j)
+    S_out = signal_matrix(system, reduced, system.outputs, off, j)
+    G = _without_round_off(P.T @ S_in.T, np.linalg.norm(S_in, axis=1)[None, :])
+    H = _without_round_off(S_out @ P, np.linalg.norm(S_out, axis=1)[:, None])
     return Reassembled(dict(config or {}), 0.5 * (M + M.T), 0.5 * (K + K.T), G, H, P, blocks,
                        rank, D)
+
+
+SIGNAL_ROUND_OFF = 1e-13
+"""Of a signal's norm over the stacked coordinates: an entry of ``G = P^T S^T`` (or ``H``)
+below it is the null space's round-off (``P`` is orthonormal to ``eps``), and is 0."""
+
+
+def _without_round_off(A: np.ndarray, norms: np.ndarray) -> np.ndarray:
+    """``A`` with the entries at most :data:`SIGNAL_ROUND_OFF` times their signal's norm set to
+    0: a reduced model that cannot see an input (an axial load on a basis of bending modes and
+    a massless twist) has exactly zero there, as the comparison's test of a blind pair needs
+    (1e-19 had given that pair the reduced model's pole as a zero)."""
+    A = np.array(A, dtype=float)
+    A[np.abs(A) <= SIGNAL_ROUND_OFF * norms] = 0.0
+    return A
 
 
 def signal_matrix(system, reduced, signals, off, j) -> np.ndarray:

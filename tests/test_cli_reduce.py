@@ -266,6 +266,7 @@ def test_a_reduced_model_with_another_rigid_count_than_the_full_order_is_a_warni
     assert all(r["methods"][m]["rigid_body_modes"] == 8 for r in s["results"]
                for m in ("pa", "epa-component"))
     monkeypatch.setattr(projection, "MASSLESS_RTOL", np.inf)
+    monkeypatch.setattr(projection.MasslessSplit, "of", classmethod(lambda cls, *a, **k: None))
     assert main(["reduce", str(path), "--out", str(tmp_path / "o2"), "--no-plots", "--methods",
                  "pa,epa-component"]) == 0
     err = capsys.readouterr().err

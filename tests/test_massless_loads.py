@@ -266,26 +266,68 @@ def test_the_bases_keep_the_arms_plane_of_symmetry(tmp_path):
             assert res.max() < 1e-5, (method, name, res.max())
 
 
-def test_an_epa_model_that_misses_its_kept_modes_at_a_design_angle_says_so(tmp_path, capsys):
-    """Fuzz round 23's lumped two-line arm (tests/data/lumped_arm: inputs and outputs on
-    massless rotations, a tip CONM2 with inertia): its system-level EP&A bases are
-    ill-conditioned (nearly dependent vectors on massless DOFs), and its kept modes came out
-    1.2e-4 off at the design angles, the reduced frequency below the full order's, with
-    nothing said. EP&A makes them exact there by construction: a miss is now a warning."""
+def _lumped_study(tmp_path, data: str, methods: str, capsys):
+    """``epa reduce`` of ``tests/data/<data>`` (copied): ``(summary, stderr)``."""
     import shutil
     from pathlib import Path
 
-    src = Path(__file__).parent / "data" / "lumped_arm"
+    src = Path(__file__).parent / "data" / data
     for f in src.iterdir():
         shutil.copy(f, tmp_path / f.name)
     assert main(["reduce", str(tmp_path / "system.toml"), "--out", str(tmp_path / "o"),
-                 "--no-plots", "--methods", "epa-system"]) == 0
-    err = capsys.readouterr().err
-    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+                 "--no-plots", "--methods", methods]) == 0
+    return json.loads((tmp_path / "o" / "summary.json").read_text()), capsys.readouterr().err
+
+
+def _worst_gain(s: dict, method: str) -> float:
+    """The largest relative error of ``method``'s gains above 1e-6 of the largest, over every
+    configuration."""
+    worst = 0.0
+    for r in s["results"]:
+        full = r["full"]["pseudo_static_gain"]
+        top = max(abs(g) for row in full.values() for g in row.values())
+        red = r["methods"][method]["pseudo_static_gain"]
+        worst = max([worst] + [abs(red[o][i] - g) / abs(g) for o, row in full.items()
+                               for i, g in row.items() if abs(g) > 1e-6 * top])
+    return worst
+
+
+@pytest.mark.parametrize("data", ["lumped_arm", "lumped_chain"])
+def test_epa_on_massless_rotations_is_exact_at_the_design_angles(tmp_path, capsys, data):
+    """Fuzz round 23's lumped-mass arms (inputs and outputs on massless rotations; the chain's
+    middle line a straight CBAR line whose twist has no mass). The bases' massless rows are
+    the static condensation of their mass rows, and the massless directions the responses to
+    the attachment loads and the massless rigid motions (projection.MasslessSplit): the
+    system-level EP&A bases had nearly dependent vectors' rotations divided by a tiny mass
+    norm, kept modes up to 7e-4 (arm) and 8e12 (chain) off at the design angles, and 36
+    rigid-body modes for 2. Now the kept modes are exact there, every model has the full order's
+    rigid-body count, and the EP&A gains are within 1e-5 (they were 100% off)."""
+    s, err = _lumped_study(tmp_path, data, "pa,epa-system,epa-component,cb", capsys)
+    assert "kept modes are" not in err and "rigid-body modes where" not in err, err
+    for m in ("pa", "epa-system", "epa-component", "cb"):
+        for r in s["results"]:
+            assert r["methods"][m]["rigid_body_modes"] == r["full"]["rigid_body_modes"], m
+    for m in ("epa-system", "epa-component"):
+        kept = max(r["methods"][m]["kept_max_rel_error"] for r in s["results"] if r["design"])
+        assert kept < 1e-7, (m, kept)
+        assert _worst_gain(s, m) < 1e-5, m
+
+
+def test_an_epa_model_that_misses_its_kept_modes_at_a_design_angle_says_so(tmp_path, capsys,
+                                                                           monkeypatch):
+    """The bases without the massless split (projection.MasslessSplit: as before it, the
+    massless rows kept as the mass-orthonormalisation gives them) on the lumped arm: its kept
+    modes came out 1.2e-4 off at the design angles, the reduced frequency below the full
+    order's, with nothing said. EP&A makes them exact there by construction: a miss is a
+    warning."""
+    from reduction import projection
+
+    monkeypatch.setattr(projection.MasslessSplit, "of", classmethod(lambda cls, *a, **k: None))
+    s, err = _lumped_study(tmp_path, "lumped_arm", "epa-system", capsys)
     worst = max(r["methods"]["epa-system"]["kept_max_rel_error"] for r in s["results"]
                 if r["design"])
-    said = "(a design configuration) the epa-system model's kept modes are" in err
-    assert said == (worst > 1e-6), (worst, err)
+    assert worst > 1e-6
+    assert "(a design configuration) the epa-system model's kept modes are" in err
 
 
 def test_a_residual_without_kept_flexible_modes_is_the_static_response():
@@ -297,3 +339,59 @@ def test_a_residual_without_kept_flexible_modes_is_the_static_response():
     F = np.arange(12.0).reshape(6, 2)
     np.testing.assert_array_equal(truncation_residual(F, np.zeros((6, 0)), np.zeros(0),
                                                       np.ones((6, 2))), F)
+
+
+def test_the_massless_split_condenses_statically_and_keeps_the_stiffness_of_the_modes():
+    """The chain's forearm (lumped CBARs and a tip mass without inertia: every rotation
+    massless, its twist a rigid motion without mass). The split's rows on the massless DOFs ``Z`` are in static equilibrium there,
+    its ``N`` is a null motion of ``K``; and a nearly dependent pair of vectors (mass rows 1e-7
+    apart, massless rows apart by the response to a moment at the wrist, as two angles'
+    projected modes are) gives a basis that spans both and whose condensed stiffness stays
+    within the component's own spectrum. Without the split the pair's difference, divided by
+    its mass norm, put 1e7 times that response into the basis: a stiffness decades above the
+    component's highest mode."""
+    from pathlib import Path
+
+    import scipy.linalg as sla
+
+    from reduction import projection as pj
+    from reduction.io import read_system
+    from reduction.statics import elastic_flexibility_apply
+
+    system = read_system(Path(__file__).parent / "data" / "lumped_chain" / "system.toml")
+    comp = system.components["fore"]
+    K, M = comp.K.tocsr(), comp.M.tocsr()
+    F = pj.attachment_loads(system, "fore")
+    split = pj.MasslessSplit.of(M, K, pj._rigid_motions(comp))
+    assert split is not None and split.N.shape[1] == 1
+    n0 = np.zeros(comp.n)
+    n0[split.Z] = split.N[:, 0]
+    assert np.linalg.norm(K @ n0) <= 1e-10 * abs(K).max() * np.linalg.norm(n0)
+    V = np.random.default_rng(1).standard_normal((comp.n, 4))
+    V[split.Z] = split.condensed(V)
+    KV = K @ V
+    assert np.linalg.norm(KV[split.Z]) <= 1e-10 * np.linalg.norm(KV)
+
+    X = elastic_flexibility_apply(K, M, pj.rigid_modes(comp), F)
+    moment = np.zeros(comp.n)  # the massless response to a unit moment at the wrist (ry)
+    moment[split.Z] = split.solve(F[split.Z][:, [4]].toarray())[:, 0]
+    pair = np.column_stack([X[:, 0], X[:, 0] + 1e-7 * X[:, 1] + moment])
+    Z = split.Z
+    m = np.setdiff1d(np.arange(comp.n), Z)
+
+    def condensed_top(A, B):  # the largest finite eigenvalue, massless coordinates condensed
+        mass = np.diag(B) > 1e-12 * np.abs(np.diag(B)).max()
+        a, z = np.flatnonzero(mass), np.flatnonzero(~mass)
+        Kc = A[np.ix_(a, a)] - A[np.ix_(a, z)] @ np.linalg.pinv(A[np.ix_(z, z)]) @ A[np.ix_(z, a)]
+        return sla.eigh(0.5 * (Kc + Kc.T), B[np.ix_(a, a)], eigvals_only=True).max()
+
+    Kd, Md = K.toarray(), M.toarray()
+    top = condensed_top(Kd, Md)  # the component's highest mode (all massless DOFs condensed)
+    assert np.all(np.diag(Md)[Z] == 0) and len(m)
+    for loads, ok in ((F, True), (None, False)):
+        B, _ = pj.orthonormalize(pair, M, 1e-8, "fore", K=K, massless=True, loads=loads,
+                                motions=pj._rigid_motions(comp))
+        assert np.linalg.norm(pair - B @ np.linalg.lstsq(B, pair, rcond=None)[0]) \
+            <= 1e-8 * np.linalg.norm(pair)
+        Kr, Mr = B.T @ Kd @ B, B.T @ Md @ B
+        assert (condensed_top(Kr, Mr) <= top * (1 + 1e-8)) == ok
