@@ -14,6 +14,8 @@ dependent.
 
 from __future__ import annotations
 
+import threading
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -49,7 +51,7 @@ accurate to about 1e-9."""
 
 
 def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "", *, K=None,
-                   massless: bool = False, loads=None, motions=None) -> tuple:
+                   massless: bool = False, loads=None, motions=None, split=None) -> tuple:
     """``V`` with ``V^T M V = I`` spanning ``Psi`` up to ``rtol``; returns ``(V, dropped)``.
 
     ``massless``: the directions of ``Psi`` on DOFs without mass (``M_ii = 0``: a bar's twist
@@ -73,7 +75,8 @@ def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "", *, K=
     two nearly dependent vectors' difference (``V^T K V`` of 5e17 on a lumped arm, kept modes
     8e12 off, 36 rigid-body modes for 2), and no threshold has to tell a direction from the
     noise of the vectors' remainders. What ``Psi`` holds on ``Z`` beyond both (a load
-    elsewhere) is still kept by the rule above.
+    elsewhere) is still kept by the rule above. ``split``: the :class:`MasslessSplit` of
+    ``(M, K)``, made already (:func:`massless_split`; ``motions`` is then not read).
 
     The SVD of ``M^(1/2) Psi`` without ``M^(1/2)`` and without the Gram matrix
     ``Psi^T M Psi``: an M-orthonormal QR by classical Gram-Schmidt twice (CGS2),
@@ -103,7 +106,10 @@ def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "", *, K=
     L = np.linalg.cholesky(0.5 * (G2 + G2.T))
     V = sla.solve_triangular(L, V.T, lower=True).T
     kept = V.shape[1]
-    split = MasslessSplit.of(M, K, motions) if massless and loads is not None else None
+    if not massless or loads is None:
+        split = None
+    elif split is None:
+        split = MasslessSplit.of(M, K, motions)
     if split is not None:
         V[split.Z] = split.condensed(V)
         V0 = split.directions(loads)
@@ -424,7 +430,7 @@ def pa_bases(system, Psi: dict, rtol: float = 1e-8, add_rigid: bool = False) -> 
             parts["rigid"] = R.shape[1]
         V, dropped = orthonormalize(X, comp.M, rtol, name, K=comp.K, massless=True,
                                     loads=attachment_loads(system, name),
-                                    motions=_rigid_motions(comp))
+                                    split=massless_split(comp))
         bases[name] = Basis(name, V, Psi[name].shape[1], dropped, parts)
     return bases
 
@@ -436,6 +442,27 @@ def _rigid_motions(comp: Component) -> np.ndarray:
 
     diag = comp.M.diagonal()
     return component_rigid_motions(comp) if np.any(~(diag > 0)) else np.zeros((comp.n, 0))
+
+
+_SPLITS: dict[int, tuple] = {}  # id(component) -> (weakref to it, its split or None)
+_SPLITS_LOCK = threading.Lock()
+
+
+def massless_split(comp: Component) -> MasslessSplit | None:
+    """The :class:`MasslessSplit` of a component (``None``: no DOF without mass, or none can
+    be made), made once per component object: every method's bases and every study variant
+    use the same (a lumped deck's ``K_ZZ`` factorised once, not once a basis)."""
+    key = id(comp)
+    with _SPLITS_LOCK:
+        held = _SPLITS.get(key)
+        if held is not None and held[0]() is comp:
+            return held[1]
+    diag = comp.M.diagonal()
+    split = MasslessSplit.of(comp.M, comp.K, _rigid_motions(comp)) \
+        if np.any(~(diag > 0)) else None
+    with _SPLITS_LOCK:
+        _SPLITS[key] = (weakref.ref(comp, lambda _, key=key: _SPLITS.pop(key, None)), split)
+    return split
 
 
 def attachment_loads(system, name: str) -> sp.csr_matrix:
@@ -525,7 +552,7 @@ def epa_component_bases(system, pa: dict[str, Basis], rtol: float = 1e-8,
         Psi_res = _without_round_off(Psi_res, flex, comp.K)
         Vn, dropped = orthonormalize(np.hstack([Theta, idle, Psi_res]), comp.M, rtol, name,
                                      K=comp.K, massless=True, loads=Fa,
-                                     motions=_rigid_motions(comp))
+                                     split=massless_split(comp))
         parts = dict(b.parts)
         parts["residual"] = Psi_res.shape[1]
         out[name] = Basis(name, Vn, b.projected, b.dropped + dropped, parts)
