@@ -285,10 +285,11 @@ class ReducedSystem:
             w, Zc = sla.eigh(*self._condensed)
             Z = cond[0] @ Zc
         Zr = self.rigid_modes
-        if Zr is not None:
-            nr = Zr.shape[1]
-        else:
-            nr = int(np.sum(w < rigid_threshold(w, self.model.rigid_ref)))
+        counted = int(np.sum(w < rigid_threshold(w, self.model.rigid_ref)))
+        # (the joints' rigid motions, and a component's own mechanism beside them: a CBAR's
+        # pin flag inside a line, a zero-energy mode no joint gives, which the full order
+        # counts too; taken as a flexible mode at round-off, its 1 / omega^2 was the gain)
+        nr = counted if Zr is None else max(Zr.shape[1], counted)
         w = w.copy()
         w[:nr] = 0.0
         # read-only: they are handed out as rs.omega2 and rs.modes, and a caller's `Z *= 2`

@@ -395,3 +395,21 @@ def test_the_massless_split_condenses_statically_and_keeps_the_stiffness_of_the_
             <= 1e-8 * np.linalg.norm(pair)
         Kr, Mr = B.T @ Kd @ B, B.T @ Md @ B
         assert (condensed_top(Kr, Mr) <= top * (1 + 1e-8)) == ok
+
+
+def test_a_pin_flag_inside_a_lumped_line_is_a_mechanism_the_reduced_model_counts(tmp_path,
+                                                                                  capsys):
+    """A CBAR pin flag (PB = 6) inside the forearm's lumped line: a hinge, a zero-energy mode
+    of the component that no joint gives, which the full order counts beside the elbow's
+    (2). The system-level EP&A model holds it, and its gain went through a support of the
+    joints' one rigid motion: an internal error ('not positive definite', fuzz round 24; the
+    bases before the massless split had 17 rigid-body modes for 2 and kept modes 1e10 off).
+    Now 2 rigid-body modes, the kept modes exact and the gains within 1e-6."""
+    s, err = _lumped_study(tmp_path, "lumped_pin", "pa,epa-system", capsys)
+    assert "internal error" not in err
+    for r in s["results"]:
+        for m in ("pa", "epa-system"):
+            assert r["methods"][m]["rigid_body_modes"] == r["full"]["rigid_body_modes"] == 2
+    kept = max(r["methods"]["epa-system"]["kept_max_rel_error"] for r in s["results"]
+               if r["design"])
+    assert kept < 1e-7 and _worst_gain(s, "epa-system") < 1e-6
