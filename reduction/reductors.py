@@ -124,6 +124,10 @@ class CraigBampton(Reductor):
         # the sweep's component factorisations, where it still holds them: no factorisation
         # of CB's own (craig_bampton.InteriorFactor); its warm start's component bases start
         # the fixed-interface modes
+        shared = getattr(self.sweep, "craig_bampton", None)
+        if shared is not None:  # (once per sweep: perhaps built beside it, Sweep._compute_ahead)
+            bases, self.cb_ = shared(self.settings.cb_spec, self.settings.svd_rtol)
+            return bases
         factors = getattr(self.sweep, "component_factor", None)
         starts = getattr(self.sweep, "component_start", None)
         bases, self.cb_ = craig_bampton.cb_bases(self.system, self.settings.cb_spec,

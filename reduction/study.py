@@ -151,7 +151,8 @@ def run_studies(system: System, variants: list[dict | None], progress=None,
     cb = any("cb" in s.methods for s in settings)
     designs, evaluates, sweep = full_order_sweep(
         system, settings[0], progress, sweep_factory=sweep_factory, keep_factors=cb,
-        ahead=any("epa-component" in s.methods for s in settings))
+        ahead=any("epa-component" in s.methods for s in settings),
+        ahead_cb=next(((s.cb_spec, s.svd_rtol) for s in settings if "cb" in s.methods), None))
     try:
         first = {"component_factorisation": sweep.factorisation_s or sum(
             fo.timings_s.get("factorisation", 0.0) for fo in designs + evaluates),
@@ -231,7 +232,8 @@ def configurations_of(system: System) -> tuple[list[dict], list[dict]]:
 
 
 def full_order_sweep(system: System, s: Settings, progress=None, shift=None,
-                     sweep_factory=None, keep_factors: bool = False, ahead: bool = False):
+                     sweep_factory=None, keep_factors: bool = False, ahead: bool = False,
+                     ahead_cb: tuple | None = None):
     """``(design FullOrders, evaluate FullOrders, Sweep)``; the sweep's factorisations and warm
     start freed (``keep_factors``: kept, for Craig-Bampton; the caller frees them).
     ``ahead``: the flexible components' attachment flexibilities (component-level EP&A's) are
@@ -241,6 +243,8 @@ def full_order_sweep(system: System, s: Settings, progress=None, shift=None,
     sweep = make(system, s, len(designs) + len(evals), shift=shift)
     if ahead and hasattr(sweep, "ahead"):
         sweep.ahead = [n for n, c in system.components.items() if not keeps_whole(c)]
+    if ahead_cb is not None and hasattr(sweep, "ahead_cb"):
+        sweep.ahead_cb = ahead_cb
     kept = False
     try:
         if hasattr(sweep, "run_all"):  # (a sweep of its own with run only: one batch each)

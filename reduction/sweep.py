@@ -59,6 +59,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from fe import ModelError
+from fe.resources import STUDY_BYTES_PER_DOF
 
 from . import coupled, eigen, projection, response, selection, statics
 from .factor import (
@@ -113,6 +114,10 @@ REDUCTION_SHARE = 0.9
 # REDUCTION_COLUMNS dense columns fit in this share of the memory available after the sweep's
 # factorisations
 AHEAD_SHARE = 0.3
+CB_AHEAD_SHARE = 0.25
+"""Craig-Bampton's bases are built ahead, beside the streams (:meth:`Sweep._compute_ahead`),
+where the whole study's estimate (``fe.resources.STUDY_BYTES_PER_DOF`` a DOF) is at most this
+share of the memory available: `medium`'s 1.4 GB, not `large`'s 15 GB."""
 GC_FROM_BYTES = 256 * 2**20  # a configuration's K and M from this size: collected at once
 
 
@@ -213,6 +218,11 @@ class Sweep:
         # components whose attachment flexibilities the reductions will ask for (component-level
         # EP&A): computed beside the warm start and the streams (_compute_ahead)
         self.ahead: list[str] = []
+        # Craig-Bampton's (cb_spec, svd_rtol), when a study will build it: its bases need the
+        # sweep's factorisations and warm start only, and are built ahead too (_compute_ahead)
+        self.ahead_cb: tuple | None = None
+        self._cb: dict = {}  # (spec, rtol) -> Future of craig_bampton.cb_bases' result
+        self._start_ready = threading.Event()  # the warm start is built (or will not be)
         self._ahead_thread = None
         self._stacked_mass = None
         self._signals = None  # (stacked [G, H^T], A_c^-1 of each component's part)
@@ -308,6 +318,35 @@ class Sweep:
                     raise
                 continue  # (the next one computes it)
 
+    def craig_bampton(self, spec, rtol: float, ahead: bool = False) -> tuple:
+        """Craig-Bampton's bases (:func:`reduction.craig_bampton.cb_bases`, on the sweep's
+        factorisations and warm start), once per sweep and ``(spec, rtol)``: one built
+        :meth:`_compute_ahead` is waited for (``ahead``: as :meth:`attachment_flexibility`'s)."""
+        from .craig_bampton import cb_bases
+
+        key = (repr(spec), float(rtol))
+        while True:
+            with self._attachment_lock:
+                done = self._cb.get(key)
+                mine = done is None
+                if mine:
+                    done = self._cb[key] = Future()
+            if mine:
+                try:
+                    done.set_result(cb_bases(self.system, spec, rtol, self.component_factor,
+                                             self.component_start))
+                except BaseException as e:
+                    if ahead:
+                        with self._attachment_lock:
+                            del self._cb[key]
+                    done.set_exception(_AgainError() if ahead else e)
+            try:
+                return done.result()
+            except _AgainError:
+                if ahead:
+                    raise
+                continue
+
     def _compute_ahead(self) -> None:
         """:attr:`ahead`'s attachment flexibilities on a thread of its own, at the lowest
         priority: it takes the core the warm start leaves idle while the largest component's
@@ -317,11 +356,23 @@ class Sweep:
         computation in a reduction pinned to one thread. Started only where its
         factorisation and dense columns fit in :data:`AHEAD_SHARE` of the memory available
         after the sweep's factorisations (at 1e6 DOFs: 4.0 GB estimated, 3.8 GB measured, of
-        15.9 GB; it is done before the streams have their groups in flight)."""
+        15.9 GB; it is done before the streams have their groups in flight).
+
+        Then, once the warm start is built, Craig-Bampton's bases (:attr:`ahead_cb`,
+        :meth:`craig_bampton`: the factorisations and the warm start are all they need), for a
+        model small beside the memory (:data:`CB_AHEAD_SHARE`): at `medium` they were the
+        reductions' longest task, 4 s of the tail after the sweep, and are built in the cycles
+        the streams leave."""
         names = [n for n in self.ahead if n not in self._attachment]
         free = _available_bytes()
+        # Craig-Bampton's bases beside the streams only for a model small beside the memory:
+        # the streams' groups are sized to what is available when they start (at 1e6 DOFs the
+        # study's peak is 21 of 24 GiB), and its interior modes and solves would come on top
+        cb = self.ahead_cb if self.ahead_cb is not None and free is not None and \
+            self.system.p * STUDY_BYTES_PER_DOF <= CB_AHEAD_SHARE * free and \
+            (repr(self.ahead_cb[0]), float(self.ahead_cb[1])) not in self._cb else None
         need = 1.3 * (self.factor_bytes or 0) + self.system.p * REDUCTION_COLUMNS * 8
-        if not names or self._ahead_thread is not None or free is None or \
+        if not (names or cb) or self._ahead_thread is not None or free is None or \
                 need > AHEAD_SHARE * free:
             return
 
@@ -332,6 +383,10 @@ class Sweep:
                     with contextlib.suppress(Exception):  # (the reductions compute it again)
                         self.attachment_flexibility(
                             name, projection.attachment_loads(self.system, name), ahead=True)
+                if cb is not None:
+                    self._start_ready.wait()
+                    with contextlib.suppress(Exception):
+                        self.craig_bampton(*cb, ahead=True)
 
         self._ahead_thread = threading.Thread(target=body, name="sweep-ahead", daemon=True)
         self._ahead_thread.start()
@@ -513,8 +568,11 @@ class Sweep:
                 return {}
             self._compute_ahead()
             t = {"factorisation": self.factorisation_s} if fresh else {}
-            if self.start is None and self.warm_start(asm) is not None:
-                t["warm_start"] = self.start_s
+            try:
+                if self.start is None and self.warm_start(asm) is not None:
+                    t["warm_start"] = self.start_s
+            finally:  # (Craig-Bampton ahead waits for it: built, or not to be)
+                self._start_ready.set()
         return t
 
     def full_order(self, config: dict, design: bool = True, progress=None) -> FullOrder:

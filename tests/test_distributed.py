@@ -181,12 +181,24 @@ def test_reductions_side_by_side_give_the_bits_of_one_at_a_time_at_one_thread(cr
             return super().reduce(*a, **k)
 
     monkeypatch.setitem(st.REDUCTORS, "cb", Recorded)
+    from reduction import craig_bampton
+
+    built, real_bases = [], craig_bampton.cb_bases
+
+    def recorded_bases(*a, **k):
+        built.append(threading.current_thread().name)
+        return real_bases(*a, **k)
+
+    monkeypatch.setattr(craig_bampton, "cb_bases", recorded_bases)
     with pinned_threads(1):
         one = st.run_study(craft, over)
     monkeypatch.setenv("EPA_SWEEP_STREAMS", "2")
     two = st.run_study(craft, over)
     assert names[0][0] == threading.current_thread().name
     assert names[1][0].startswith("reduce") and names[1][1] == 1  # beside the others
+    # Craig-Bampton's bases need the sweep's factorisations and warm start only: on two
+    # streams they were built ahead, beside the configurations (the same bits below)
+    assert built == [threading.current_thread().name, "sweep-ahead"]
     # the component-level attachment flexibilities were computed ahead, beside the warm start
     # (one MKL thread of its own): the bits of one reduction at one thread all the same
     assert one.sweep._ahead_thread is None and two.sweep._ahead_thread is not None
@@ -485,3 +497,33 @@ def test_a_worker_refuses_a_system_file_edited_after_the_driver_read_it(tmp_path
     with pytest.raises(ModelError, match=r"link1.toml: changed during the run \(its SHA-256 "
                                          r"is not the one epa read at the start"):
         recipe()
+
+
+def test_craig_bampton_is_built_ahead_only_for_a_model_small_beside_the_memory(craft,
+                                                                               monkeypatch):
+    """Craig-Bampton's bases beside the streams add their interior modes and solves to the
+    streams' groups, which are sized to the memory available when they start: built ahead
+    only where the study's estimate is at most CB_AHEAD_SHARE of the memory available, else in
+    its reduction (the attachment flexibilities still ahead)."""
+    if cpu_count() < 2:
+        pytest.skip("streams need two cores")
+    from reduction import craig_bampton
+    from reduction import study as st
+    from reduction.sweep import STUDY_BYTES_PER_DOF
+
+    built, real_bases = [], craig_bampton.cb_bases
+
+    def recorded_bases(*a, **k):
+        built.append(threading.current_thread().name)
+        return real_bases(*a, **k)
+
+    monkeypatch.setattr(craig_bampton, "cb_bases", recorded_bases)
+    monkeypatch.setenv("EPA_SWEEP_STREAMS", "2")
+    edge = craft.p * STUDY_BYTES_PER_DOF / sweep_module.CB_AHEAD_SHARE
+    over = {"methods": ["epa-component", "cb"]}
+    for free, where in ((edge * 1.01, "sweep-ahead"), (edge * 0.99, "reduce")):
+        monkeypatch.setattr(sweep_module, "_available_bytes", lambda free=free: int(free))
+        built.clear()
+        s = st.run_study(craft, over)
+        assert len(built) == 1 and built[0].startswith(where), (free, built)
+        assert s.sweep._ahead_thread is not None  # (the attachment flexibilities: ahead)
