@@ -943,7 +943,16 @@ def _dense_shift_invert(K, M, count: int, sigma: float):
     try:
         theta, X = sla.eigh(Md, A, subset_by_index=[n - count, n - 1])
     except np.linalg.LinAlgError:  # K - sigma M not numerically definite: a spread beyond
-        w, X = sla.eigh(Kd, Md, subset_by_index=[0, count - 1])
+        try:
+            w, X = sla.eigh(Kd, Md, subset_by_index=[0, count - 1])
+        except np.linalg.LinAlgError:
+            # neither pencil definite: a motion with neither stiffness nor mass (LAPACK's
+            # 'leading minor of order 4 of B', naming nothing, fuzz round 24)
+            raise np.linalg.LinAlgError(
+                "K - sigma M is not positive definite and M is singular: a motion that has no "
+                "mass and no stiffness (a part held by springs along some directions only, or "
+                "a mechanism without mass); give that motion stiffness or mass (consistent "
+                "mass, PARAM,COUPMASS,1, or a [[mass]] with inertia)") from None
         return w, X  # double precision; the direct solve (M-orthonormal), checked as usual
     theta, X = theta[::-1], X[:, ::-1]
     if not np.all(theta > 0):  # massless DOFs of a lumped-mass model: infinitely high modes

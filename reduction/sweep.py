@@ -688,7 +688,7 @@ class Sweep:
         except eigen.RigidBodyCountError as e:
             raise rigid_count_error(self.system, asm.config, e.found, e.expected) from None
         except np.linalg.LinAlgError as e:
-            if "have no mass" not in str(e):
+            if "have no mass" not in str(e) and "no mass and no stiffness" not in str(e):
                 raise
             asked = f" [reduction] modes = {self.settings.modes}:" \
                 if self.settings.modes is not None else ""

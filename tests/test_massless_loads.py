@@ -413,3 +413,23 @@ def test_a_pin_flag_inside_a_lumped_line_is_a_mechanism_the_reduced_model_counts
     kept = max(r["methods"]["epa-system"]["kept_max_rel_error"] for r in s["results"]
                if r["design"])
     assert kept < 1e-7 and _worst_gain(s, "epa-system") < 1e-6
+
+
+def test_a_motion_without_mass_or_stiffness_is_an_error_naming_the_system(tmp_path, capsys):
+    """The forearm's second bar line hung on the first by three translational CELAS2s: its
+    twist relative to the first has neither stiffness nor mass. The full order's dense
+    eigensolve stopped with LAPACK's 'The leading minor of order 4 of B is not positive
+    definite', naming nothing (fuzz round 24); now an input error naming the system, the
+    configuration and the motion."""
+    import shutil
+    from pathlib import Path
+
+    src = Path(__file__).parent / "data" / "massless_mechanism"
+    for f in src.iterdir():
+        shutil.copy(f, tmp_path / f.name)
+    assert main(["reduce", str(tmp_path / "system.toml"), "--out", str(tmp_path / "o"),
+                 "--no-plots"]) == 2
+    err = capsys.readouterr().err
+    assert "system.toml: at elbow = 0: K - sigma M is not positive definite" in err
+    assert "no mass and no stiffness" in err and "leading minor" not in err
+    assert not (tmp_path / "o").exists()
