@@ -111,12 +111,16 @@ def orthonormalize(Psi: np.ndarray, M, rtol: float = 1e-8, name: str = "", *, K=
     elif split is None:
         split = MasslessSplit.of(M, K, motions)
     if split is not None:
-        V[split.Z] = split.condensed(V)
-        V0 = split.directions(loads)
-        E = every[split.Z] - split.condensed(every)  # what the condensation leaves on Z
+        Q = split.Q  # (the nodes' turned frames, where a massless direction is no DOF)
+        Vy, Ey = (V, every) if Q is None else (np.asarray(Q.T @ V), np.asarray(Q.T @ every))
+        My, Ky = (M, K) if Q is None else (split.My, split.Ky)
+        Vy[split.Z] = split.condensed(Vy)
+        V0 = split.directions(loads if Q is None else Q.T @ sp.csr_matrix(loads))
+        E = Ey[split.Z] - split.condensed(Ey)  # what the condensation leaves on Z
         E -= V0[split.Z] @ (V0[split.Z].T @ (split.w2[:, None] * E))
-        extra = _massless_directions(every, V, M, K, leftover=E)
-        return np.hstack([V, _w_orthonormal(split, V0, extra)]), int(every.shape[1] - kept)
+        extra = _massless_directions(Ey, Vy, My, Ky, leftover=E)
+        out = np.hstack([Vy, _w_orthonormal(split, V0, extra)])
+        return (out if Q is None else np.asarray(Q @ out)), int(every.shape[1] - kept)
     if massless:
         V0 = _massless_directions(every, V, M, K)
         if V0.shape[1]:
@@ -187,6 +191,11 @@ class MasslessSplit:
     N: np.ndarray
     held: np.ndarray  # positions in Z of the held DOFs
     factor: object | None
+    # (the nodes' frames where a mass direction is no DOF, _mass_frames: Z, K_Zm and the
+    # solves are in the turned coordinates y = Q^T x, whose matrices are My, Ky)
+    Q: sp.csr_matrix | None = None
+    My: sp.csr_matrix | None = None
+    Ky: sp.csr_matrix | None = None
 
     @classmethod
     def of(cls, M, K, motions=None):
@@ -448,6 +457,72 @@ _SPLITS: dict[int, tuple] = {}  # id(component) -> (weakref to it, its split or 
 _SPLITS_LOCK = threading.Lock()
 
 
+FRAME_RTOL = 1e-12
+"""Of a node's largest mass eigenvalue (and of ``M``'s rows, checked): a smaller one is a
+direction without mass (:func:`_mass_frames`)."""
+
+
+def _mass_frames(comp: Component):
+    """``Q`` (n x n, orthogonal, block-diagonal by node, ``csr``) turning each node's DOFs to
+    the eigenvectors of its 6 x 6 block of ``M`` where that block has a direction without mass
+    that is no DOF of its own (a CBAR with offsets puts its mass at the offset points, and its
+    twist about the offset line has no inertia: a rotation and translations together); other
+    nodes keep their DOFs. ``Q.massless``: the turned DOFs without mass. ``None`` where every
+    direction without mass is a DOF already (a lumped line's rotations), or where ``M``'s rows
+    beyond the node blocks give the turned directions mass (consistent masses coupling nodes
+    otherwise than through those directions)."""
+    dofs = np.asarray(comp.dofs)
+    whole = np.all(dofs >= 0, axis=1)
+    if not whole.any() or comp.n < 6:
+        return None
+    Mc = sp.coo_matrix(comp.M)
+    node = np.full(comp.n, -1)
+    slot = np.full(comp.n, -1)
+    rows, cols = np.nonzero(dofs >= 0)
+    node[dofs[rows, cols]], slot[dofs[rows, cols]] = rows, cols
+    same = (node[Mc.row] == node[Mc.col]) & (node[Mc.row] >= 0)
+    blocks = np.zeros((len(dofs), 6, 6))
+    np.add.at(blocks, (node[Mc.row[same]], slot[Mc.row[same]], slot[Mc.col[same]]),
+              Mc.data[same])
+    blocks = 0.5 * (blocks + np.swapaxes(blocks, 1, 2))
+    lam, E = np.linalg.eigh(blocks)
+    top = np.abs(lam).max(axis=1, keepdims=True)
+    null = (lam <= FRAME_RTOL * np.maximum(top, 1e-300)) & whole[:, None] & (top > 0)
+    # a null direction that is a DOF of its own (|e| = 1 on one slot) needs no turn
+    aligned = np.isclose(np.abs(E).max(axis=1), 1.0, rtol=0, atol=1e-12)
+    turn = np.any(null & ~aligned, axis=1)
+    if not turn.any():
+        return None
+    n = comp.n
+    r_i, c_i, vals, massless = [], [], [], []
+    for k in np.flatnonzero(turn):  # (a few nodes: the offset bars')
+        idx = dofs[k]
+        for j in range(6):
+            r_i.extend(idx)
+            c_i.extend([idx[j]] * 6)
+            vals.extend(E[k, :, j])
+            if null[k, j]:
+                massless.append(idx[j])
+    keep = np.setdiff1d(np.arange(n), dofs[turn].ravel())
+    Q = sp.csr_matrix((np.r_[vals, np.ones(len(keep))],
+                       (np.r_[r_i, keep].astype(np.int64), np.r_[c_i, keep].astype(np.int64))),
+                      shape=(n, n))
+    massless = np.array(massless, dtype=np.int64)
+    MQ = (comp.M @ Q[:, massless]).toarray()
+    if np.abs(MQ).max(initial=0.0) > FRAME_RTOL * abs(comp.M).max():
+        return None
+    Q.massless = massless
+    return Q
+
+
+def _without_rows(A: sp.csr_matrix, idx: np.ndarray) -> sp.csr_matrix:
+    """``A`` with rows and columns ``idx`` exactly zero."""
+    keep = np.ones(A.shape[0])
+    keep[idx] = 0.0
+    D = sp.diags(keep)
+    return sp.csr_matrix(D @ A @ D)
+
+
 def massless_split(comp: Component) -> MasslessSplit | None:
     """The :class:`MasslessSplit` of a component (``None``: no DOF without mass, or none can
     be made), made once per component object: every method's bases and every study variant
@@ -457,9 +532,20 @@ def massless_split(comp: Component) -> MasslessSplit | None:
         held = _SPLITS.get(key)
         if held is not None and held[0]() is comp:
             return held[1]
-    diag = comp.M.diagonal()
-    split = MasslessSplit.of(comp.M, comp.K, _rigid_motions(comp)) \
-        if np.any(~(diag > 0)) else None
+    Q = _mass_frames(comp)
+    if Q is not None:
+        # (M's massless rows in the turned frames are its round-off: exact zeros there)
+        My, Ky = sp.csr_matrix(Q.T @ comp.M @ Q), sp.csr_matrix(Q.T @ comp.K @ Q)
+        My = _without_rows(My, Q.massless)
+        from .system import component_rigid_motions
+
+        split = MasslessSplit.of(My, Ky, np.asarray(Q.T @ component_rigid_motions(comp)))
+        if split is not None:
+            split.Q, split.My, split.Ky = Q, My, Ky
+    else:
+        diag = comp.M.diagonal()
+        split = MasslessSplit.of(comp.M, comp.K, _rigid_motions(comp)) \
+            if np.any(~(diag > 0)) else None
     with _SPLITS_LOCK:
         _SPLITS[key] = (weakref.ref(comp, lambda _, key=key: _SPLITS.pop(key, None)), split)
     return split

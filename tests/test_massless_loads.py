@@ -433,3 +433,33 @@ def test_a_motion_without_mass_or_stiffness_is_an_error_naming_the_system(tmp_pa
     assert "system.toml: at elbow = 0: K - sigma M is not positive definite" in err
     assert "no mass and no stiffness" in err and "leading minor" not in err
     assert not (tmp_path / "o").exists()
+
+
+def test_offset_bars_have_their_twist_without_mass_turned_into_a_dof_of_its_own(tmp_path,
+                                                                                 capsys):
+    """The forearm's CBARs with offsets (WA = WB = (0, 0.05, 0.02), coupled mass): the mass is
+    at the offset points, and the twist about the offset line has none, a rotation and two
+    translations together at each grid, which no DOF is (no zero on M's diagonal). Each such
+    node is turned to the eigenvectors of its block of M (projection._mass_frames) and the
+    split made there: the component-level EP&A gain of the twist had been 20% off at a design
+    angle with no warning (fuzz round 24). Now the P&A and EP&A kept modes are exact at the
+    design angles and the EP&A gains within 1e-4 at every angle."""
+    from pathlib import Path
+
+    from reduction import projection as pj
+    from reduction.io import read_system
+
+    comp = read_system(Path(__file__).parent / "data" / "offset_bars" / "system.toml") \
+        .components["fore"]
+    Q = pj._mass_frames(comp)
+    assert Q is not None and len(Q.massless) == 6  # a twist a grid (the tip's CONM2 moves)
+    np.testing.assert_allclose((Q.T @ Q).toarray(), np.eye(comp.n), atol=1e-12)
+    assert abs(comp.M @ Q[:, Q.massless]).max() <= 1e-12 * abs(comp.M).max()
+    s, err = _lumped_study(tmp_path, "offset_bars", "pa,epa-system,epa-component", capsys)
+    assert "kept modes are" not in err and "rigid-body modes where" not in err, err
+    for m in ("pa", "epa-system", "epa-component"):
+        kept = max(r["methods"][m]["kept_max_rel_error"] for r in s["results"] if r["design"])
+        assert kept < 1e-7, (m, kept)
+        assert all(r["methods"][m]["rigid_body_modes"] == r["full"]["rigid_body_modes"]
+                   for r in s["results"])
+    assert _worst_gain(s, "epa-component") < 1e-4
