@@ -462,6 +462,9 @@ FRAME_RTOL = 1e-12
 direction without mass (:func:`_mass_frames`)."""
 
 
+FRAME_ROWS = 1 << 16  # rows of M read at a time by _mass_frames
+
+
 def _mass_frames(comp: Component):
     """``Q`` (n x n, orthogonal, block-diagonal by node, ``csr``) turning each node's DOFs to
     the eigenvectors of its 6 x 6 block of ``M`` where that block has a direction without mass
@@ -475,15 +478,18 @@ def _mass_frames(comp: Component):
     whole = np.all(dofs >= 0, axis=1)
     if not whole.any() or comp.n < 6:
         return None
-    Mc = sp.coo_matrix(comp.M)
     node = np.full(comp.n, -1)
     slot = np.full(comp.n, -1)
     rows, cols = np.nonzero(dofs >= 0)
     node[dofs[rows, cols]], slot[dofs[rows, cols]] = rows, cols
-    same = (node[Mc.row] == node[Mc.col]) & (node[Mc.row] >= 0)
     blocks = np.zeros((len(dofs), 6, 6))
-    np.add.at(blocks, (node[Mc.row[same]], slot[Mc.row[same]], slot[Mc.col[same]]),
-              Mc.data[same])
+    Mr = sp.csr_matrix(comp.M)
+    for r0 in range(0, comp.n, FRAME_ROWS):  # (rows in chunks: a 1e6-DOF M's triplets are GBs)
+        Mc = Mr[r0:r0 + FRAME_ROWS].tocoo()
+        row = Mc.row + r0
+        same = (node[row] == node[Mc.col]) & (node[row] >= 0)
+        np.add.at(blocks, (node[row[same]], slot[row[same]], slot[Mc.col[same]]),
+                  Mc.data[same])
     blocks = 0.5 * (blocks + np.swapaxes(blocks, 1, 2))
     lam, E = np.linalg.eigh(blocks)
     top = np.abs(lam).max(axis=1, keepdims=True)

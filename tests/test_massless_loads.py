@@ -436,7 +436,8 @@ def test_a_motion_without_mass_or_stiffness_is_an_error_naming_the_system(tmp_pa
 
 
 def test_offset_bars_have_their_twist_without_mass_turned_into_a_dof_of_its_own(tmp_path,
-                                                                                 capsys):
+                                                                                 capsys,
+                                                                                 monkeypatch):
     """The forearm's CBARs with offsets (WA = WB = (0, 0.05, 0.02), coupled mass): the mass is
     at the offset points, and the twist about the offset line has none, a rotation and two
     translations together at each grid, which no DOF is (no zero on M's diagonal). Each such
@@ -455,6 +456,10 @@ def test_offset_bars_have_their_twist_without_mass_turned_into_a_dof_of_its_own(
     assert Q is not None and len(Q.massless) == 6  # a twist a grid (the tip's CONM2 moves)
     np.testing.assert_allclose((Q.T @ Q).toarray(), np.eye(comp.n), atol=1e-12)
     assert abs(comp.M @ Q[:, Q.massless]).max() <= 1e-12 * abs(comp.M).max()
+    monkeypatch.setattr(pj, "FRAME_ROWS", 5)  # M read 5 rows at a time: the same frames
+    Q5 = pj._mass_frames(comp)
+    assert np.array_equal(Q5.massless, Q.massless) and abs(Q5 - Q).max() == 0.0
+    monkeypatch.undo()
     s, err = _lumped_study(tmp_path, "offset_bars", "pa,epa-system,epa-component", capsys)
     assert "kept modes are" not in err and "rigid-body modes where" not in err, err
     for m in ("pa", "epa-system", "epa-component"):
