@@ -324,10 +324,38 @@ def _modes(comp, itf, Kii, Mii, count, previous, factor=None, **start) -> eigen.
         kw = {"factor": previous.factor, "sigma": previous.sigma}
     try:
         return eigen.modes(Kii, Mii, count, expected_rigid=0, **kw)
+    except eigen.ModeAccuracyError as e:
+        return _accurate_modes(comp, e)
     except eigen.RigidBodyCountError as e:
         raise ModelError(f"{comp.source}: component {comp.name!r}: with its connection DOFs "
                          f"({', '.join(comp.connections)}) held it can still move ({e}): "
                          "Craig-Bampton needs an interface that holds every part of it") from None
+
+
+def _accurate_modes(comp, e: eigen.ModeAccuracyError) -> eigen.Modes:
+    """The fixed-interface modes below the first one not accurate, with a warning; an error
+    naming the component when none is (``e``: the eigensolve's, with its partial result). A
+    tiny inertia on a stiff rotation (a CONM2's 1e-12) gives modes of megahertz that no
+    solve resolves to 1e-6: they had stopped the study with an internal error (fuzz round
+    24), far above any band of interest."""
+    md = e.modes
+    good = md.residuals <= ACCURATE_RESIDUAL if md is not None else np.zeros(0, bool)
+    k = int(np.argmin(good)) if not good.all() else len(good)
+    if k == 0:
+        raise ModelError(f"{comp.source}: component {comp.name!r}: its fixed-interface modes "
+                         f"cannot be computed accurately ({e})") from None
+    f = md.frequencies_hz
+    warnings.warn(f"{comp.source}: component {comp.name!r}: its fixed-interface modes from "
+                  f"{f[k]:.4g} Hz on are not accurate (residual {md.residuals[k]:.2g}: a light "
+                  "inertia on a stiff DOF, or masses of very different scales): Craig-Bampton "
+                  f"keeps the {k} below, up to {f[k - 1]:.4g} Hz", stacklevel=3)
+    return eigen.Modes(md.omega2[:k], md.Phi[:, :k], 0, md.residuals[:k], md.timings_s,
+                       md.sigma, md.factor, md.method, md.info)
+
+
+ACCURATE_RESIDUAL = 1e-6
+"""A fixed-interface mode's relative residual beyond which it is not kept
+(:func:`reduction.eigen.modes`' default tolerance for flexible modes)."""
 
 
 def interior_solve(Kii, Mii, md: eigen.Modes | None, F: np.ndarray, where: str) -> np.ndarray:

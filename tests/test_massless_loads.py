@@ -8,6 +8,7 @@ Component-level EP&A had dropped the massless directions of its bases (its tip t
 span them (the twist's gain 5-13 times too small)."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -468,3 +469,18 @@ def test_offset_bars_have_their_twist_without_mass_turned_into_a_dof_of_its_own(
         assert all(r["methods"][m]["rigid_body_modes"] == r["full"]["rigid_body_modes"]
                    for r in s["results"])
     assert _worst_gain(s, "epa-component") < 1e-4
+
+
+def test_craig_bampton_keeps_its_accurate_modes_below_a_tiny_inertias(tmp_path, capsys):
+    """A CONM2 with an inertia of 1e-12 on the lumped forearm: its fixed-interface modes reach
+    megahertz, which no solve resolves to 1e-6, and ModeAccuracyError stopped the study as an
+    internal error (fuzz round 24). Now Craig-Bampton keeps the accurate ones below (18, up to
+    3.9 kHz), with a warning naming the component, and its model has the full order's
+    rigid-body count and its kept modes within 1e-4."""
+    s, err = _lumped_study(tmp_path, "tiny_inertia", "cb", capsys)
+    assert "internal error" not in err
+    assert re.search(r"component 'fore': its fixed-interface modes from \S+ Hz on are not "
+                     r"accurate .*Craig-Bampton keeps the \d+ below", err), err
+    for r in s["results"]:
+        assert r["methods"]["cb"]["rigid_body_modes"] == r["full"]["rigid_body_modes"]
+        assert r["methods"]["cb"]["kept_max_rel_error"] < 1e-4
