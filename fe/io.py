@@ -1102,7 +1102,9 @@ class _Blocks:
         if key == "grid":
             n = self.wrap(label, self.b_node_of_id, v)
             if not self.used[n]:
-                raise ModelError(f"{self.src}: {label}: grid {v}: no element uses it")
+                note = getattr(self.b, "unused_notes", {}).get(n)
+                raise ModelError(f"{self.src}: {label}: grid {v}: no element uses it"
+                                 + (f" ({note})" if note else ""))
             return n
         if isinstance(v, int) and not isinstance(v, bool):
             if not 0 <= v < self.n_mesh:

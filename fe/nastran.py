@@ -1070,6 +1070,14 @@ class _Deck:
         self.constraints()
         self.find_grdpnt()
         self.check_units()
+        # a GRID that rigid elements or MPCs make dependent and no element uses is left out of
+        # the component: a [[connection]] there is told so (it read 'no element uses it')
+        self.b.unused_notes = {
+            node: f"it is only a dependent GRID of {what}, which the component leaves out with "
+                  "no element on it: connect at the rigid element's independent GRID, or put "
+                  "the connection on a GRID an element uses"
+            for (node, _), (what, fixed) in self.taken.items()
+            if not fixed and not self.used[node]}
         return self.b
 
     def check_cards(self) -> None:

@@ -1008,3 +1008,22 @@ def test_a_case_control_command_before_cend_names_the_deck_not_its_component_fil
     code, out, err = run(capsys, tmp_path / "frame.toml")
     assert code == 2 and f"{tmp_path / 'deck.bdf'}: 'SPC = 1' is a case control command" in err, \
         err
+
+
+def test_a_connection_on_a_grid_only_a_rigid_element_makes_dependent_is_named_so(tmp_path):
+    """GRID 99, a dependent GRID of an RBE2 and of no element, is left out of the component
+    (a spider leg's free end); a [[connection]] on it read 'no element uses it' (fuzz round
+    24), which says nothing of the RBE2. The message now names it and what to do."""
+    (tmp_path / "d.bdf").write_text(
+        "SOL 103\nCEND\nBEGIN BULK\nMAT1,1,70.E9,,0.33,2700.\nPBAR,10,1,1.E-4,1.E-9,2.E-9,2.E-9\n"
+        "GRID,1,,0.,0.,0.\nGRID,2,,1.,0.,0.\nGRID,3,,2.,0.,0.\nGRID,99,,-0.5,0.,0.\n"
+        "CBAR,1,10,1,2,0.,1.,0.\nCBAR,2,10,2,3,0.,1.,0.\nRBE2,5000,1,123456,99\nENDDATA\n")
+    (tmp_path / "d.toml").write_text('name = "d"\nnastran = "d.bdf"\n[[connection]]\n'
+                                     'name = "c"\ngrid = 99\n')
+    from fe import ModelError
+
+    with pytest.raises(ModelError) as e:
+        read_component(tmp_path / "d.toml")
+    msg = str(e.value)
+    assert "grid 99: no element uses it (it is only a dependent GRID of RBE2 5000" in msg, msg
+    assert "connect at the rigid element's independent GRID" in msg
