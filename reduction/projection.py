@@ -189,7 +189,7 @@ class MasslessSplit:
     w2: np.ndarray
     K_Zm: sp.csr_matrix
     N: np.ndarray
-    held: np.ndarray  # positions in Z of the held DOFs
+    free: np.ndarray  # positions in Z of the DOFs not held (K_ZZ's factorised rows)
     factor: object | None
     # (the nodes' frames where a mass direction is no DOF, _mass_frames: Z, K_Zm and the
     # solves are in the turned coordinates y = Q^T x, whose matrices are My, Ky)
@@ -226,13 +226,15 @@ class MasslessSplit:
             held = np.sort(piv[:N.shape[1]])
         free = np.setdiff1d(np.arange(len(Z)), held)
         Kc = sp.csr_matrix(K)
-        Kzz = Kc[Z][:, Z][free][:, free]
+        KZ = Kc[Z]
+        Kzz = KZ[:, Z]
         try:
-            factor = factorize(sp.csr_matrix(Kzz), spd=True) if len(free) else None
+            factor = factorize(sp.csr_matrix(Kzz[free][:, free]), spd=True) if len(free) \
+                else None
         except FactorizationError:
             return None
-        split = cls(Z, m, w2, Kc[Z][:, m].tocsr(), N, held, factor)
-        if factor is not None and not split._solves_exactly(Kc[Z][:, Z]):
+        split = cls(Z, m, w2, KZ[:, m].tocsr(), N, free, factor)
+        if factor is not None and not split._solves_exactly(Kzz):
             return None
         return split
 
@@ -249,8 +251,7 @@ class MasslessSplit:
         """``X`` (|Z| x k) with ``K_ZZ X = B`` on the DOFs not held, its ``N`` part taken out."""
         X = np.zeros((len(self.Z), B.shape[1]))
         if self.factor is not None:
-            free = np.setdiff1d(np.arange(len(self.Z)), self.held)
-            X[free] = self.factor.solve(np.ascontiguousarray(B[free]))
+            X[self.free] = self.factor.solve(np.ascontiguousarray(B[self.free]))
         if self.N.shape[1]:
             X -= self.N @ (self.N.T @ (self.w2[:, None] * X))
         return X
@@ -500,20 +501,14 @@ def _mass_frames(comp: Component):
     if not turn.any():
         return None
     n = comp.n
-    r_i, c_i, vals, massless = [], [], [], []
-    for k in np.flatnonzero(turn):  # (a few nodes: the offset bars')
-        idx = dofs[k]
-        for j in range(6):
-            r_i.extend(idx)
-            c_i.extend([idx[j]] * 6)
-            vals.extend(E[k, :, j])
-            if null[k, j]:
-                massless.append(idx[j])
-    keep = np.setdiff1d(np.arange(n), dofs[turn].ravel())
-    Q = sp.csr_matrix((np.r_[vals, np.ones(len(keep))],
-                       (np.r_[r_i, keep].astype(np.int64), np.r_[c_i, keep].astype(np.int64))),
-                      shape=(n, n))
-    massless = np.array(massless, dtype=np.int64)
+    idx = dofs[turn]  # (T, 6): a turned node's column j is its block's eigenvector j
+    rows6 = np.broadcast_to(idx[:, :, None], (len(idx), 6, 6))
+    cols6 = np.broadcast_to(idx[:, None, :], (len(idx), 6, 6))
+    keep = np.setdiff1d(np.arange(n), idx.ravel())
+    Q = sp.csr_matrix((np.r_[E[turn].ravel(), np.ones(len(keep))],
+                       (np.r_[rows6.ravel(), keep].astype(np.int64),
+                        np.r_[cols6.ravel(), keep].astype(np.int64))), shape=(n, n))
+    massless = np.sort(idx[null[turn]]).astype(np.int64)
     MQ = (comp.M @ Q[:, massless]).toarray()
     if np.abs(MQ).max(initial=0.0) > FRAME_RTOL * abs(comp.M).max():
         return None
@@ -548,10 +543,8 @@ def massless_split(comp: Component) -> MasslessSplit | None:
         split = MasslessSplit.of(My, Ky, np.asarray(Q.T @ component_rigid_motions(comp)))
         if split is not None:
             split.Q, split.My, split.Ky = Q, My, Ky
-    else:
-        diag = comp.M.diagonal()
-        split = MasslessSplit.of(comp.M, comp.K, _rigid_motions(comp)) \
-            if np.any(~(diag > 0)) else None
+    else:  # (none without a DOF of zero mass: _rigid_motions then none either)
+        split = MasslessSplit.of(comp.M, comp.K, _rigid_motions(comp))
     with _SPLITS_LOCK:
         _SPLITS[key] = (weakref.ref(comp, lambda _, key=key: _SPLITS.pop(key, None)), split)
     return split

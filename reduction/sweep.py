@@ -297,26 +297,8 @@ class Sweep:
         (:func:`reduction.projection.attachment_flexibility`); one computed :attr:`ahead` is
         waited for. ``ahead``: computed ahead (:meth:`_compute_ahead`), where a failure (no
         memory beside the streams, say) is not the reductions': they compute it again."""
-        while True:
-            with self._attachment_lock:  # (reductions running side by side: computed once)
-                done = self._attachment.get(name)
-                mine = done is None
-                if mine:
-                    done = self._attachment[name] = Future()
-            if mine:
-                try:
-                    done.set_result(projection.attachment_flexibility(self.system, name, F_a))
-                except BaseException as e:  # (every caller's error, the first's raised here)
-                    if ahead:
-                        with self._attachment_lock:
-                            del self._attachment[name]
-                    done.set_exception(_AgainError() if ahead else e)
-            try:
-                return done.result()
-            except _AgainError:
-                if ahead:
-                    raise
-                continue  # (the next one computes it)
+        return self._once(self._attachment, name, ahead,
+                          lambda: projection.attachment_flexibility(self.system, name, F_a))
 
     def craig_bampton(self, spec, rtol: float, ahead: bool = False) -> tuple:
         """Craig-Bampton's bases (:func:`reduction.craig_bampton.cb_bases`, on the sweep's
@@ -324,28 +306,35 @@ class Sweep:
         :meth:`_compute_ahead` is waited for (``ahead``: as :meth:`attachment_flexibility`'s)."""
         from .craig_bampton import cb_bases
 
-        key = (repr(spec), float(rtol))
+        return self._once(self._cb, _cb_key(spec, rtol), ahead,
+                          lambda: cb_bases(self.system, spec, rtol, self.component_factor,
+                                           self.component_start))
+
+    def _once(self, store: dict, key, ahead: bool, compute):
+        """``compute()``'s result, computed once for ``key`` in ``store`` (a dict of Futures):
+        a caller finding it in progress waits for it (reductions side by side). The first
+        caller's error is every caller's, but one computed ``ahead`` that fails is forgotten
+        and raised there as :class:`_AgainError`: the next caller computes it again."""
         while True:
             with self._attachment_lock:
-                done = self._cb.get(key)
+                done = store.get(key)
                 mine = done is None
                 if mine:
-                    done = self._cb[key] = Future()
+                    done = store[key] = Future()
             if mine:
                 try:
-                    done.set_result(cb_bases(self.system, spec, rtol, self.component_factor,
-                                             self.component_start))
+                    done.set_result(compute())
                 except BaseException as e:
                     if ahead:
                         with self._attachment_lock:
-                            del self._cb[key]
+                            del store[key]
                     done.set_exception(_AgainError() if ahead else e)
             try:
                 return done.result()
             except _AgainError:
                 if ahead:
                     raise
-                continue
+                continue  # (the next one computes it)
 
     def _compute_ahead(self) -> None:
         """:attr:`ahead`'s attachment flexibilities on a thread of its own, at the lowest
@@ -370,7 +359,7 @@ class Sweep:
         # study's peak is 21 of 24 GiB), and its interior modes and solves would come on top
         cb = self.ahead_cb if self.ahead_cb is not None and free is not None and \
             self.system.p * STUDY_BYTES_PER_DOF <= CB_AHEAD_SHARE * free and \
-            (repr(self.ahead_cb[0]), float(self.ahead_cb[1])) not in self._cb else None
+            _cb_key(*self.ahead_cb) not in self._cb else None
         need = 1.3 * (self.factor_bytes or 0) + self.system.p * REDUCTION_COLUMNS * 8
         if not (names or cb) or self._ahead_thread is not None or free is None or \
                 need > AHEAD_SHARE * free:
@@ -950,6 +939,11 @@ def _without_response(flex) -> np.ndarray:
     fh, fg = (np.asarray(f, dtype=float) for f in flex)
     top = max(float(fh.max(initial=0.0)), float(fg.max(initial=0.0)))
     return np.logical_or.outer(fh <= NO_RESPONSE * top, fg <= NO_RESPONSE * top)
+
+
+def _cb_key(spec, rtol: float) -> tuple:
+    """:meth:`Sweep.craig_bampton`'s key of its bases (``cb_spec`` may be a dict)."""
+    return repr(spec), float(rtol)
 
 
 class _AgainError(Exception):
